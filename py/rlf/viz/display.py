@@ -1,0 +1,138 @@
+"""Notebook display: publish payloads as ``application/vnd.rlf.viz+json`` display bundles.
+
+A bundle carries the payload under the custom MIME type (rendered by the course's JS
+visualisers), plus ``text/plain`` (:func:`rlf.viz.to_text`) and, unless ``png=False``,
+``image/png`` (:func:`rlf.viz.to_png`) so nbconvert and plain Jupyter still show something.
+IPython is imported lazily: this module imports fine without it.
+
+>>> b = mime_bundle({"schema": "rlf.viz.learning-curve-delta/1", "window": 5,
+...                  "streams": {"return": {"x": [3], "y": [1.0], "running_mean": [0.5]}}})
+>>> sorted(b), b["text/plain"]
+(['application/vnd.rlf.viz+json', 'text/plain'], 'learning-curve update: return +1')
+"""
+
+from __future__ import annotations
+
+import base64
+import itertools
+from typing import Callable
+
+from ._common import MIME_TYPE, schema_kind
+from .fallback import to_png, to_text
+from .learning_curve import LearningCurveRecorder
+from .q_table import q_table_payload
+
+_ids = itertools.count(1)
+
+
+def mime_bundle(payload: dict, png: bool = True) -> dict:
+    """The display bundle for a payload: {MIME_TYPE: payload, "text/plain": ..., "image/png": ...}.
+
+    Deltas (streaming updates) never carry a PNG.
+    """
+    kind = schema_kind(payload)
+    bundle = {MIME_TYPE: payload, "text/plain": to_text(payload)}
+    if png and kind != "learning-curve-delta":
+        try:
+            bundle["image/png"] = base64.b64encode(to_png(payload)).decode("ascii")
+        except ImportError:  # no matplotlib: text fallback only
+            pass
+    return bundle
+
+
+def _publisher() -> Callable:
+    from IPython.display import publish_display_data  # lazy: IPython is optional
+
+    return publish_display_data
+
+
+def show(payload: dict, png: bool = True, display_id: str | None = None, update: bool = False,
+         publish: Callable | None = None) -> str | None:
+    """Publish a payload in the notebook; returns the display_id used (if any).
+
+    publish: injectable ``publish_display_data``-like callable (tests, other front ends).
+    """
+    publish = publish or _publisher()
+    kwargs = {}
+    if display_id is not None:
+        kwargs["transient"] = {"display_id": display_id}
+        if update:
+            kwargs["update"] = True
+    publish(mime_bundle(payload, png=png), metadata={MIME_TYPE: {"schema": payload["schema"]}},
+            **kwargs)
+    return display_id
+
+
+def show_q_table(q, env_or_shape, terminal=None, cell_labels=None, **kwargs) -> str | None:
+    """Build and show a Q-table. env_or_shape: (rows, cols), or an env with ``desc`` (FrozenLake):
+    its map gives the shape, the cell letters and the terminal cells (H and G)."""
+    show_kw = {k: kwargs.pop(k) for k in ("png", "display_id", "update", "publish") if k in kwargs}
+    shape = env_or_shape
+    desc = getattr(getattr(env_or_shape, "unwrapped", env_or_shape), "desc", None)
+    if desc is not None:
+        letters = [c.decode() if isinstance(c, bytes) else str(c) for row in desc for c in row]
+        shape = (len(desc), len(desc[0]))
+        cell_labels = letters if cell_labels is None else cell_labels
+        if terminal is None:
+            terminal = [i for i, c in enumerate(letters) if c in ("H", "G")]
+    return show(q_table_payload(q, shape=tuple(shape), terminal=terminal,
+                                cell_labels=cell_labels, **kwargs), **show_kw)
+
+
+class LiveView:
+    """One notebook output updated in place while training streams.
+
+    For learning curves, ``view.log(return_=..., epsilon=...)`` records values and every
+    ``every`` calls pushes a ``learning-curve-delta`` (the JS renderer extends its traces).
+    For any other visual, ``view.update(payload)`` replaces the output (at most every
+    ``every`` calls unless ``force=True``). The first push is always a full payload.
+
+    >>> sent = []
+    >>> view = LiveView(every=2, png=False, publish=lambda b, **kw: sent.append((b, kw)))
+    >>> for ep in range(4):
+    ...     view.log(**{"return": float(ep), "epsilon": 1.0 / (ep + 1)})
+    >>> [b["application/vnd.rlf.viz+json"]["schema"] for b, _ in sent]
+    ['rlf.viz.learning-curve/1', 'rlf.viz.learning-curve-delta/1']
+    >>> sent[1][1]["update"], sent[1][0]["application/vnd.rlf.viz+json"]["streams"]["return"]["x"]
+    (True, [3, 4])
+    """
+
+    def __init__(self, every: int = 10, window: int = 20, title: str = "Learning curves",
+                 display_id: str | None = None, png: bool = False,
+                 publish: Callable | None = None):
+        self.every = max(1, int(every))
+        self.display_id = display_id or f"rlf-viz-{next(_ids)}"
+        self.png = png
+        self._publish = publish
+        self.recorder = LearningCurveRecorder(window=window, title=title)
+        self._calls = 0
+        self._shown = False
+        self._streams: set[str] = set()
+
+    def _push(self, payload: dict, png: bool) -> None:
+        show(payload, png=png, display_id=self.display_id, update=self._shown,
+             publish=self._publish or _publisher())
+        self._shown = True
+
+    def log(self, x: int | None = None, **values: float) -> None:
+        """Record one point per stream (e.g. per episode); push every ``every`` calls."""
+        self.recorder.append(x=x, **values)
+        self._calls += 1
+        if self._calls % self.every == 0:
+            self.flush()
+
+    def flush(self) -> None:
+        """Push what is pending now: a full payload first (or when a new stream appears),
+        then deltas."""
+        names = set(self.recorder.streams)
+        if not self._shown or names != self._streams:
+            self._streams = names
+            self._push(self.recorder.payload(), png=self.png)
+        else:
+            self._push(self.recorder.delta(), png=False)
+
+    def update(self, payload: dict, force: bool = False) -> None:
+        """Replace the output with another payload (any visual), rate-limited by ``every``."""
+        self._calls += 1
+        if force or not self._shown or self._calls % self.every == 0:
+            self._push(payload, png=self.png)

@@ -1,0 +1,179 @@
+#!/usr/bin/env node
+// The course's one entry point: `npm start`, `npm test`, `npm run build|lessons|grade|bench`.
+// Uses only Node built-ins until the npm packages are installed, so it works on a fresh clone.
+import { spawnSync } from "node:child_process";
+import { createHash } from "node:crypto";
+import { existsSync, mkdirSync, readFileSync, readdirSync, statSync, writeFileSync } from "node:fs";
+import { dirname, join, relative } from "node:path";
+import { fileURLToPath } from "node:url";
+
+const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
+const VENV = join(ROOT, ".venv");
+const PY = join(VENV, "bin", "python");
+const DIST = join(ROOT, "dist");
+
+function log(msg) {
+  process.stdout.write(`[rlf] ${msg}\n`);
+}
+
+function die(msg) {
+  process.stderr.write(`\n[rlf] ERROR: ${msg}\n\n`);
+  process.exit(1);
+}
+
+function run(cmd, args, opts = {}) {
+  const r = spawnSync(cmd, args, { cwd: ROOT, stdio: "inherit", ...opts });
+  if (r.error) die(`could not run ${cmd}: ${r.error.message}`);
+  return r.status ?? 1;
+}
+
+function must(cmd, args, what, opts) {
+  const status = run(cmd, args, opts);
+  if (status !== 0) die(`${what} failed (exit ${status})`);
+}
+
+function sha(...parts) {
+  const h = createHash("sha256");
+  for (const p of parts) h.update(p);
+  return h.digest("hex");
+}
+
+// Hash every file under the given paths (sorted), so a build is redone only when inputs change.
+function treeHash(paths) {
+  const h = createHash("sha256");
+  const walk = (p) => {
+    if (!existsSync(p)) return;
+    const st = statSync(p);
+    if (st.isDirectory()) {
+      for (const name of readdirSync(p).sort()) {
+        if (name === "__pycache__" || name === "node_modules" || name.startsWith(".")) continue;
+        walk(join(p, name));
+      }
+    } else {
+      h.update(relative(ROOT, p));
+      h.update(readFileSync(p));
+    }
+  };
+  for (const p of paths) walk(join(ROOT, p));
+  return h.digest("hex");
+}
+
+// ── set-up: npm packages, the Python venv ─────────────────────────────────────
+function ensureNodeModules() {
+  const lock = join(ROOT, "package-lock.json");
+  const stamp = join(ROOT, "node_modules", ".rlf-installed");
+  const want = sha(readFileSync(lock));
+  if (existsSync(stamp) && readFileSync(stamp, "utf8") === want) return;
+  log("installing npm packages (npm ci)");
+  must("npm", ["ci", "--no-audit", "--no-fund"], "npm ci");
+  writeFileSync(stamp, want);
+}
+
+function findPython() {
+  for (const cand of [process.env.PYTHON, "python3.12", "python3.11", "python3", "python"]) {
+    if (!cand) continue;
+    const r = spawnSync(cand, ["-c", "import sys; print(sys.version_info >= (3, 11))"], { encoding: "utf8" });
+    if (r.status === 0 && r.stdout.trim() === "True") return cand;
+  }
+  die("Python 3.11 or newer is needed (set PYTHON=/path/to/python3 if it is not on PATH)");
+}
+
+function ensureVenv() {
+  const req = join(ROOT, "tools", "requirements.txt");
+  const stamp = join(VENV, ".rlf-installed");
+  const want = sha(readFileSync(req));
+  if (existsSync(PY) && existsSync(stamp) && readFileSync(stamp, "utf8") === want) return;
+  if (!existsSync(PY)) {
+    log("creating the Python virtual environment .venv");
+    must(findPython(), ["-m", "venv", VENV], "python -m venv");
+  }
+  log("installing pinned Python build and test tools into .venv");
+  must(PY, ["-m", "pip", "install", "--disable-pip-version-check", "-q", "-r", req], "pip install");
+  writeFileSync(stamp, want);
+}
+
+export function setup() {
+  ensureNodeModules();
+  ensureVenv();
+}
+
+// ── build ──────────────────────────────────────────────────────────────────────
+const BUILD_INPUTS = ["py", "lessons", "site", "tools", "pyproject.toml", "package-lock.json", "vite.config.js"];
+
+export function build({ force = false } = {}) {
+  const stampFile = join(DIST, ".build-stamp");
+  const want = treeHash(BUILD_INPUTS);
+  if (!force && existsSync(stampFile) && readFileSync(stampFile, "utf8") === want) {
+    log("site is up to date (dist/)");
+    return;
+  }
+  const t0 = Date.now();
+  log("building the front page (vite)");
+  must(join(ROOT, "node_modules", ".bin", "vite"), ["build", "--logLevel", "warn"], "vite build");
+  log("building the JupyterLite site");
+  must(PY, [join(ROOT, "tools", "build.py")], "the JupyterLite build");
+  writeFileSync(stampFile, want);
+  log(`built dist/ in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+}
+
+// ── commands ──────────────────────────────────────────────────────────────────
+async function start() {
+  setup();
+  build();
+  const { serve } = await import("./serve.mjs");
+  const port = Number(process.env.PORT || 8000);
+  await serve({ root: DIST, port, announce: true });
+}
+
+async function test() {
+  setup();
+  build();
+  const failures = [];
+  const stage = (name, cmd, args, env) => {
+    log(`── ${name}`);
+    const status = run(cmd, args, { env: { ...process.env, ...env } });
+    if (status !== 0) failures.push(name);
+  };
+  stage("Python unit tests (pytest, CPython)", PY, ["-m", "pytest", "-q"]);
+  stage("JavaScript unit tests (vitest)", join(ROOT, "node_modules", ".bin", "vitest"), ["run"]);
+  const { findBrowser } = await import("./browser.mjs");
+  findBrowser({ required: true }); // clear message and exit 1 when no Chromium is found
+  stage("End-to-end tests (Playwright, headless Chromium)", join(ROOT, "node_modules", ".bin", "playwright"), [
+    "test",
+    "--config",
+    join(ROOT, "tests", "e2e", "playwright.config.mjs"),
+  ]);
+  if (failures.length) die(`failed: ${failures.join("; ")}`);
+  log("all tests passed");
+}
+
+async function lessons(args) {
+  setup();
+  build();
+  const { runLessonsCli } = await import("./run-lessons.mjs");
+  process.exit(await runLessonsCli(args));
+}
+
+async function bench(args) {
+  setup();
+  build();
+  const { runBenchCli } = await import("./bench.mjs");
+  process.exit(await runBenchCli(args));
+}
+
+const commands = {
+  start,
+  test,
+  lessons,
+  bench,
+  build: () => {
+    setup();
+    build({ force: process.argv.includes("--force") });
+  },
+  setup,
+};
+
+const [cmd, ...rest] = process.argv.slice(2);
+if (!commands[cmd]) die(`unknown command ${cmd}; one of: ${Object.keys(commands).join(", ")}`);
+mkdirSync(DIST, { recursive: true });
+await commands[cmd](rest);

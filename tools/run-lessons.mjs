@@ -1,0 +1,229 @@
+// Headless lesson runner: opens notebooks in the real JupyterLite UI in headless Chromium, runs
+// every code cell through the notebook's own commands, and reports errors by lesson, cell index
+// and traceback. Writes per-lesson timings (navigation -> kernel idle, run-all) as JSON.
+//
+//   npm run lessons                         every built lesson
+//   npm run lessons -- path/to/x.md|.ipynb  any notebook (uploaded into the browser's storage)
+//   options: --out FILE (default reports/lessons.json)  --cell-timeout S  --lesson-timeout S
+import { mkdirSync, readFileSync, writeFileSync } from "node:fs";
+import { basename, dirname, extname, join, resolve } from "node:path";
+import { fileURLToPath } from "node:url";
+import { spawnSync } from "node:child_process";
+import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
+import { serve } from "./serve.mjs";
+
+const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
+const DIST = join(ROOT, "dist");
+const ANSI = /\u001b\[[0-9;]*[A-Za-z]/g;
+
+export async function launchBrowser() {
+  const { chromium } = await import("playwright-core");
+  const executablePath = findBrowser({ required: true });
+  return chromium.launch({ executablePath, headless: true, args: CHROMIUM_ARGS });
+}
+
+// Load a lesson source (.md via jupytext in the venv) or notebook (.ipynb) from disk.
+export function readNotebook(file) {
+  if (extname(file) === ".ipynb") return JSON.parse(readFileSync(file, "utf8"));
+  const py = join(ROOT, ".venv", "bin", "python");
+  const r = spawnSync(py, ["-c", "import sys, json; sys.path.insert(0, 'tools'); from lessons import load_lesson; "
+    + "from pathlib import Path; print(json.dumps(load_lesson(Path(sys.argv[1]))))", file], { cwd: ROOT, encoding: "utf8" });
+  if (r.status !== 0) throw new Error(`could not convert ${file}: ${r.stderr.trim().split("\n").pop()}`);
+  return JSON.parse(r.stdout);
+}
+
+// Every request must stay on the site: anything else is recorded and aborted.
+export async function guardNetwork(context, baseUrl) {
+  const external = [];
+  const origin = new URL(baseUrl).origin;
+  await context.route("**/*", (route) => {
+    const url = route.request().url();
+    if (url.startsWith(origin) || url.startsWith("data:") || url.startsWith("blob:")) return route.continue();
+    external.push(url);
+    return route.abort("blockedbyclient");
+  });
+  return external;
+}
+
+// In-page helpers, evaluated inside the JupyterLite page (window.jupyterapp is exposed).
+async function waitForKernel(page, timeoutMs) {
+  await page.waitForFunction(() => window.jupyterapp && window.jupyterapp.shell && window.jupyterapp.shell.currentWidget
+    && window.jupyterapp.shell.currentWidget.sessionContext, null, { timeout: timeoutMs, polling: 100 });
+  await page.evaluate(async (timeoutMs) => {
+    const panel = window.jupyterapp.shell.currentWidget;
+    await panel.context.ready;
+    await panel.sessionContext.ready;
+    const deadline = Date.now() + timeoutMs;
+    for (;;) {
+      const kernel = panel.sessionContext.session && panel.sessionContext.session.kernel;
+      if (kernel && kernel.status === "idle" && kernel.connectionStatus === "connected") {
+        await kernel.info; // the kernel answered kernel_info: Pyodide and the kernel are up
+        if (kernel.status === "idle") return;
+      }
+      if (Date.now() > deadline) throw new Error(`kernel not idle after ${timeoutMs / 1000} s (status ${kernel && kernel.status})`);
+      await new Promise((r) => setTimeout(r, 100));
+    }
+  }, timeoutMs);
+}
+
+async function runCells(page, cellTimeoutMs) {
+  const count = await page.evaluate(() => window.jupyterapp.shell.currentWidget.content.model.cells.length);
+  const cells = [];
+  for (let i = 0; i < count; i++) {
+    const t0 = Date.now();
+    const type = await page.evaluate((i) => window.jupyterapp.shell.currentWidget.content.model.cells.get(i).type, i);
+    if (type !== "code") continue;
+    const run = page.evaluate(async (i) => {
+      const app = window.jupyterapp;
+      const nb = app.shell.currentWidget.content;
+      nb.activeCellIndex = i;
+      await app.commands.execute("notebook:run-cell");
+      const cell = nb.model.cells.get(i);
+      return { outputs: cell.outputs.toJSON(), executionCount: cell.executionCount };
+    }, i);
+    let timer;
+    const timeout = new Promise((_, rej) => { timer = setTimeout(() => rej(new Error("timeout")), cellTimeoutMs); });
+    let result;
+    try {
+      result = await Promise.race([run, timeout]);
+    } catch (err) {
+      if (err.message !== "timeout") throw err;
+      cells.push({ index: i, seconds: (Date.now() - t0) / 1000, error: { ename: "CellTimeout",
+        evalue: `cell ${i} still running after ${cellTimeoutMs / 1000} s`, traceback: "" } });
+      return { cells, timedOut: true };
+    } finally {
+      clearTimeout(timer);
+    }
+    const err = result.outputs.find((o) => o.output_type === "error");
+    const entry = { index: i, seconds: (Date.now() - t0) / 1000 };
+    if (err) {
+      entry.error = { ename: err.ename, evalue: err.evalue, traceback: (err.traceback || []).join("\n").replace(ANSI, "") };
+    }
+    entry.outputs = result.outputs;
+    cells.push(entry);
+    if (err) break; // like run-all: later cells depend on this one
+  }
+  return { cells, timedOut: false };
+}
+
+// Upload a notebook into the page's browser storage under `path` (used for files that are not
+// part of the built site: fixtures, submissions).
+export async function uploadNotebook(page, path, notebook) {
+  await page.waitForFunction(() => window.jupyterapp && window.jupyterapp.serviceManager, null, { timeout: 60_000 });
+  await page.evaluate(async ({ path, notebook }) => {
+    const contents = window.jupyterapp.serviceManager.contents;
+    const dir = path.split("/").slice(0, -1).join("/");
+    if (dir) {
+      try { await contents.get(dir, { content: false }); } catch {
+        const made = await contents.newUntitled({ type: "directory", path: "" });
+        await contents.rename(made.path, dir);
+      }
+    }
+    await contents.save(path, { type: "notebook", format: "json", content: notebook });
+  }, { path, notebook });
+}
+
+/**
+ * Run one notebook in a fresh browser context (fresh storage, fresh kernel).
+ * `lesson` is {name, path} for a built lesson or {name, notebook} for an uploaded one.
+ */
+export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 300_000, kernelTimeoutMs = 120_000,
+  onConsole } = {}) {
+  const context = await browser.newContext();
+  const external = await guardNetwork(context, baseUrl);
+  const page = await context.newPage();
+  const consoleErrors = [];
+  page.on("console", (msg) => {
+    if (msg.type() === "error") consoleErrors.push(msg.text());
+    if (onConsole) onConsole(msg);
+  });
+  page.on("pageerror", (err) => consoleErrors.push(String(err)));
+  const report = { lesson: lesson.name, ok: false };
+  try {
+    let path = lesson.path;
+    if (lesson.notebook) {
+      path = `uploads/${lesson.name}.ipynb`;
+      await page.goto(`${baseUrl}lite/tree/index.html`);
+      await uploadNotebook(page, path, lesson.notebook);
+    }
+    const t0 = Date.now();
+    await page.goto(`${baseUrl}lite/notebooks/index.html?path=${encodeURIComponent(path)}`);
+    await waitForKernel(page, kernelTimeoutMs);
+    report.kernelIdleSeconds = (Date.now() - t0) / 1000;
+    const t1 = Date.now();
+    const { cells, timedOut } = await runCells(page, cellTimeoutMs);
+    report.runAllSeconds = (Date.now() - t1) / 1000;
+    report.cells = cells.map(({ outputs, ...rest }) => ({ ...rest, text: outputText(outputs).slice(0, 4000) }));
+    report.outputs = Object.fromEntries(cells.map((c) => [c.index, c.outputs]));
+    const failed = cells.find((c) => c.error);
+    if (failed) report.error = { cell: failed.index, ...failed.error };
+    report.timedOut = timedOut;
+    report.ok = !failed && !timedOut;
+  } catch (err) {
+    report.error = { cell: null, ename: "RunnerError", evalue: err.message.split("\n")[0], traceback: err.stack || "" };
+  } finally {
+    report.externalRequests = external;
+    if (external.length) {
+      report.ok = false;
+      report.error = report.error || { cell: null, ename: "ExternalRequest", evalue: `tried to fetch ${external[0]}`, traceback: "" };
+    }
+    report.consoleErrors = consoleErrors.slice(0, 20);
+    await context.close();
+  }
+  return report;
+}
+
+// The text a reader sees in a cell's outputs (streams and text/plain), for reports and tests.
+export function outputText(outputs = []) {
+  return outputs.map((o) => {
+    if (o.output_type === "stream") return [].concat(o.text).join("");
+    if (o.data && o.data["text/plain"]) return [].concat(o.data["text/plain"]).join("") + "\n";
+    if (o.output_type === "error") return `${o.ename}: ${o.evalue}\n`;
+    return "";
+  }).join("");
+}
+
+export function builtLessons() {
+  const manifest = JSON.parse(readFileSync(join(DIST, "lessons.json"), "utf8"));
+  return manifest.lessons.map((l) => ({ name: l.id, path: l.path }));
+}
+
+export function formatFailure(r) {
+  const where = r.error.cell === null ? "before any cell ran" : `cell ${r.error.cell}`;
+  return `FAIL ${r.lesson} (${where}): ${r.error.ename}: ${r.error.evalue}\n${r.error.traceback}`;
+}
+
+export async function runLessonsCli(argv) {
+  const opts = { out: join(ROOT, "reports", "lessons.json"), files: [], cellTimeout: 300, kernelTimeout: 120 };
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    if (a === "--out") opts.out = resolve(argv[++i]);
+    else if (a === "--cell-timeout") opts.cellTimeout = Number(argv[++i]);
+    else if (a === "--kernel-timeout") opts.kernelTimeout = Number(argv[++i]);
+    else opts.files.push(resolve(a));
+  }
+  const lessons = opts.files.length
+    ? opts.files.map((f) => ({ name: basename(f).replace(/\.(md|ipynb)$/, ""), notebook: readNotebook(f) }))
+    : builtLessons();
+  const { server, url } = await serve({ root: DIST, port: 0 });
+  const browser = await launchBrowser();
+  const reports = [];
+  try {
+    for (const lesson of lessons) {
+      process.stdout.write(`[lessons] ${lesson.name} … `);
+      const r = await runNotebook(browser, url, lesson, { cellTimeoutMs: opts.cellTimeout * 1000,
+        kernelTimeoutMs: opts.kernelTimeout * 1000 });
+      reports.push(r);
+      process.stdout.write(r.ok ? `ok (kernel idle ${r.kernelIdleSeconds.toFixed(1)} s, run-all ${r.runAllSeconds.toFixed(1)} s)\n`
+        : `FAILED\n${formatFailure(r)}\n`);
+    }
+  } finally {
+    await browser.close();
+    server.close();
+  }
+  mkdirSync(dirname(opts.out), { recursive: true });
+  const slim = reports.map(({ outputs, ...r }) => r);
+  writeFileSync(opts.out, JSON.stringify({ schema: "rlf.lesson-run/1", lessons: slim }, null, 1) + "\n");
+  console.log(`[lessons] report written to ${opts.out}`);
+  return reports.every((r) => r.ok) ? 0 : 1;
+}

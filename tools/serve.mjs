@@ -1,0 +1,84 @@
+// A small static file server for dist/ (what any static host does). No COOP/COEP headers:
+// cross-origin isolation switches the Pyodide kernel to a worker path that breaks execution.
+import { createReadStream, existsSync, statSync } from "node:fs";
+import { createServer } from "node:http";
+import { extname, join, normalize, sep } from "node:path";
+
+const TYPES = {
+  ".html": "text/html; charset=utf-8",
+  ".js": "text/javascript; charset=utf-8",
+  ".mjs": "text/javascript; charset=utf-8",
+  ".css": "text/css; charset=utf-8",
+  ".json": "application/json; charset=utf-8",
+  ".ipynb": "application/json; charset=utf-8",
+  ".wasm": "application/wasm",
+  ".whl": "application/octet-stream",
+  ".zip": "application/zip",
+  ".svg": "image/svg+xml",
+  ".png": "image/png",
+  ".ico": "image/x-icon",
+  ".woff": "font/woff",
+  ".woff2": "font/woff2",
+  ".ttf": "font/ttf",
+  ".map": "application/json",
+  ".txt": "text/plain; charset=utf-8",
+  ".md": "text/markdown; charset=utf-8",
+  ".webmanifest": "application/manifest+json",
+};
+
+export function resolvePath(root, urlPath) {
+  let p = decodeURIComponent(urlPath.split("?")[0].split("#")[0]);
+  p = normalize(join(root, p));
+  if (p !== root && !p.startsWith(root + sep)) return null; // no escaping the site root
+  if (existsSync(p) && statSync(p).isDirectory()) p = join(p, "index.html");
+  return existsSync(p) ? p : null;
+}
+
+export function serve({ root, port = 8000, host = "127.0.0.1", announce = false, quiet = true }) {
+  if (!existsSync(join(root, "index.html"))) {
+    throw new Error(`${root} has no index.html: build the site first (npm run build)`);
+  }
+  const server = createServer((req, res) => {
+    const file = resolvePath(root, req.url || "/");
+    if (!file) {
+      res.writeHead(404, { "content-type": "text/plain" });
+      res.end("not found");
+      if (!quiet) console.log(`404 ${req.url}`);
+      return;
+    }
+    const headers = {
+      "content-type": TYPES[extname(file)] || "application/octet-stream",
+      "content-length": statSync(file).size,
+      "cache-control": "no-cache",
+    };
+    res.writeHead(200, headers);
+    if (req.method === "HEAD") return res.end();
+    createReadStream(file).pipe(res);
+  });
+  return new Promise((resolve, reject) => {
+    server.once("error", (err) => {
+      if (err.code === "EADDRINUSE") {
+        const msg =
+          `port ${port} on ${host} is already in use (is another \`npm start\` running?). ` +
+          `Choose another port with the PORT variable, e.g. PORT=8001 npm start`;
+        if (announce) {
+          process.stderr.write(`\n[rlf] ERROR: ${msg}\n\n`);
+          process.exit(1);
+        }
+        reject(new Error(msg));
+      } else reject(err);
+    });
+    server.listen(port, host, () => {
+      const actual = server.address().port;
+      if (announce) {
+        process.stdout.write(`\n[rlf] The course is served at http://${host}:${actual}/  (Ctrl+C to stop)\n\n`);
+      }
+      resolve({ server, port: actual, url: `http://${host}:${actual}/` });
+    });
+  });
+}
+
+if (import.meta.url === `file://${process.argv[1]}`) {
+  const root = process.argv[2] || "dist";
+  await serve({ root: normalize(join(process.cwd(), root)), port: Number(process.env.PORT || 8000), announce: true });
+}
