@@ -1,0 +1,893 @@
+"""Exercise types: multiple choice, numeric, array/table and coding exercises.
+
+Every exercise has an id (``s3-b4``, see :mod:`rlf.grading.ids`), a number of points
+and a ``grade(answer, student_id=...) -> CheckResult`` method.  Exercises are plain
+data: ``Exercise.from_spec(spec)`` builds one from the JSON/YAML spec that lives in a
+cell's ``metadata.rlf`` (see AUTHORING.md) and ``to_spec()`` gives it back.
+
+Randomised exercises name a *generator* ``gen(rng) -> dict`` and a *solver*
+``solve(**params) -> answer`` as ``"module:function"`` references (library code, so
+the same computation runs in the build, in the student's browser and in the grader).
+The answer of a randomised exercise is never typed in: it is ``solver(**params)``
+with ``params = generator(rng_for(student_id, exercise_id))``.
+
+Feedback never contains the expected value, and for hidden test cases neither the
+inputs nor the test code; it says what was wrong (shape, sign, which rows are off,
+which hidden case failed and with which exception).
+
+>>> mc = MultipleChoice("s3-a1", ["SARSA", "Q-learning", "TD(0) prediction"], answer=[1],
+...                     shuffle=False)
+>>> mc.grade("B").status, mc.grade("Q-learning").status, mc.grade("A").status
+('correct', 'correct', 'incorrect')
+>>> num = Numeric("s3-b2", answer=10.0, points=2, comparison="sigfig", digits=3)
+>>> num.grade(10.02).points, num.grade(10.2).points
+(2.0, 0.0)
+>>> arr = ArrayAnswer("s3-b3", answer=[[0, 1], [2, 3]], name="Q", labels=("s", "a"))
+>>> r = arr.grade([[0, 1], [2, 30]])
+>>> r.status, r.feedback[0]
+('partial', '1 of 4 entries are off; check Q[s=1, a=1].')
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib
+import math
+import string
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .ids import is_exercise_id, permutation_for, rng_for
+from .results import CheckResult, status_for
+from .tolerance import Tolerance
+
+__all__ = [
+    "MISSING",
+    "Exercise",
+    "MultipleChoice",
+    "Numeric",
+    "ArrayAnswer",
+    "CodeExercise",
+    "Case",
+    "Rubric",
+    "resolve",
+    "is_unanswered",
+    "EXERCISE_KINDS",
+    "SECRET_KEYS",
+    "default_variable",
+]
+
+
+class _Missing:
+    def __repr__(self):
+        return "MISSING"
+
+    def __bool__(self):
+        return False
+
+
+MISSING = _Missing()
+
+#: spec keys that are answer keys: stripped from the student build, kept in the master.
+SECRET_KEYS = ("answer", "hidden_cases")
+
+
+def resolve(ref):
+    """Turn ``"package.module:function"`` into the callable (callables pass through)."""
+    if callable(ref):
+        return ref
+    if not isinstance(ref, str) or ":" not in ref:
+        raise ValueError(f"expected 'module:function', got {ref!r}")
+    mod, _, qual = ref.partition(":")
+    obj = importlib.import_module(mod)
+    for part in qual.split("."):
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise TypeError(f"{ref} is not callable")
+    return obj
+
+
+def _ref(fn) -> str | None:
+    if fn is None or isinstance(fn, str):
+        return fn
+    return f"{fn.__module__}:{fn.__qualname__}"
+
+
+def default_variable(exercise_id: str) -> str:
+    """``s3-b4`` -> ``ans_b4``: the variable an mcq/numeric/array answer cell assigns."""
+    return "ans_" + exercise_id.split("-", 1)[1]
+
+
+def is_unanswered(value) -> bool:
+    return value is MISSING or value is None or value is Ellipsis
+
+
+def _unanswered(ex, what="an answer") -> CheckResult:
+    return CheckResult(ex.id, ex.kind, 0, ex.points, "unanswered",
+                       [f"No answer yet: give {what}."], grade_id=ex.grade_id)
+
+
+def _to_float_array(value) -> np.ndarray:
+    """Freeze an answer into a fresh float64 array (never keeps the student's object)."""
+    if isinstance(value, str):
+        value = float(value.strip())
+    arr = np.array(value, dtype=np.float64, copy=True)
+    if arr.dtype != np.float64:  # pragma: no cover - defensive
+        raise TypeError("not a float array")
+    return arr
+
+
+def _plain(x, _depth=0):
+    """Freeze arbitrary return values into plain JSON-like data (arrays -> ndarray copies)."""
+    if _depth > 20:
+        raise ValueError("answer is nested too deeply")
+    t = type(x)
+    if x is None or t in (bool, int, float, str, complex):
+        return x
+    if isinstance(x, np.ndarray):
+        if x.dtype.kind in "biuf":
+            return np.array(x, dtype=np.float64 if x.dtype.kind == "f" else x.dtype, copy=True)
+        return [_plain(v, _depth + 1) for v in x.tolist()]
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, bool):
+        return bool(x)
+    if isinstance(x, int):
+        return int(x)
+    if isinstance(x, float):
+        return float(x)
+    if isinstance(x, str):
+        return str.__str__(x)
+    if isinstance(x, (list, tuple)):
+        return [_plain(v, _depth + 1) for v in list(x)]
+    if isinstance(x, dict):
+        return {str(k): _plain(v, _depth + 1) for k, v in dict(x).items()}
+    if isinstance(x, (set, frozenset)):
+        return sorted((_plain(v, _depth + 1) for v in x), key=repr)
+    # anything array-like (e.g. a student object with __array__) becomes numbers or fails
+    return np.array(x, dtype=np.float64, copy=True)
+
+
+def _numeric_like(x) -> bool:
+    if isinstance(x, bool):
+        return False
+    if isinstance(x, (int, float, np.ndarray)):
+        return not isinstance(x, np.ndarray) or x.dtype.kind in "iuf"
+    if isinstance(x, list):
+        try:
+            a = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError):
+            return False
+        return a.dtype.kind == "f"
+    return False
+
+
+def _fmt_shape(shape) -> str:
+    return "(" + ", ".join(str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+
+
+# =====================================================================================
+class Exercise:
+    """Base class.  Subclasses implement :meth:`_grade`."""
+
+    kind = "exercise"
+
+    def __init__(self, id: str, points: float = 1.0, *, generator=None, solver=None,
+                 title: str | None = None, grade_id: str | None = None,
+                 array_args=(), variable: str | None = None):
+        if not is_exercise_id(id):
+            raise ValueError(f"bad exercise id {id!r}; expected e.g. 's12-b4'")
+        if (generator is None) != (solver is None) and self.kind != "code":
+            raise ValueError(f"{id}: a randomised exercise needs both generator and solver")
+        self.id = id
+        self.points = float(points)
+        self.generator = generator
+        self.solver = solver
+        self.title = title
+        self.grade_id = grade_id or id
+        self.array_args = tuple(array_args or ())
+        self.variable = variable or default_variable(id)
+
+    # ---------------------------------------------------------------- randomisation
+    @property
+    def randomised(self) -> bool:
+        return self.generator is not None
+
+    def raw_params(self, student_id: str) -> dict:
+        if self.generator is None:
+            return {}
+        p = resolve(self.generator)(rng_for(student_id, self.id))
+        if not isinstance(p, dict):
+            raise TypeError(f"{self.id}: generator must return a dict of parameters")
+        return p
+
+    def _as_call_args(self, params: dict) -> dict:
+        out = copy.deepcopy(params)
+        for k in self.array_args:
+            if k in out:
+                out[k] = np.array(out[k], dtype=np.float64)
+        return out
+
+    def params(self, student_id: str) -> dict:
+        """This student's parameters (``array_args`` converted to float arrays)."""
+        return self._as_call_args(self.raw_params(student_id))
+
+    def expected(self, student_id: str = ""):
+        if self.solver is not None and self.generator is not None:
+            return resolve(self.solver)(**self.params(student_id))
+        return getattr(self, "answer", None)
+
+    # ---------------------------------------------------------------- grading
+    def grade(self, answer, student_id: str = "") -> CheckResult:
+        if is_unanswered(answer):
+            return _unanswered(self)
+        try:
+            res = self._grade(answer, student_id)
+        except (TypeError, ValueError, OverflowError) as e:
+            res = CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                              [f"Could not read your answer: {type(e).__name__}: {e}"[:300]])
+        res.grade_id = self.grade_id
+        return res
+
+    def _grade(self, answer, student_id):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # ---------------------------------------------------------------- specs
+    def to_spec(self, include_key: bool = True) -> dict:
+        spec = {"kind": self.kind, "id": self.id, "points": self.points}
+        if self.grade_id != self.id:
+            spec["grade_id"] = self.grade_id
+        if self.title:
+            spec["title"] = self.title
+        if self.generator is not None:
+            spec["generator"] = _ref(self.generator)
+        if self.solver is not None:
+            spec["solver"] = _ref(self.solver)
+        if self.array_args:
+            spec["array_args"] = list(self.array_args)
+        if self.kind in ("mcq", "numeric", "array"):
+            spec["variable"] = self.variable
+        spec.update(self._spec_extra(include_key))
+        return spec
+
+    def _spec_extra(self, include_key):
+        return {}
+
+    @staticmethod
+    def from_spec(spec: dict) -> "Exercise":
+        kind = spec.get("kind")
+        cls = EXERCISE_KINDS.get(kind)
+        if cls is None:
+            raise ValueError(f"unknown exercise kind {kind!r}; expected one of {sorted(EXERCISE_KINDS)}")
+        return cls._from_spec(spec)
+
+    @classmethod
+    def _common(cls, spec):
+        return dict(
+            id=spec["id"], points=float(spec.get("points", 1.0)),
+            generator=spec.get("generator"), solver=spec.get("solver"),
+            title=spec.get("title"), grade_id=spec.get("grade_id"),
+            array_args=spec.get("array_args", ()), variable=spec.get("variable"),
+        )
+
+    def __repr__(self):
+        return f"<{type(self).__name__} {self.id} ({self.points:g} pts)>"
+
+
+# =====================================================================================
+_LABELS = string.ascii_uppercase
+
+
+class MultipleChoice(Exercise):
+    """Single- or multiple-answer multiple choice, options shuffled per student.
+
+    ``answer``: indices (0-based, in authoring order) or texts of the correct options.
+    Students answer with option labels (``"B"``, ``["A", "D"]``, ``"A, D"``) as shown by
+    :meth:`options_for` / ``show_choices``, or with the option texts.
+
+    Partial credit for multiple-answer questions follows PrairieLearn's ``pl-checkbox``:
+    ``PC`` (default): ``max(0, (right picks - wrong picks) / #correct)``;
+    ``EDC``: share of options decided correctly; ``COV``: ``(right/#correct)*(right/#picked)``;
+    ``none``: all or nothing.
+
+    >>> mc = MultipleChoice("s3-a2", ["a", "b", "c", "d"], answer=[0, 2], multiple=True,
+    ...                     shuffle=False, points=2)
+    >>> [mc.grade(x).points for x in (["A", "C"], ["A"], ["A", "B"], ["A", "B", "C", "D"])]
+    [2.0, 1.0, 0.0, 0.0]
+    """
+
+    kind = "mcq"
+
+    def __init__(self, id, options, answer=None, *, multiple=False, shuffle=True,
+                 partial_credit="PC", points=1.0, **kw):
+        super().__init__(id, points, **kw)
+        self.options = [str(o) for o in options]
+        if len(self.options) < 2 or len(self.options) > len(_LABELS):
+            raise ValueError(f"{id}: need between 2 and 26 options")
+        self.multiple = bool(multiple)
+        self.shuffle = bool(shuffle)
+        if partial_credit not in ("PC", "EDC", "COV", "none"):
+            raise ValueError(f"{id}: partial_credit must be PC, EDC, COV or none")
+        self.partial_credit = partial_credit
+        self.answer = None if answer is None else self._indices(answer)
+        if self.answer is not None:
+            if not self.answer:
+                raise ValueError(f"{id}: at least one option must be correct")
+            if not self.multiple and len(self.answer) != 1:
+                raise ValueError(f"{id}: single-answer question needs exactly one correct option")
+
+    def _indices(self, answer) -> list[int]:
+        items = answer if isinstance(answer, (list, tuple, set)) else [answer]
+        out = set()
+        for a in items:
+            if isinstance(a, int) and not isinstance(a, bool) and 0 <= a < len(self.options):
+                out.add(a)
+            elif isinstance(a, str) and a in self.options:
+                out.add(self.options.index(a))
+            else:
+                raise ValueError(f"{self.id}: {a!r} is not an option index or option text")
+        return sorted(out)
+
+    def order_for(self, student_id: str) -> list[int]:
+        """Original option indices in the order this student sees them."""
+        if not self.shuffle:
+            return list(range(len(self.options)))
+        return permutation_for(student_id, self.id, len(self.options))
+
+    def options_for(self, student_id: str) -> list[tuple[str, str]]:
+        return [(_LABELS[i], self.options[j]) for i, j in enumerate(self.order_for(student_id))]
+
+    def label_for(self, option, student_id: str) -> str:
+        """The label this student sees for an option (given by index or text)."""
+        (idx,) = self._indices(option)
+        return _LABELS[self.order_for(student_id).index(idx)]
+
+    def selection(self, answer, student_id: str) -> tuple[list[int], list[str]]:
+        """Map a student's answer to original option indices; also return problems."""
+        if isinstance(answer, str):
+            a = answer.strip()
+            if a in self.options or a.casefold() in [o.casefold() for o in self.options]:
+                items = [a]
+            else:
+                items = [p for p in a.replace(",", " ").replace(";", " ").split()]
+                if len(items) == 1 and len(items[0]) > 1 and items[0].isalpha() and items[0].isupper():
+                    items = list(items[0])
+        elif isinstance(answer, (list, tuple, set, frozenset)):
+            items = list(answer)
+        else:
+            return [], [f"Give the option label(s) as text, e.g. 'B' or ['A', 'C'] "
+                        f"(got a {type(answer).__name__})."]
+        order = self.order_for(student_id)
+        folded = [o.casefold() for o in self.options]
+        chosen, problems = set(), []
+        n = len(self.options)
+        for it in items:
+            if type(it) is not str:
+                problems.append(f"{it!r} is not an option label.")
+                continue
+            t = it.strip()
+            if len(t) == 1 and t.upper() in _LABELS[:n]:
+                chosen.add(order[_LABELS.index(t.upper())])
+            elif t.casefold() in folded:
+                chosen.add(folded.index(t.casefold()))
+            else:
+                problems.append(f"{t!r} is not one of the options {_LABELS[0]}-{_LABELS[n - 1]}.")
+        return sorted(chosen), problems
+
+    def _grade(self, answer, student_id):
+        chosen, problems = self.selection(answer, student_id)
+        return self.score_selection(chosen, problems)
+
+    def score_selection(self, chosen: list[int], problems=()) -> CheckResult:
+        fb = list(problems)
+        if problems:
+            return CheckResult(self.id, self.kind, 0, self.points, "incorrect", fb)
+        if not chosen:
+            return _unanswered(self, "at least one option label")
+        correct = set(self.answer)
+        picked = set(chosen)
+        if not self.multiple:
+            if len(picked) != 1:
+                return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                                   ["Choose exactly one option."])
+            ok = picked == correct
+            return CheckResult(self.id, self.kind, self.points if ok else 0, self.points,
+                               "correct" if ok else "incorrect",
+                               [] if ok else ["That is not the right option; reread the question."])
+        right, wrong = len(picked & correct), len(picked - correct)
+        n, nc = len(self.options), len(correct)
+        if self.partial_credit == "PC":
+            frac = max(0.0, (right - wrong) / nc)
+        elif self.partial_credit == "EDC":
+            frac = (right + (n - nc - wrong)) / n
+        elif self.partial_credit == "COV":
+            frac = (right / nc) * (right / len(picked))
+        else:
+            frac = 1.0 if picked == correct else 0.0
+        pts = round(self.points * frac, 6)
+        st = status_for(pts, self.points)
+        if st == "correct":
+            fb = []
+        elif st == "partial":
+            fb = ["Partly right: some of your choices are wrong or some right options are missing."]
+        else:
+            fb = ["Not right yet: reconsider each option on its own."]
+        return CheckResult(self.id, self.kind, pts, self.points, st, fb,
+                           details={"selected": len(picked)})
+
+    def _spec_extra(self, include_key):
+        d = {"options": list(self.options), "multiple": self.multiple, "shuffle": self.shuffle,
+             "partial_credit": self.partial_credit}
+        if include_key and self.answer is not None:
+            d["answer"] = list(self.answer)
+        return d
+
+    @classmethod
+    def _from_spec(cls, spec):
+        kw = cls._common(spec)
+        kw.pop("generator"), kw.pop("solver")
+        return cls(options=spec["options"], answer=spec.get("answer"),
+                   multiple=spec.get("multiple", False), shuffle=spec.get("shuffle", True),
+                   partial_credit=spec.get("partial_credit", "PC"), **kw)
+
+
+# =====================================================================================
+def _tolerance_kw(kw):
+    return {k: kw.pop(k) for k in ("comparison", "rtol", "atol", "digits") if k in kw}
+
+
+class Numeric(Exercise):
+    """A single number, compared with a PrairieLearn-style :class:`Tolerance`.
+
+    Either a fixed ``answer`` or a ``generator`` + ``solver`` pair (randomised).
+    """
+
+    kind = "numeric"
+
+    def __init__(self, id, answer=None, *, points=1.0, tolerance: Tolerance | None = None, **kw):
+        tol_kw = _tolerance_kw(kw)
+        super().__init__(id, points, **kw)
+        self.tolerance = tolerance or Tolerance.from_spec(tol_kw)
+        self.answer = None if answer is None else float(answer)
+        if self.answer is None and not self.randomised:
+            pass  # a key-less spec (student build); grading needs a key
+
+    def _grade(self, answer, student_id):
+        if isinstance(answer, (bool, np.bool_)) or isinstance(answer, complex):
+            raise TypeError("expected a real number")
+        sub = _to_float_array(answer)
+        if sub.size != 1:
+            return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                               [f"Expected a single number, got an array of shape {_fmt_shape(sub.shape)}."])
+        return self.compare(float(sub.reshape(())), float(self.expected(student_id)))
+
+    def compare(self, sub: float, true: float) -> CheckResult:
+        if self.tolerance.ok(sub, true):
+            return CheckResult(self.id, self.kind, self.points, self.points, "correct", [])
+        return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                           self.hints(sub, true))
+
+    def hints(self, sub: float, true: float) -> list[str]:
+        fb = [f"Not {self.tolerance.describe()} of the expected value."]
+        if not math.isfinite(sub):
+            fb.append("Your answer is not a finite number.")
+        elif true != 0 and self.tolerance.ok(-sub, true):
+            fb.append("Check the sign.")
+        elif true != 0 and sub != 0:
+            ratio = abs(sub / true)
+            k = round(math.log10(ratio))
+            if k != 0 and abs(math.log10(ratio) - k) < 0.02:
+                fb.append("Off by a power of ten: check units and scaling.")
+        return fb
+
+    def _spec_extra(self, include_key):
+        d = self.tolerance.to_spec()
+        if include_key and self.answer is not None:
+            d["answer"] = self.answer
+        return d
+
+    @classmethod
+    def _from_spec(cls, spec):
+        return cls(answer=spec.get("answer"), tolerance=Tolerance.from_spec(spec),
+                   **cls._common(spec))
+
+
+# =====================================================================================
+class ArrayAnswer(Exercise):
+    """An array / table of numbers (a value function, a Q-table...).
+
+    Checks the shape first, then every entry with ``tolerance``; feedback names rows
+    (first-axis labels) with wrong entries but never the expected values.
+    ``partial="proportional"`` (default) gives points for the share of correct entries,
+    ``partial="none"`` all or nothing.
+    """
+
+    kind = "array"
+
+    def __init__(self, id, answer=None, *, points=1.0, shape=None, name="x", labels=None,
+                 partial="proportional", tolerance: Tolerance | None = None, **kw):
+        tol_kw = _tolerance_kw(kw)
+        super().__init__(id, points, **kw)
+        self.tolerance = tolerance or Tolerance.from_spec(tol_kw)
+        self.answer = None if answer is None else np.array(answer, dtype=np.float64)
+        if shape is None and self.answer is not None:
+            shape = self.answer.shape
+        self.shape = None if shape is None else tuple(int(s) for s in shape)
+        self.name = name
+        self.labels = tuple(labels) if labels else None
+        if partial not in ("proportional", "none"):
+            raise ValueError(f"{id}: partial must be 'proportional' or 'none'")
+        self.partial = partial
+
+    def _index_text(self, idx) -> str:
+        if self.labels and len(self.labels) >= len(idx):
+            inner = ", ".join(f"{self.labels[k]}={i}" for k, i in enumerate(idx))
+        else:
+            inner = ", ".join(str(i) for i in idx)
+        return f"{self.name}[{inner}]"
+
+    def _grade(self, answer, student_id):
+        sub = _to_float_array(answer)
+        true = np.asarray(self.expected(student_id), dtype=np.float64)
+        return self.compare(sub, true)
+
+    def compare(self, sub: np.ndarray, true: np.ndarray) -> CheckResult:
+        if sub.shape != true.shape:
+            hint = ""
+            if sub.size == true.size:
+                hint = " (same number of entries: reshape it)"
+            return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                               [f"Expected {self.name} to have shape {_fmt_shape(true.shape)}, "
+                                f"got {_fmt_shape(sub.shape)}{hint}."])
+        ok = self.tolerance.ok_array(sub, true)
+        return self.score_mask(ok, n_nonfinite=int(np.sum(~np.isfinite(sub) & np.isfinite(true))))
+
+    def score_mask(self, ok: np.ndarray, n_nonfinite: int = 0) -> CheckResult:
+        n, bad = ok.size, int(ok.size - np.count_nonzero(ok))
+        if bad == 0:
+            return CheckResult(self.id, self.kind, self.points, self.points, "correct", [])
+        frac = (n - bad) / n if self.partial == "proportional" else 0.0
+        pts = round(self.points * frac, 6)
+        wrong = [tuple(int(i) for i in ix) for ix in np.argwhere(~ok)]
+        if ok.ndim == 0:
+            where = "the value is off"
+        elif bad <= 2 or ok.ndim == 1:
+            where = "check " + ", ".join(self._index_text(ix) for ix in wrong[:3])
+            if bad > 3:
+                where += ", ..."
+        else:
+            rows: dict[int, int] = {}
+            for ix in wrong:
+                rows[ix[0]] = rows.get(ix[0], 0) + 1
+            worst = sorted(rows, key=lambda r: (-rows[r], r))[:3]
+            first = self.labels[0] if self.labels else None
+            parts = [f"{self.name}[{first + '=' if first else ''}{r}]" for r in worst]
+            where = "check " + ", ".join(parts) + (", ..." if len(rows) > 3 else "")
+        fb = [f"{bad} of {n} entries are off; {where}."]
+        if n_nonfinite:
+            fb.append(f"{n_nonfinite} entries are NaN or infinite.")
+        fb.append(f"Entries must be {self.tolerance.describe()}.")
+        return CheckResult(self.id, self.kind, pts, self.points, status_for(pts, self.points), fb,
+                           details={"wrong_entries": bad, "entries": n})
+
+    def _spec_extra(self, include_key):
+        d = dict(self.tolerance.to_spec())
+        d.update({"name": self.name, "partial": self.partial})
+        if self.shape is not None:
+            d["shape"] = list(self.shape)
+        if self.labels:
+            d["labels"] = list(self.labels)
+        if include_key and self.answer is not None:
+            d["answer"] = self.answer.tolist()
+        return d
+
+    @classmethod
+    def _from_spec(cls, spec):
+        return cls(answer=spec.get("answer"), shape=spec.get("shape"),
+                   name=spec.get("name", "x"), labels=spec.get("labels"),
+                   partial=spec.get("partial", "proportional"),
+                   tolerance=Tolerance.from_spec(spec), **cls._common(spec))
+
+
+# =====================================================================================
+@dataclass
+class Case:
+    """One test case of a coding exercise.
+
+    Inputs are ``args``/``kwargs``, or ``seed`` (then ``kwargs = generator(rng(seed))``).
+    ``expected`` is optional: when absent the exercise's ``solver`` computes it.
+    """
+
+    args: list = field(default_factory=list)
+    kwargs: dict = field(default_factory=dict)
+    seed: int | None = None
+    expected: object = None
+    points: float = 1.0
+    hint: str | None = None
+    label: str | None = None
+
+    @classmethod
+    def from_spec(cls, d: dict) -> "Case":
+        unknown = set(d) - {"args", "kwargs", "seed", "expected", "points", "hint", "label"}
+        if unknown:
+            raise ValueError(f"unknown test-case keys {sorted(unknown)}")
+        return cls(list(d.get("args", [])), dict(d.get("kwargs", {})), d.get("seed"),
+                   d.get("expected"), float(d.get("points", 1.0)), d.get("hint"), d.get("label"))
+
+    def to_spec(self) -> dict:
+        d = {}
+        if self.args:
+            d["args"] = _jsonable(self.args)
+        if self.kwargs:
+            d["kwargs"] = _jsonable(self.kwargs)
+        if self.seed is not None:
+            d["seed"] = int(self.seed)
+        if self.expected is not None:
+            d["expected"] = _jsonable(self.expected)
+        if self.points != 1.0:
+            d["points"] = self.points
+        if self.hint:
+            d["hint"] = self.hint
+        if self.label:
+            d["label"] = self.label
+        return d
+
+
+def _jsonable(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    return x
+
+
+_RAISED = object()
+
+
+class CodeExercise(Exercise):
+    """A function the student writes, checked by calling it on test cases.
+
+    ``cases`` are public (shipped to students; their inputs may be shown in feedback),
+    ``hidden_cases`` are secret (stripped from the student build; feedback names only
+    "hidden case 3" and the kind of failure).  The authoritative grade uses
+    ``hidden_cases`` (or ``cases`` when there are none); formative checks use ``cases``.
+    With ``forbid_mutation`` a function that modifies its inputs in place fails the case.
+    """
+
+    kind = "code"
+
+    def __init__(self, id, function: str, *, cases=(), hidden_cases=None, points=1.0,
+                 forbid_mutation=False, tolerance: Tolerance | None = None, **kw):
+        tol_kw = _tolerance_kw(kw)
+        kw.pop("variable", None)
+        super().__init__(id, points, **kw)
+        if not function or not str(function).isidentifier():
+            raise ValueError(f"{id}: 'function' must be the name of the function to define")
+        self.function = str(function)
+        self.variable = self.function
+        self.tolerance = tolerance or Tolerance.from_spec(tol_kw or {"rtol": 1e-6, "atol": 1e-9})
+        self.cases = [c if isinstance(c, Case) else Case.from_spec(c) for c in cases]
+        self.hidden_cases = (None if hidden_cases is None else
+                             [c if isinstance(c, Case) else Case.from_spec(c) for c in hidden_cases])
+        self.forbid_mutation = bool(forbid_mutation)
+
+    # ------------------------------------------------------------------ inputs
+    def case_inputs(self, case: Case) -> tuple[list, dict]:
+        if case.seed is not None:
+            if self.generator is None:
+                raise ValueError(f"{self.id}: a seeded case needs a generator")
+            rng = np.random.Generator(np.random.PCG64(int(case.seed)))
+            params = resolve(self.generator)(rng)
+            return list(copy.deepcopy(case.args)), self._as_call_args({**params, **case.kwargs})
+        args = [np.array(a, dtype=np.float64) if i in self.array_args else copy.deepcopy(a)
+                for i, a in enumerate(case.args)]
+        return args, self._as_call_args(case.kwargs)
+
+    def _expected_for(self, case: Case, args, kwargs):
+        if case.expected is not None:
+            return _plain(case.expected)
+        if self.solver is None:
+            raise ValueError(f"{self.id}: case without 'expected' needs a solver")
+        return _plain(resolve(self.solver)(*copy.deepcopy(args), **copy.deepcopy(kwargs)))
+
+    # ------------------------------------------------------------------ grading
+    def grade(self, answer, student_id: str = "", which: str = "hidden") -> CheckResult:
+        """``answer`` is the student's function; ``which`` is 'hidden' or 'public'."""
+        if is_unanswered(answer):
+            return _unanswered(self, f"a function named {self.function}")
+        if not callable(answer):
+            return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                               [f"{self.function} should be a function, got a "
+                                f"{type(answer).__name__}."], grade_id=self.grade_id)
+        hidden = which == "hidden" and self.hidden_cases is not None
+        cases = self.hidden_cases if hidden else self.cases
+        if not cases:
+            return CheckResult(self.id, self.kind, 0, self.points, "error",
+                               ["No test cases are available for this exercise."],
+                               grade_id=self.grade_id)
+        # Phase 1: run the student's function on every case and freeze what it returns,
+        # before any expected value is computed or loaded.
+        runs = []
+        for case in cases:
+            args, kwargs = self.case_inputs(case)
+            pristine = (copy.deepcopy(args), copy.deepcopy(kwargs))
+            try:
+                out = answer(*args, **kwargs)
+                out = _plain(out)
+                mutated = self._mutated(pristine, (args, kwargs))
+                runs.append((case, pristine, out, None, mutated))
+            except BaseException as e:  # noqa: BLE001 - SystemExit etc. count as failures
+                runs.append((case, pristine, _RAISED, e, []))
+        # Phase 2: compare.
+        got, total, fb, statuses = 0.0, 0.0, [], []
+        for i, (case, (args, kwargs), out, exc, mutated) in enumerate(runs, start=1):
+            total += case.points
+            name = f"{'hidden' if hidden else 'public'} case {i}"
+            if case.label and not hidden:
+                name += f" ({case.label})"
+            if exc is not None:
+                if isinstance(exc, NotImplementedError):
+                    statuses.append("unanswered")
+                    fb.append(f"{name}: {self.function} is not implemented yet.")
+                else:
+                    statuses.append("error")
+                    msg = str(exc)[:160]
+                    fb.append(f"{name}: your function raised {type(exc).__name__}"
+                              + (f": {msg}" if msg else "") + ".")
+                continue
+            expected = self._expected_for(case, args, kwargs)
+            problem = self._compare(out, expected)
+            if problem is None and mutated and self.forbid_mutation:
+                problem = f"it modified its input {', '.join(mutated)} in place"
+            if problem is None:
+                got += case.points
+                statuses.append("ok")
+            else:
+                statuses.append("fail")
+                line = f"{name}: {problem}"
+                if not hidden:
+                    line += f" (inputs: {self._show_inputs(args, kwargs)})"
+                if case.hint:
+                    line += f". Hint: {case.hint}"
+                fb.append(line + ("" if line.endswith(".") else "."))
+        pts = round(self.points * got / total, 6) if total else 0.0
+        if all(s == "unanswered" for s in statuses):
+            st = "unanswered"
+        else:
+            st = status_for(pts, self.points)
+            if st == "incorrect" and all(s in ("error", "unanswered") for s in statuses):
+                st = "error"
+        passed = sum(s == "ok" for s in statuses)
+        head = [f"{passed} of {len(cases)} {'hidden' if hidden else 'public'} test cases pass."]
+        return CheckResult(self.id, self.kind, pts, self.points, st,
+                           head + (fb if st != "correct" else []), grade_id=self.grade_id,
+                           details={"cases": len(cases), "passed": passed})
+
+    @staticmethod
+    def _mutated(before, after) -> list[str]:
+        names = []
+        (a0, k0), (a1, k1) = before, after
+        for i, (x, y) in enumerate(zip(a0, a1)):
+            if not _same(x, y):
+                names.append(f"argument {i + 1}")
+        for k in k0:
+            if not _same(k0[k], k1.get(k)):
+                names.append(f"'{k}'")
+        return names
+
+    def _compare(self, out, expected) -> str | None:
+        if _numeric_like(expected):
+            if out is None:
+                return "your function returned None (did you forget `return`?)"
+            try:
+                o = np.asarray(out, dtype=np.float64)
+            except (TypeError, ValueError):
+                return f"expected numbers, your function returned a {type(out).__name__}"
+            e = np.asarray(expected, dtype=np.float64)
+            if o.shape != e.shape:
+                return (f"returned shape {_fmt_shape(o.shape)} but shape {_fmt_shape(e.shape)} "
+                        "was expected")
+            ok = self.tolerance.ok_array(o, e)
+            if not ok.all():
+                return ("wrong value" if ok.ndim == 0 else
+                        f"{int(ok.size - ok.sum())} of {ok.size} entries are wrong")
+            return None
+        if isinstance(expected, bool) or not isinstance(expected, (int, float)):
+            if _plain_equal(out, expected):
+                return None
+            return "wrong result" if type(out) is type(expected) else (
+                f"returned a {type(out).__name__}, expected a {type(expected).__name__}")
+        return None
+
+    def _show_inputs(self, args, kwargs) -> str:
+        parts = [_short(a) for a in args] + [f"{k}={_short(v)}" for k, v in kwargs.items()]
+        return ", ".join(parts)
+
+    def _spec_extra(self, include_key):
+        d = {"function": self.function, "forbid_mutation": self.forbid_mutation}
+        d.update(self.tolerance.to_spec())
+        if self.cases:
+            d["cases"] = [c.to_spec() for c in self.cases]
+        if include_key and self.hidden_cases is not None:
+            d["hidden_cases"] = [c.to_spec() for c in self.hidden_cases]
+        return d
+
+    @classmethod
+    def _from_spec(cls, spec):
+        return cls(function=spec.get("function"), cases=spec.get("cases", ()),
+                   hidden_cases=spec.get("hidden_cases"),
+                   forbid_mutation=spec.get("forbid_mutation", False),
+                   tolerance=Tolerance.from_spec(spec) if "comparison" in spec or "rtol" in spec
+                   else None, **cls._common(spec))
+
+
+def _same(x, y) -> bool:
+    try:
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            return (isinstance(x, np.ndarray) and isinstance(y, np.ndarray)
+                    and x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=True)))
+        return _plain_equal(_plain(x), _plain(y))
+    except Exception:  # noqa: BLE001
+        return False
+
+
+def _plain_equal(a, b) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        try:
+            return bool(np.array_equal(np.asarray(a), np.asarray(b)))
+        except Exception:  # noqa: BLE001
+            return False
+    if type(a) is not type(b) and not (
+        isinstance(a, (int, float)) and isinstance(b, (int, float))
+        and not isinstance(a, bool) and not isinstance(b, bool)
+    ):
+        return False
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_plain_equal(x, y) for x, y in zip(a, b))
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_plain_equal(a[k], b[k]) for k in a)
+    return a == b
+
+
+def _short(x, n=60) -> str:
+    if isinstance(x, np.ndarray):
+        x = x.tolist()
+    s = repr(x)
+    return s if len(s) <= n else s[: n - 3] + "..."
+
+
+# =====================================================================================
+class Rubric(Exercise):
+    """A free-text / open answer graded by a human; the autograder records it only."""
+
+    kind = "rubric"
+
+    def __init__(self, id, *, points=1.0, **kw):
+        kw.pop("generator", None), kw.pop("solver", None)
+        super().__init__(id, points, **kw)
+
+    def grade(self, answer, student_id: str = "") -> CheckResult:
+        text = "" if is_unanswered(answer) else str(answer)
+        blank = not text.strip() or text.strip() in ("YOUR ANSWER HERE", "# YOUR ANSWER HERE")
+        return CheckResult(self.id, self.kind, 0, self.points, "unanswered" if blank else "manual",
+                           ["Graded by an instructor."] if not blank else ["No answer yet."],
+                           grade_id=self.grade_id, details={"response": text[:5000]})
+
+    @classmethod
+    def _from_spec(cls, spec):
+        kw = cls._common(spec)
+        return cls(**kw)
+
+
+EXERCISE_KINDS = {
+    "mcq": MultipleChoice,
+    "numeric": Numeric,
+    "array": ArrayAnswer,
+    "code": CodeExercise,
+    "rubric": Rubric,
+}

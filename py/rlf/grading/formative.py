@@ -1,0 +1,154 @@
+"""Formative checks for students: ``check("s3-b4", answer)``.
+
+The assign pipeline puts one locked *key cell* into each notebook that calls
+:func:`install_key` with the lesson's key (hashed in the student build, plain in the
+instructor build; see :mod:`rlf.grading.keys`).  Students then call
+
+* ``set_student("s1234567")`` once (their id drives randomised parameters and the
+  option order of multiple-choice questions),
+* ``params("s3-b1")`` to see their parameters, ``show_choices("s3-a1")`` to see the
+  options of a multiple-choice question,
+* ``check("s3-b1", ans_b1)`` for feedback (HTML in Jupyter, text elsewhere), or
+  ``check_answer(...)`` to get the :class:`CheckResult` without printing.
+
+These checks are advisory: they run in the student's browser, on code and data the
+student controls.  The grade comes from the course grader (``rlf.grading.autograde``),
+which re-runs the notebook with hidden tests the student never received.
+
+>>> _ = install_key({"schema": "rlf.key/1", "lesson": "s99", "mode": "plain",
+...     "exercises": {"s99-a1": {"kind": "numeric", "id": "s99-a1", "answer": 2.0}}})
+>>> check_answer("s99-a1", 2.0).status
+'correct'
+>>> check("s99-a1", 3.0)
+✘ s99-a1: incorrect (0/1 points)
+  - Not within a relative error of 1% of the expected value.
+"""
+
+from __future__ import annotations
+
+from .exercises import MISSING
+from .ids import is_exercise_id, normalise_student_id
+from .keys import KEY_SCHEMA, FormativeKey
+from .results import CheckResult
+
+__all__ = ["set_student", "get_student", "install_key", "installed", "params", "show_choices",
+           "label_for", "check", "check_answer", "exercise"]
+
+_STATE: dict = {"student": None, "keys": {}}
+
+
+def set_student(student_id: str) -> None:
+    """Tell the course who you are (use the id your instructor gave you)."""
+    if not isinstance(student_id, str) or not student_id.strip():
+        raise ValueError("set_student needs your student id as a non-empty string, "
+                         "e.g. set_student('s1234567')")
+    _STATE["student"] = normalise_student_id(student_id)
+
+
+def get_student() -> str | None:
+    return _STATE["student"]
+
+
+def install_key(key: dict) -> int:
+    """Register a lesson's formative key (called by the generated key cell)."""
+    if not isinstance(key, dict) or key.get("schema") != KEY_SCHEMA:
+        raise ValueError(f"not an {KEY_SCHEMA} key")
+    n = 0
+    for ex_id, entry in key.get("exercises", {}).items():
+        _STATE["keys"][ex_id] = FormativeKey.from_entry(entry)
+        n += 1
+    return n
+
+
+def installed() -> list[str]:
+    return sorted(_STATE["keys"])
+
+
+def _key(exercise_id: str) -> FormativeKey:
+    if not is_exercise_id(exercise_id):
+        raise ValueError(f"{exercise_id!r} is not an exercise id (like 's3-b4')")
+    try:
+        return _STATE["keys"][exercise_id]
+    except KeyError:
+        raise KeyError(f"unknown exercise {exercise_id!r}: run the notebook's first cells "
+                       "(the answer-key cell) before checking") from None
+
+
+def exercise(exercise_id: str):
+    return _key(exercise_id).exercise
+
+
+def _needs_student(ex) -> bool:
+    return ex.randomised or (ex.kind == "mcq" and ex.shuffle)
+
+
+def _student_or_raise(ex) -> str:
+    sid = _STATE["student"]
+    if sid is None and _needs_student(ex):
+        raise RuntimeError(f"{ex.id} is personalised: run set_student('your id') first")
+    return sid or ""
+
+
+def params(exercise_id: str) -> dict:
+    """Your parameters for a randomised exercise."""
+    ex = exercise(exercise_id)
+    if not ex.randomised:
+        return {}
+    return ex.params(_student_or_raise(ex))
+
+
+def label_for(exercise_id: str, option) -> str:
+    """The label (A, B, ...) you see for an option given by its text or authoring index."""
+    ex = exercise(exercise_id)
+    return ex.label_for(option, _student_or_raise(ex))
+
+
+def show_choices(exercise_id: str) -> None:
+    """Display the options of a multiple-choice question in your order."""
+    ex = exercise(exercise_id)
+    opts = ex.options_for(_student_or_raise(ex))
+    how = "one or more labels, e.g. ['A', 'C']" if ex.multiple else "one label, e.g. 'B'"
+    lines = [f"{lab}. {txt}" for lab, txt in opts]
+    text = "\n".join(lines + [f"Answer with {how}."])
+    shell = _shell()
+    if shell:
+        import html
+        from IPython.display import HTML, display
+
+        items = "".join(f"<li><strong>{lab}.</strong> {html.escape(txt)}</li>" for lab, txt in opts)
+        display(HTML(f'<ul class="rlf-choices" style="list-style:none">{items}</ul>'
+                     f"<p>Answer with {html.escape(how)}.</p>"))
+    else:
+        print(text)
+
+
+def check_answer(exercise_id: str, answer=MISSING) -> CheckResult:
+    """Check an answer and return the :class:`CheckResult` (no printing)."""
+    k = _key(exercise_id)
+    try:
+        sid = _student_or_raise(k.exercise)
+    except RuntimeError as e:
+        return CheckResult(exercise_id, k.exercise.kind, 0, k.exercise.points, "error", [str(e)])
+    return k.grade(answer, sid)
+
+
+def check(exercise_id: str, answer=MISSING) -> None:
+    """Check an answer and show the feedback (advisory; the course grader decides)."""
+    _show(check_answer(exercise_id, answer))
+
+
+def _shell():
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return None
+    return get_ipython()
+
+
+def _show(res: CheckResult) -> None:
+    if _shell():
+        from IPython.display import HTML, display
+
+        display(HTML(res.html()))
+    else:
+        print(res.text())

@@ -1,0 +1,388 @@
+"""Cell metadata schema (nbgrader schema_version 3 + ``metadata.rlf``) and its validator.
+
+Every graded cell carries two namespaced blocks::
+
+    metadata.nbgrader = {"grade_id": "s3-b1", "points": 2, "solution": true,
+                         "grade": true, "locked": false, "schema_version": 3,
+                         "cell_type": "code"}
+    metadata.rlf      = {"kind": "numeric", "schema_version": 1, ...kind-specific keys}
+
+and the notebook carries ``metadata.rlf = {"lesson": "s3", ...}``.
+
+nbgrader semantics are kept: ``solution`` = the student edits this cell, ``grade`` = the
+cell earns ``points``, ``locked`` = read-only.  rlf ``kind`` says how the cell is used:
+
+=============  ==========  ======  =========  ==========================================
+kind           solution    grade   cell type  meaning
+=============  ==========  ======  =========  ==========================================
+mcq            true        true    code       assigns ``variable`` (default ``ans_a1``)
+numeric        true        true    code       assigns ``variable``
+array          true        true    code       assigns ``variable``
+code           true        either  code       defines ``function``; with ``grade: true``
+                                              the points come from ``hidden_cases``
+rubric         true        true    any        free answer, graded by a human
+identity       true        false   code       ``set_student("...")``
+tests          false       true    code       assert-style tests (``### BEGIN HIDDEN
+                                              TESTS`` blocks allowed), all-or-nothing
+hidden-tests   false       true    code       removed from the student build
+key            false       false   code       generated formative answer key (locked)
+(none)         any nbgrader combination: plain nbgrader cell / locked context cell
+=============  ==========  ======  =========  ==========================================
+
+Ids: ``grade_id`` matches ``^s\\d{1,2}(-[a-z0-9]+)+$`` and starts with the notebook's
+lesson id; answer cells of kinds mcq/numeric/array/code/rubric use an *exercise id*
+(``^s\\d{1,2}-[a-z]\\d{1,2}[a-z]?$``, e.g. ``s12-b4``) as grade_id, test cells name the
+exercise they test in ``rlf.exercise`` (default: derived from the grade_id, e.g.
+``s3-c1-tests`` -> ``s3-c1``).  Errors name the notebook, the cell index and the grade_id.
+
+>>> nb = {"nbformat": 4, "nbformat_minor": 5, "metadata": {"rlf": {"lesson": "s3"}},
+...       "cells": [{"cell_type": "code", "source": "x = 1", "metadata": {
+...           "nbgrader": {"grade_id": "s3-b1", "solution": True, "grade": True, "points": -1,
+...                        "locked": False, "schema_version": 3, "cell_type": "code"},
+...           "rlf": {"kind": "numeric", "answer": 1.0}}, "outputs": [], "execution_count": None}]}
+>>> for p in validate_notebook(nb, name="demo.ipynb"): print(p)
+demo.ipynb: cell 1 (s3-b1): nbgrader.points must be a non-negative number, got -1
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .exercises import EXERCISE_KINDS, SECRET_KEYS, Exercise, resolve
+from .ids import EXERCISE_ID_RE, GRADE_ID_RE, exercise_of, is_exercise_id, is_grade_id, is_lesson_id
+
+NBGRADER_SCHEMA_VERSION = 3
+RLF_CELL_SCHEMA_VERSION = 1
+NOTEBOOK_SCHEMA = "rlf.notebook/1"
+
+ANSWER_KINDS = ("mcq", "numeric", "array", "code", "rubric", "identity")
+GRADED_ANSWER_KINDS = ("mcq", "numeric", "array", "code", "rubric")
+TEST_KINDS = ("tests", "hidden-tests")
+KINDS = ANSWER_KINDS + TEST_KINDS + ("key",)
+
+NBGRADER_KEYS = {"grade_id", "points", "solution", "grade", "locked", "schema_version",
+                 "cell_type", "checksum", "task"}
+_COMMON = {"kind", "exercise", "schema_version", "title"}
+_TOL = {"comparison", "rtol", "atol", "digits"}
+_RAND = {"generator", "solver", "array_args"}
+RLF_KEYS = {
+    "mcq": _COMMON | {"variable", "options", "answer", "multiple", "shuffle", "partial_credit"},
+    "numeric": _COMMON | _TOL | _RAND | {"variable", "answer"},
+    "array": _COMMON | _TOL | _RAND | {"variable", "answer", "shape", "name", "labels", "partial"},
+    "code": _COMMON | _TOL | _RAND | {"function", "cases", "hidden_cases", "forbid_mutation"},
+    "rubric": _COMMON,
+    "identity": _COMMON,
+    "tests": _COMMON,
+    "hidden-tests": _COMMON,
+    "key": _COMMON,
+}
+NOTEBOOK_RLF_KEYS = {"lesson", "title", "schema", "mode", "release", "source", "student"}
+
+__all__ = [
+    "Problem", "MetadataError", "validate_notebook", "check_notebook", "cell_info",
+    "exercise_specs", "notebook_lesson", "source_text", "KINDS", "ANSWER_KINDS",
+    "GRADED_ANSWER_KINDS", "TEST_KINDS", "NBGRADER_SCHEMA_VERSION", "find_secrets",
+]
+
+
+@dataclass(frozen=True)
+class Problem:
+    notebook: str
+    cell_index: int | None  # 1-based, as shown in JupyterLab's cell counter
+    grade_id: str | None
+    message: str
+
+    def __str__(self) -> str:
+        loc = self.notebook
+        if self.cell_index is not None:
+            loc += f": cell {self.cell_index}"
+            if self.grade_id:
+                loc += f" ({self.grade_id})"
+        return f"{loc}: {self.message}"
+
+
+class MetadataError(ValueError):
+    def __init__(self, problems: list[Problem]):
+        self.problems = list(problems)
+        super().__init__("invalid grading metadata:\n  " + "\n  ".join(map(str, self.problems)))
+
+
+def source_text(cell: dict) -> str:
+    src = cell.get("source", "")
+    return "".join(src) if isinstance(src, list) else str(src)
+
+
+def notebook_lesson(nb: dict) -> str | None:
+    md = nb.get("metadata") if isinstance(nb, dict) else None
+    rlf = md.get("rlf") if isinstance(md, dict) else None
+    lesson = rlf.get("lesson") if isinstance(rlf, dict) else None
+    return lesson if isinstance(lesson, str) else None
+
+
+def cell_info(cell: dict) -> dict:
+    """Normalised view of a cell's grading metadata (missing keys filled with defaults)."""
+    md = cell.get("metadata") or {}
+    nbg = md.get("nbgrader") or {}
+    rlf = md.get("rlf") or {}
+    kind = rlf.get("kind") if isinstance(rlf, dict) else None
+    grade_id = nbg.get("grade_id") if isinstance(nbg, dict) else None
+    exercise = None
+    if isinstance(rlf, dict) and rlf.get("exercise"):
+        exercise = rlf["exercise"]
+    elif isinstance(grade_id, str):
+        exercise = grade_id if is_exercise_id(grade_id) else exercise_of(grade_id)
+    return {
+        "grade_id": grade_id,
+        "kind": kind,
+        "exercise": exercise,
+        "solution": bool(nbg.get("solution", False)) if isinstance(nbg, dict) else False,
+        "grade": bool(nbg.get("grade", False)) if isinstance(nbg, dict) else False,
+        "locked": bool(nbg.get("locked", False)) if isinstance(nbg, dict) else False,
+        "points": nbg.get("points", 0) if isinstance(nbg, dict) else 0,
+        "has_nbgrader": bool(nbg),
+        "cell_type": cell.get("cell_type"),
+    }
+
+
+def _num(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def validate_notebook(nb: object, name: str = "<notebook>", *, source: bool = True,
+                      resolve_refs: bool = False) -> list[Problem]:
+    """Check a notebook dict; return a list of problems (empty if valid).
+
+    ``source=True`` checks an instructor source (answer keys must be present);
+    ``source=False`` checks a built student notebook (answer keys must be absent).
+    ``resolve_refs`` also imports every generator/solver reference.
+    """
+    P: list[Problem] = []
+
+    def err(i, gid, msg):
+        P.append(Problem(name, None if i is None else i + 1, gid, msg))
+
+    if not isinstance(nb, dict):
+        return [Problem(name, None, None, "not a JSON object")]
+    if nb.get("nbformat") != 4:
+        err(None, None, f"nbformat must be 4, got {nb.get('nbformat')!r}")
+    cells = nb.get("cells")
+    if not isinstance(cells, list):
+        err(None, None, "'cells' must be a list")
+        return P
+    md = nb.get("metadata", {})
+    rlf_nb = md.get("rlf") if isinstance(md, dict) else None
+    lesson = None
+    if not isinstance(rlf_nb, dict):
+        err(None, None, "notebook metadata.rlf is missing (it must name the lesson, e.g. {lesson: s3})")
+    else:
+        lesson = rlf_nb.get("lesson")
+        if not is_lesson_id(lesson):
+            err(None, None, f"metadata.rlf.lesson must be a lesson id like 's3', got {lesson!r}")
+            lesson = None
+        for k in set(rlf_nb) - NOTEBOOK_RLF_KEYS:
+            err(None, None, f"unknown key metadata.rlf.{k}")
+
+    seen: dict[str, int] = {}
+    for i, cell in enumerate(cells):
+        if not isinstance(cell, dict):
+            err(i, None, "cell is not an object")
+            continue
+        ctype = cell.get("cell_type")
+        if ctype not in ("code", "markdown", "raw"):
+            err(i, None, f"bad cell_type {ctype!r}")
+            continue
+        src = cell.get("source", "")
+        if not (isinstance(src, str) or (isinstance(src, list) and all(isinstance(s, str) for s in src))):
+            err(i, None, "source must be a string or a list of strings")
+        cmd = cell.get("metadata", {})
+        if not isinstance(cmd, dict):
+            err(i, None, "cell metadata must be an object")
+            continue
+        nbg, rlf = cmd.get("nbgrader"), cmd.get("rlf")
+        if nbg is None and rlf is None:
+            continue
+        gid = nbg.get("grade_id") if isinstance(nbg, dict) else None
+        gid_s = gid if isinstance(gid, str) else None
+        if rlf is not None and nbg is None:
+            err(i, None, "metadata.rlf without metadata.nbgrader (add grade_id, solution, grade, locked ...)")
+            continue
+        if not isinstance(nbg, dict):
+            err(i, None, "metadata.nbgrader must be an object")
+            continue
+        # ---- nbgrader block
+        for k in set(nbg) - NBGRADER_KEYS:
+            err(i, gid_s, f"unknown key nbgrader.{k}")
+        if nbg.get("schema_version", NBGRADER_SCHEMA_VERSION) != NBGRADER_SCHEMA_VERSION:
+            err(i, gid_s, f"nbgrader.schema_version must be {NBGRADER_SCHEMA_VERSION}, "
+                          f"got {nbg.get('schema_version')!r}")
+        for k in ("solution", "grade", "locked", "task"):
+            if k in nbg and not isinstance(nbg[k], bool):
+                err(i, gid_s, f"nbgrader.{k} must be true or false, got {nbg[k]!r}")
+        if nbg.get("task"):
+            err(i, gid_s, "nbgrader task cells are not supported")
+        sol, grd, lck = bool(nbg.get("solution")), bool(nbg.get("grade")), bool(nbg.get("locked"))
+        if "cell_type" in nbg and nbg["cell_type"] != ctype:
+            err(i, gid_s, f"nbgrader.cell_type is {nbg['cell_type']!r} but the cell is a {ctype} cell")
+        if not isinstance(gid, str) or not gid:
+            err(i, None, "nbgrader.grade_id is missing")
+        elif not is_grade_id(gid):
+            err(i, gid, f"grade_id {gid!r} does not match {GRADE_ID_RE.pattern} (e.g. 's3-b4', 's3-b4-tests')")
+        else:
+            if lesson and gid.split("-", 1)[0] != lesson:
+                err(i, gid, f"grade_id {gid!r} does not belong to lesson {lesson!r}")
+            if gid in seen:
+                err(i, gid, f"duplicate grade_id (also cell {seen[gid] + 1})")
+            seen[gid] = i
+        if grd:
+            if not _num(nbg.get("points")) or nbg["points"] < 0:
+                err(i, gid_s, f"nbgrader.points must be a non-negative number, got {nbg.get('points')!r}")
+        elif "points" in nbg and nbg["points"] not in (0, 0.0):
+            err(i, gid_s, "nbgrader.points given but grade is false")
+        if sol and lck:
+            err(i, gid_s, "a cell cannot be both solution and locked")
+        if sol and not grd and ctype != "code":
+            err(i, gid_s, "an autograded answer (solution without grade) must be a code cell")
+        if grd and not sol and ctype != "code":
+            err(i, gid_s, "a test cell (grade without solution) must be a code cell")
+        # ---- rlf block
+        if rlf is None:
+            continue
+        if not isinstance(rlf, dict):
+            err(i, gid_s, "metadata.rlf must be an object")
+            continue
+        kind = rlf.get("kind")
+        if kind not in KINDS:
+            err(i, gid_s, f"rlf.kind must be one of {', '.join(KINDS)}, got {kind!r}")
+            continue
+        if rlf.get("schema_version", RLF_CELL_SCHEMA_VERSION) != RLF_CELL_SCHEMA_VERSION:
+            err(i, gid_s, f"rlf.schema_version must be {RLF_CELL_SCHEMA_VERSION}")
+        for k in sorted(set(rlf) - RLF_KEYS[kind]):
+            err(i, gid_s, f"unknown key rlf.{k} for kind {kind}")
+        want = {
+            "mcq": (True, True, "code"), "numeric": (True, True, "code"),
+            "array": (True, True, "code"), "code": (True, None, "code"),
+            "rubric": (True, True, None), "identity": (True, False, "code"),
+            "tests": (False, True, "code"), "hidden-tests": (False, True, "code"),
+            "key": (False, False, "code"),
+        }[kind]
+        if sol != want[0]:
+            err(i, gid_s, f"kind {kind} needs nbgrader.solution: {str(want[0]).lower()}")
+        if want[1] is not None and grd != want[1]:
+            err(i, gid_s, f"kind {kind} needs nbgrader.grade: {str(want[1]).lower()}")
+        if want[2] and ctype != want[2]:
+            err(i, gid_s, f"kind {kind} must be a {want[2]} cell")
+        if kind == "key" and not lck:
+            err(i, gid_s, "the key cell must be locked")
+        if kind in GRADED_ANSWER_KINDS and isinstance(gid, str) and not is_exercise_id(gid):
+            err(i, gid, f"the grade_id of a {kind} answer cell must be an exercise id "
+                        f"({EXERCISE_ID_RE.pattern}, e.g. 's3-b4')")
+        ex_id = rlf.get("exercise")
+        if ex_id is not None and not is_exercise_id(ex_id):
+            err(i, gid_s, f"rlf.exercise {ex_id!r} is not an exercise id like 's3-b4'")
+        if kind in TEST_KINDS and isinstance(gid, str) and ex_id is None and exercise_of(gid) is None:
+            err(i, gid, "a test cell needs rlf.exercise or a grade_id like 's3-c1-tests'")
+        if kind in GRADED_ANSWER_KINDS and isinstance(gid, str) and is_exercise_id(gid):
+            for k in SECRET_KEYS:
+                if not source and k in rlf:
+                    err(i, gid, f"answer key rlf.{k} must not be in a student notebook")
+            P.extend(_check_spec(cell, name, i, source=source, resolve_refs=resolve_refs))
+    return P
+
+
+def _spec_of(cell: dict) -> dict:
+    md = cell["metadata"]
+    nbg, rlf = md["nbgrader"], md["rlf"]
+    spec = {k: v for k, v in rlf.items() if k not in ("schema_version", "exercise")}
+    spec["id"] = nbg["grade_id"]
+    spec["points"] = float(nbg.get("points", 0)) if nbg.get("grade") else 0.0
+    return spec
+
+
+def _check_spec(cell, name, i, *, source, resolve_refs) -> list[Problem]:
+    P = []
+    spec = _spec_of(cell)
+    gid = spec["id"]
+    kind = spec["kind"]
+
+    def err(msg):
+        P.append(Problem(name, i + 1, gid, msg))
+
+    try:
+        ex = Exercise.from_spec(spec)
+    except Exception as e:  # noqa: BLE001 - report any construction failure
+        err(f"invalid {kind} spec: {type(e).__name__}: {e}")
+        return P
+    has_gen = spec.get("generator") is not None
+    if kind in ("numeric", "array") and source and not has_gen and spec.get("answer") is None:
+        err(f"{kind} exercise needs 'answer' or 'generator' + 'solver'")
+    if kind == "mcq" and source and spec.get("answer") is None:
+        err("mcq exercise needs 'answer' (indices or texts of the correct options)")
+    if kind == "code" and cell["metadata"]["nbgrader"].get("grade"):
+        cases = spec.get("hidden_cases") if source else None
+        if source and not cases:
+            err("a graded code exercise needs 'hidden_cases' (or set grade: false and use test cells)")
+        needs_solver = any(c.get("expected") is None for c in (cases or []) + spec.get("cases", []))
+        if needs_solver and spec.get("solver") is None:
+            err("cases without 'expected' need a 'solver'")
+        if any(c.get("seed") is not None for c in (cases or []) + spec.get("cases", [])) and not has_gen:
+            err("seeded cases need a 'generator'")
+    if kind == "code" and not source and spec.get("cases"):
+        needs_solver = any(c.get("expected") is None for c in spec["cases"])
+        if needs_solver and spec.get("solver") is None:
+            err("public cases without 'expected' need a 'solver'")
+    for ref_key in ("generator", "solver"):
+        ref = spec.get(ref_key)
+        if ref is None:
+            continue
+        if not isinstance(ref, str) or ":" not in ref:
+            err(f"rlf.{ref_key} must be 'package.module:function', got {ref!r}")
+        elif resolve_refs:
+            try:
+                resolve(ref)
+            except Exception as e:  # noqa: BLE001
+                err(f"rlf.{ref_key} {ref!r} cannot be imported: {type(e).__name__}: {e}")
+    if resolve_refs and ex.randomised and not P:
+        try:
+            ex.expected("validator")
+        except Exception as e:  # noqa: BLE001
+            err(f"generator/solver fail on a sample student: {type(e).__name__}: {e}")
+    return P
+
+
+def check_notebook(nb, name="<notebook>", **kw) -> None:
+    """Like :func:`validate_notebook` but raise :class:`MetadataError` on problems."""
+    problems = validate_notebook(nb, name, **kw)
+    if problems:
+        raise MetadataError(problems)
+
+
+def exercise_specs(nb: dict) -> list[tuple[int, dict]]:
+    """``(cell_index, spec)`` for every graded answer cell (mcq/numeric/array/code/rubric)."""
+    out = []
+    for i, cell in enumerate(nb.get("cells", [])):
+        info = cell_info(cell)
+        if info["kind"] in GRADED_ANSWER_KINDS and info["solution"]:
+            out.append((i, _spec_of(cell)))
+    return out
+
+
+def find_secrets(nb: dict) -> list[str]:
+    """Describe any answer key or hidden test left in a (student) notebook."""
+    found = []
+    for i, cell in enumerate(nb.get("cells", [])):
+        info = cell_info(cell)
+        src = source_text(cell)
+        rlf = (cell.get("metadata") or {}).get("rlf") or {}
+        where = f"cell {i + 1} ({info['grade_id']})"
+        for k in SECRET_KEYS:
+            if k in rlf:
+                found.append(f"{where}: rlf.{k}")
+        if info["kind"] == "hidden-tests":
+            found.append(f"{where}: hidden-tests cell")
+        if "BEGIN HIDDEN TESTS" in src:
+            found.append(f"{where}: hidden test block")
+        if "BEGIN SOLUTION" in src:
+            found.append(f"{where}: solution block")
+        if info["kind"] == "key" and '"mode": "plain"' in src:
+            found.append(f"{where}: plaintext key")
+    return found

@@ -1,0 +1,281 @@
+"""Result dataclasses and the versioned result schema ``rlf.grade/1``.
+
+A :class:`CheckResult` is the outcome of grading one exercise (or one test cell);
+a :class:`Verdict` is a finding about the submission as a whole (structure, tampering,
+runtime errors); a :class:`GradeReport` bundles both for one student and one lesson.
+All three round-trip through plain JSON (``to_dict`` / ``from_dict``), and
+:func:`validate_report` checks a decoded report by hand (no jsonschema dependency).
+
+Feedback strings never contain the expected answer or hidden-test code; grading code
+puts only *what* was wrong there ("3 of 16 entries are off; check Q[s=2]").
+
+>>> r = CheckResult("s3-b1", "numeric", points=2, max_points=2, status="correct")
+>>> CheckResult.from_dict(r.to_dict()) == r
+True
+>>> rep = GradeReport(lesson="s3", student="alice", results=[r])
+>>> rep.points, rep.max_points, rep.to_dict()["schema"]
+(2.0, 2.0, 'rlf.grade/1')
+>>> validate_report(rep.to_dict())
+[]
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from dataclasses import asdict, dataclass, field
+
+SCHEMA = "rlf.grade/1"
+
+STATUSES = (
+    "correct",  # full points
+    "partial",  # some points
+    "incorrect",  # zero points, an answer was given
+    "unanswered",  # placeholder / Ellipsis / NotImplementedError left in place
+    "error",  # the answer or the student's function raised
+    "missing",  # the answer cell is gone from the submission (deleted, retyped, metadata stripped)
+    "manual",  # needs a human (rubric); points stay 0 until graded
+    "tampered",  # the run was compromised; points forced to 0
+)
+SEVERITIES = ("info", "warning", "error", "tamper")
+
+__all__ = ["SCHEMA", "STATUSES", "SEVERITIES", "CheckResult", "Verdict", "GradeReport",
+           "validate_report", "status_for"]
+
+
+def status_for(points: float, max_points: float) -> str:
+    if max_points <= 0:
+        return "correct" if points >= 0 else "incorrect"
+    if points >= max_points - 1e-12:
+        return "correct"
+    if points > 0:
+        return "partial"
+    return "incorrect"
+
+
+@dataclass
+class CheckResult:
+    exercise: str
+    kind: str
+    points: float = 0.0
+    max_points: float = 0.0
+    status: str = "incorrect"
+    feedback: list[str] = field(default_factory=list)
+    grade_id: str | None = None
+    details: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.points = float(self.points)
+        self.max_points = float(self.max_points)
+        if self.status not in STATUSES:
+            raise ValueError(f"unknown status {self.status!r}")
+
+    @property
+    def fraction(self) -> float:
+        return self.points / self.max_points if self.max_points > 0 else 1.0
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "CheckResult":
+        return cls(
+            exercise=d["exercise"], kind=d["kind"], points=d["points"],
+            max_points=d["max_points"], status=d["status"], feedback=list(d.get("feedback", [])),
+            grade_id=d.get("grade_id"), details=dict(d.get("details", {})),
+        )
+
+    # ----------------------------------------------------------------- rendering
+    _ICON = {"correct": "✔", "partial": "◐", "manual": "✎"}
+
+    def text(self) -> str:
+        icon = self._ICON.get(self.status, "✘")
+        head = f"{icon} {self.exercise}: {self.status}"
+        if self.max_points:
+            head += f" ({self.points:g}/{self.max_points:g} points)"
+        return "\n".join([head] + [f"  - {line}" for line in self.feedback])
+
+    def html(self) -> str:
+        colour = {"correct": "#1a7f37", "partial": "#9a6700", "manual": "#0969da"}.get(
+            self.status, "#cf222e")
+        items = "".join(f"<li>{html.escape(x)}</li>" for x in self.feedback)
+        pts = (f" <span>({self.points:g}/{self.max_points:g} points)</span>"
+               if self.max_points else "")
+        return (
+            f'<div class="rlf-check rlf-{html.escape(self.status)}" role="status" '
+            f'style="border-left:4px solid {colour};padding:4px 10px;margin:4px 0">'
+            f'<strong style="color:{colour}">{html.escape(self._ICON.get(self.status, "✘"))} '
+            f"{html.escape(self.exercise)}: {html.escape(self.status)}</strong>{pts}"
+            + (f'<ul style="margin:2px 0">{items}</ul>' if items else "")
+            + "</div>"
+        )
+
+    def __str__(self) -> str:
+        return self.text()
+
+
+@dataclass
+class Verdict:
+    code: str
+    severity: str
+    message: str
+    cell_index: int | None = None
+    grade_id: str | None = None
+
+    def __post_init__(self):
+        if self.severity not in SEVERITIES:
+            raise ValueError(f"unknown severity {self.severity!r}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Verdict":
+        return cls(d["code"], d["severity"], d["message"], d.get("cell_index"), d.get("grade_id"))
+
+    def text(self) -> str:
+        where = []
+        if self.cell_index is not None:
+            where.append(f"cell {self.cell_index}")
+        if self.grade_id:
+            where.append(self.grade_id)
+        loc = f" [{', '.join(where)}]" if where else ""
+        return f"{self.severity.upper()} {self.code}{loc}: {self.message}"
+
+
+@dataclass
+class GradeReport:
+    lesson: str
+    student: str
+    results: list[CheckResult] = field(default_factory=list)
+    verdicts: list[Verdict] = field(default_factory=list)
+    release: str | None = None
+    status: str = "graded"  # graded | rejected | tampered
+    raw_points: float | None = None  # points before a tamper penalty (for human review)
+    cells: list[dict] = field(default_factory=list)  # execution log, one entry per executed cell
+    nonce: str | None = None
+    generator: str = "rlf.grading"
+
+    @property
+    def points(self) -> float:
+        return float(sum(r.points for r in self.results))
+
+    @property
+    def max_points(self) -> float:
+        return float(sum(r.max_points for r in self.results))
+
+    @property
+    def manual_points(self) -> float:
+        """Points that wait for a human (rubric cells), included in ``max_points``."""
+        return float(sum(r.max_points for r in self.results if r.status == "manual"))
+
+    @property
+    def auto_max_points(self) -> float:
+        return self.max_points - self.manual_points
+
+    def to_dict(self) -> dict:
+        return {
+            "schema": SCHEMA,
+            "lesson": self.lesson,
+            "student": self.student,
+            "release": self.release,
+            "status": self.status,
+            "points": self.points,
+            "max_points": self.max_points,
+            "auto_max_points": self.auto_max_points,
+            "manual_points": self.manual_points,
+            "raw_points": self.raw_points,
+            "results": [r.to_dict() for r in self.results],
+            "verdicts": [v.to_dict() for v in self.verdicts],
+            "cells": list(self.cells),
+            "nonce": self.nonce,
+            "generator": self.generator,
+        }
+
+    def to_json(self, **kw) -> str:
+        kw.setdefault("indent", 1)
+        kw.setdefault("sort_keys", False)
+        return json.dumps(self.to_dict(), ensure_ascii=False, allow_nan=False, **kw)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "GradeReport":
+        errors = validate_report(d)
+        if errors:
+            raise ValueError("invalid rlf.grade/1 report: " + "; ".join(errors))
+        return cls(
+            lesson=d["lesson"], student=d["student"],
+            results=[CheckResult.from_dict(x) for x in d["results"]],
+            verdicts=[Verdict.from_dict(x) for x in d["verdicts"]],
+            release=d.get("release"), status=d.get("status", "graded"),
+            raw_points=d.get("raw_points"), cells=list(d.get("cells", [])),
+            nonce=d.get("nonce"), generator=d.get("generator", "rlf.grading"),
+        )
+
+    @classmethod
+    def from_json(cls, text: str) -> "GradeReport":
+        return cls.from_dict(json.loads(text))
+
+    def result(self, exercise_or_grade_id: str) -> CheckResult:
+        for r in self.results:
+            if exercise_or_grade_id in (r.exercise, r.grade_id):
+                return r
+        raise KeyError(exercise_or_grade_id)
+
+    def verdict_codes(self) -> list[str]:
+        return [v.code for v in self.verdicts]
+
+    def text(self) -> str:
+        lines = [f"{self.student} / {self.lesson}: {self.points:g}/{self.max_points:g} "
+                 f"[{self.status}]"]
+        lines += [r.text() for r in self.results]
+        lines += [v.text() for v in self.verdicts]
+        return "\n".join(lines)
+
+
+def _is_num(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def validate_report(d: object) -> list[str]:
+    """Hand-written schema check for a decoded ``rlf.grade/1`` report; returns errors."""
+    errs: list[str] = []
+    if not isinstance(d, dict):
+        return ["report must be a JSON object"]
+    if d.get("schema") != SCHEMA:
+        errs.append(f"schema must be {SCHEMA!r}, got {d.get('schema')!r}")
+    for k in ("lesson", "student"):
+        if not isinstance(d.get(k), str):
+            errs.append(f"{k} must be a string")
+    if d.get("status", "graded") not in ("graded", "rejected", "tampered"):
+        errs.append(f"bad status {d.get('status')!r}")
+    for k in ("results", "verdicts"):
+        if not isinstance(d.get(k), list):
+            errs.append(f"{k} must be a list")
+    for i, r in enumerate(d.get("results") or []):
+        if not isinstance(r, dict):
+            errs.append(f"results[{i}] must be an object")
+            continue
+        for k in ("exercise", "kind", "status"):
+            if not isinstance(r.get(k), str):
+                errs.append(f"results[{i}].{k} must be a string")
+        for k in ("points", "max_points"):
+            if not _is_num(r.get(k)):
+                errs.append(f"results[{i}].{k} must be a number")
+        if r.get("status") not in STATUSES:
+            errs.append(f"results[{i}].status {r.get('status')!r} not in {STATUSES}")
+        if _is_num(r.get("points")) and _is_num(r.get("max_points")) and not (
+            0 <= r["points"] <= r["max_points"] + 1e-9
+        ):
+            errs.append(f"results[{i}].points must lie in [0, max_points]")
+        if not isinstance(r.get("feedback", []), list) or not all(
+            isinstance(x, str) for x in r.get("feedback", [])
+        ):
+            errs.append(f"results[{i}].feedback must be a list of strings")
+    for i, v in enumerate(d.get("verdicts") or []):
+        if not isinstance(v, dict) or not isinstance(v.get("code"), str) or not isinstance(
+            v.get("message"), str
+        ):
+            errs.append(f"verdicts[{i}] needs string code and message")
+        elif v.get("severity") not in SEVERITIES:
+            errs.append(f"verdicts[{i}].severity {v.get('severity')!r} not in {SEVERITIES}")
+    return errs
