@@ -42,8 +42,8 @@ class FastFrozenLake(gym.Env):
         is_slippery: slippery ice (the default, like gymnasium).
         success_rate: probability of moving in the intended direction when slippery.
         reward_schedule: rewards for reaching (goal, hole, frozen).
-        max_episode_steps: TimeLimit; default 100 for 4x4 and 200 for 8x8, like
-            the registered ``FrozenLake-v1`` / ``FrozenLake8x8-v1``. None disables it.
+        max_episode_steps: TimeLimit; 100 like ``gymnasium.make("FrozenLake-v1", ...)``
+            (whatever the map).  Pass 200 to mirror ``"FrozenLake8x8-v1"``; None disables it.
 
     Example:
         >>> import gymnasium as gym
@@ -63,7 +63,7 @@ class FastFrozenLake(gym.Env):
         is_slippery: bool = True,
         success_rate: float = 1.0 / 3.0,
         reward_schedule: tuple[int, int, int] = (1, 0, 0),
-        max_episode_steps: int | None | str = "default",
+        max_episode_steps: int | None = 100,
         render_mode: str | None = None,
     ) -> None:
         # The reference env supplies the dynamics: we never re-derive them.
@@ -81,8 +81,6 @@ class FastFrozenLake(gym.Env):
         self.observation_space = ref.observation_space
         self.action_space = ref.action_space
         self.render_mode = render_mode
-        if max_episode_steps == "default":
-            max_episode_steps = 200 if (desc is None and map_name == "8x8") else 100
         self.max_episode_steps = max_episode_steps
 
         # Per (s, a): cumulative probabilities exactly as categorical_sample computes them.
