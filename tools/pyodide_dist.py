@@ -153,7 +153,7 @@ def fetch_pinned(pin: PinnedWheel) -> Path:
     return path
 
 
-def assemble(out: Path, rlf_wheel: Path) -> dict:
+def assemble(out: Path, rlf_wheel: Path, rlf_depends: tuple[str, ...] = ("numpy", "gymnasium")) -> dict:
     """Write the trimmed Pyodide distribution into `out`; return a summary for the build log."""
     lock = official_lock()
     packages = dict(lock["packages"])
@@ -169,7 +169,7 @@ def assemble(out: Path, rlf_wheel: Path) -> dict:
         extra_files[pin.file_name] = path
     rlf_version = rlf_wheel.name.split("-")[1]
     packages["rlf"] = _lock_entry("rlf", rlf_version, rlf_wheel.name, sha256_of(rlf_wheel),
-                                  ["rlf"], ["numpy", "gymnasium"])
+                                  ["rlf"], list(rlf_depends))
     extra_files[rlf_wheel.name] = rlf_wheel
 
     names = closure(packages, ROOTS)

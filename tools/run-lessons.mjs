@@ -97,7 +97,9 @@ async function runCells(page, cellTimeoutMs) {
     const err = result.outputs.find((o) => o.output_type === "error");
     const entry = { index: i, seconds: (Date.now() - t0) / 1000 };
     if (err) {
-      entry.error = { ename: err.ename, evalue: err.evalue, traceback: (err.traceback || []).join("\n").replace(ANSI, "") };
+      // pyodide-kernel 0.6.1 reports ename as "<class 'ValueError'>"; keep the plain name.
+      const ename = String(err.ename).replace(/^<class '(?:builtins\.)?(.+)'>$/, "$1");
+      entry.error = { ename, evalue: err.evalue, traceback: (err.traceback || []).join("\n").replace(ANSI, "") };
     }
     entry.outputs = result.outputs;
     cells.push(entry);

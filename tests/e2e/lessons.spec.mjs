@@ -1,0 +1,38 @@
+// Every built lesson runs top to bottom in the real JupyterLite UI, with every request that
+// leaves the site blocked and recorded. Timings go to reports/lesson-timings.json.
+import { mkdirSync, writeFileSync } from "node:fs";
+import { join } from "node:path";
+import { expect, test } from "@playwright/test";
+import { builtLessons, formatFailure, runNotebook } from "../../tools/run-lessons.mjs";
+
+const REPORTS = join(import.meta.dirname, "..", "..", "reports");
+const timings = {};
+
+test.afterAll(() => {
+  mkdirSync(REPORTS, { recursive: true });
+  writeFileSync(join(REPORTS, `lesson-timings-${process.pid}.json`), JSON.stringify(timings, null, 1));
+});
+
+for (const lesson of builtLessons()) {
+  test(`lesson ${lesson.name} runs with no error and no external request`, async ({ browser, baseURL }) => {
+    const r = await runNotebook(browser, baseURL, lesson);
+    timings[lesson.name] = { kernelIdleSeconds: r.kernelIdleSeconds, runAllSeconds: r.runAllSeconds };
+    expect(r.externalRequests, "requests that left the site").toEqual([]);
+    expect(r.ok, r.error ? formatFailure(r) : "").toBe(true);
+    if (lesson.name === "06-q-learning-frozenlake") checkFrozenLake(r);
+  });
+}
+
+function checkFrozenLake(r) {
+  const text = r.cells.map((c) => c.text).join("\n");
+  const rate = Number(/reached the goal in (\d+) of 1000 episodes/.exec(text)?.[1]) / 1000;
+  expect(rate).toBeGreaterThanOrEqual(0.7);
+  expect(rate).toBeLessThanOrEqual(0.8); // the best achievable is about 0.74: more means a bug
+  // The policy grid: 4 rows of 4, holes and goal lettered, every other cell an arrow.
+  const grid = r.cells.map((c) => c.text).find((t) => /^[←↓→↑HG ]+$/m.test(t) && t.includes("G"));
+  const rows = grid.trim().split("\n").map((row) => row.split(" "));
+  expect(rows.map((row) => row.length)).toEqual([4, 4, 4, 4]);
+  const letters = rows.flat().map((c, i) => (/[HG]/.test(c) ? `${i}${c}` : null)).filter(Boolean);
+  expect(letters).toEqual(["5H", "7H", "11H", "12H", "15G"]);
+  for (const c of rows.flat()) expect(c).toMatch(/^[←↓→↑HG]$/);
+}

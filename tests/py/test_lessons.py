@@ -1,0 +1,61 @@
+"""Lesson sources: well-formed headers, no outputs, and every code cell runs in CPython too.
+
+The browser run (tests/e2e/lessons.spec.mjs) is the authoritative one; running the same cells
+in CPython catches errors in seconds and proves the lessons need nothing browser-only.
+"""
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+from lessons import LessonError, load_lesson  # noqa: E402
+
+LESSONS = sorted(p for p in (ROOT / "lessons").glob("*.md") if p.name.upper() != "README.MD")
+
+
+def test_there_are_lessons():
+    assert LESSONS, "lessons/ holds no lesson sources"
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
+def test_lesson_source_is_well_formed(path):
+    nb = load_lesson(path)
+    meta = nb["metadata"]["rlf"]
+    assert meta["title"] and meta["section"]
+    assert nb["metadata"]["kernelspec"]["name"] == "python"
+    assert all(not c.get("outputs") for c in nb["cells"] if c["cell_type"] == "code")
+
+
+def test_bad_sources_are_rejected_with_the_file_named(tmp_path):
+    bad = tmp_path / "07-no-header.md"
+    bad.write_text("# hi\n\n```{code-cell} ipython3\n1\n```\n")
+    with pytest.raises(LessonError, match="07-no-header.md: the header needs an 'rlf:' block"):
+        load_lesson(bad)
+    misnamed = tmp_path / "Lesson One.md"
+    misnamed.write_text("---\nrlf: {title: x, section: '1'}\n---\n")
+    with pytest.raises(LessonError, match="Lesson One.md: lesson file names look like"):
+        load_lesson(misnamed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
+def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    monkeypatch.chdir(tmp_path)
+    nb = load_lesson(path)
+    namespace = {"__name__": "__main__"}
+    for index, cell in enumerate(nb["cells"]):
+        if cell["cell_type"] != "code":
+            continue
+        source = "".join(cell["source"])
+        code = "\n".join(line for line in source.splitlines() if not line.lstrip().startswith(("%", "!")))
+        try:
+            exec(compile(code, f"{path.name}[cell {index}]", "exec"), namespace)
+        except Exception as exc:  # report the cell, like the browser runner does
+            pytest.fail(f"{path.name}: cell {index} raised {type(exc).__name__}: {exc}")
