@@ -1,0 +1,138 @@
+// Thin DOM renderer for the Q-table heatmap. All numbers/layout come from buildQTableSpec.
+import { buildQTableSpec, nextCell } from "./q-table-spec.js";
+import { docOf, FONT } from "../shared/dom.js";
+import { toDom } from "../shared/vnode.js";
+
+function cellOf(target, root) {
+  for (let n = target; n && n !== root; n = n.parentNode) {
+    if (n.getAttribute && n.getAttribute("data-state") !== null && n.getAttribute("role") === "gridcell") return n;
+  }
+  return null;
+}
+
+// render(el, payload, options) -> { element, update(payload), setView(view), destroy() }
+// options: { view: "values" | "diff", cellSize, legend }
+export function renderQTable(el, payload, options = {}) {
+  const doc = docOf(el);
+  let opts = { ...options };
+  let spec;
+  let svgEl;
+  let current = payload;
+  let active = 0;
+
+  const root = doc.createElement("div");
+  root.setAttribute("data-testid", "q-table");
+  root.setAttribute("class", "rlf-viz rlf-q-table");
+  root.setAttribute("style", `position:relative;display:inline-block;font-family:${FONT}`);
+  const toolbar = doc.createElement("div");
+  const toggle = doc.createElement("button");
+  toggle.setAttribute("type", "button");
+  toggle.setAttribute("data-testid", "q-table-view-toggle");
+  toolbar.appendChild(toggle);
+  const figure = doc.createElement("div");
+  const tooltip = doc.createElement("div");
+  tooltip.setAttribute("role", "tooltip");
+  tooltip.setAttribute("data-testid", "q-table-tooltip");
+  tooltip.setAttribute("id", `rlf-q-tip-${Math.random().toString(36).slice(2, 9)}`);
+  tooltip.setAttribute("hidden", "");
+  const tipStyle =
+    "position:absolute;z-index:10;pointer-events:none;background:#fff;color:#111;border:1px solid #333;" +
+    "border-radius:4px;padding:4px 6px;font-size:12px;line-height:1.35;white-space:pre;box-shadow:0 1px 4px rgba(0,0,0,.3)";
+  tooltip.setAttribute("style", tipStyle);
+  const text = doc.createElement("div");
+  root.append(toolbar, figure, tooltip, text);
+  el.appendChild(root);
+
+  function showTip(cellEl) {
+    const s = Number(cellEl.getAttribute("data-state"));
+    const cell = spec.cells[s];
+    tooltip.textContent = cell.tooltip.join("\n");
+    const size = opts.cellSize ?? 72;
+    const top = (toolbar.offsetHeight || 0) + 28 + cell.row * size + size / 2;
+    tooltip.setAttribute("style", `${tipStyle};left:${(cell.col + 1) * size - 8}px;top:${top}px`);
+    tooltip.removeAttribute("hidden");
+    cellEl.setAttribute("aria-describedby", tooltip.getAttribute("id"));
+  }
+  function hideTip() {
+    tooltip.setAttribute("hidden", "");
+  }
+  function focusCell(s) {
+    const cellsEls = svgEl.querySelectorAll ? svgEl.querySelectorAll("[role=gridcell]") : [];
+    for (const c of cellsEls) c.setAttribute("tabindex", Number(c.getAttribute("data-state")) === s ? "0" : "-1");
+    active = s;
+    const target = [...cellsEls].find((c) => Number(c.getAttribute("data-state")) === s);
+    if (target && target.focus) target.focus();
+  }
+
+  const onFocus = (e) => {
+    const c = cellOf(e.target, svgEl);
+    if (c) {
+      active = Number(c.getAttribute("data-state"));
+      showTip(c);
+    }
+  };
+  const onOver = (e) => {
+    const c = cellOf(e.target, svgEl);
+    if (c) showTip(c);
+  };
+  const onKey = (e) => {
+    if (e.key === "Escape") return hideTip();
+    const next = nextCell(active, e.key, current.shape);
+    if (next !== null) {
+      e.preventDefault?.();
+      focusCell(next);
+    }
+  };
+
+  function draw() {
+    spec = buildQTableSpec(current, opts);
+    svgEl = toDom(spec.svg, doc);
+    svgEl.setAttribute("style", "overflow:visible;display:block");
+    svgEl.addEventListener("focusin", onFocus);
+    svgEl.addEventListener("mouseover", onOver);
+    svgEl.addEventListener("focusout", hideTip);
+    svgEl.addEventListener("mouseleave", hideTip);
+    svgEl.addEventListener("keydown", onKey);
+    figure.replaceChildren(svgEl);
+    text.replaceChildren(toDom(spec.text, doc));
+    root.setAttribute("data-view", spec.view);
+    if (current.reference) {
+      toggle.removeAttribute("hidden");
+      toggle.setAttribute("aria-pressed", spec.view === "diff" ? "true" : "false");
+      toggle.textContent = "Show difference to reference Q";
+    } else {
+      toggle.setAttribute("hidden", "");
+    }
+    if (active !== 0 && active < spec.cells.length) {
+      for (const c of svgEl.querySelectorAll?.("[role=gridcell]") ?? []) {
+        c.setAttribute("tabindex", Number(c.getAttribute("data-state")) === active ? "0" : "-1");
+      }
+    }
+    hideTip();
+  }
+  toggle.addEventListener("click", () => {
+    opts = { ...opts, view: spec.view === "diff" ? "values" : "diff" };
+    draw();
+  });
+  draw();
+
+  return {
+    element: root,
+    get spec() {
+      return spec;
+    },
+    update(next, nextOptions = {}) {
+      buildQTableSpec(next, { ...opts, ...nextOptions }); // validate before replacing anything
+      current = next;
+      opts = { ...opts, ...nextOptions };
+      draw();
+    },
+    setView(view) {
+      opts = { ...opts, view };
+      draw();
+    },
+    destroy() {
+      root.remove();
+    },
+  };
+}
