@@ -113,7 +113,7 @@ def compare_agents(
         seed: testbed seed; agent ``i`` is seeded with ``[seed, i]`` via SeedSequence.
 
     Returns:
-        ``{agent.name: TestbedResult}`` in input order.
+        ``{agent.name: TestbedResult}`` in input order (a repeated name gets ``#i``).
 
     Example:
         >>> from rlf.bandits import EpsilonGreedyBandit, UCB1
@@ -125,7 +125,8 @@ def compare_agents(
     results: dict[str, TestbedResult] = {}
     for i, agent in enumerate(agents):
         agent_seed = None if seed is None else int(np.random.SeedSequence([seed, i]).generate_state(1)[0])
-        results[agent.name] = run_testbed(agent, make_testbed(seed), n_steps, seed=agent_seed)
+        name = agent.name if agent.name not in results else f"{agent.name}#{i}"
+        results[name] = run_testbed(agent, make_testbed(seed), n_steps, seed=agent_seed)
     return results
 
 
