@@ -38,7 +38,7 @@ describe("buildBackupDiagramSpec", () => {
     const tr = V.edges.find((x) => x.kind === "transition" && x.reward === 1);
     expect(textOf(byTestId(e.svg, `backup-edge-label-${pol.id}`))).toBe("π=0.25");
     expect(byTestId(o.svg, `backup-edge-label-${pol.id}`)).toBeNull();
-    expect(textOf(byTestId(e.svg, `backup-edge-label-${tr.id}`))).toBe("p=0.333 r=1");
+    expect(byTestId(e.svg, `backup-edge-label-${tr.id}`).children.map(textOf)).toEqual(["p=0.333", "r=1"]);
     expect(byTestId(e.svg, `backup-edge-${tr.id}`).attrs["data-p"]).toBe(String(tr.p));
     expect(textOf(byTestId(e.svg, "backup-gamma"))).toBe("γ = 0.9");
     expect(byTestId(o.svg, "backup-max-arc-s14")).not.toBeNull();
@@ -72,7 +72,7 @@ describe("buildBackupDiagramSpec", () => {
     const { pos, width } = layoutTree(TINY);
     expect(pos.s0.y).toBeLessThan(pos["s0/a0"].y);
     expect(pos["s0/a1"].x).toBe((pos["s0/a1/t0"].x + pos["s0/a1/t1"].x) / 2);
-    expect(width).toBe(2 * 36 + 3 * 68);
+    expect(width).toBe(2 * 36 + 3 * 72); // margins + 3 leaves * leafGap
     expect(toMarkup(buildBackupDiagramSpec(TINY).svg)).toMatchSnapshot();
     expect(toMarkup(buildBackupDiagramSpec(TINY, { mode: "optimality" }).arithmetic)).toMatchSnapshot();
   });

@@ -7,7 +7,7 @@ import { validatePayload } from "../shared/schema.js";
 import { h } from "../shared/vnode.js";
 import { FONT, srSummary } from "../shared/dom.js";
 
-export const BACKUP_DEFAULTS = Object.freeze({ leafGap: 68, levelGap: 96, margin: 36 });
+export const BACKUP_DEFAULTS = Object.freeze({ leafGap: 72, levelGap: 104, margin: 36 });
 export const MODES = Object.freeze(["expectation", "optimality"]);
 
 // Tidy-tree layout: returns { id: {x, y} } and the diagram size.
@@ -38,11 +38,10 @@ export function layoutTree(payload, { leafGap, levelGap, margin } = BACKUP_DEFAU
   return { pos, width: round(2 * margin + Math.max(1, leaf) * leafGap, 2), height: round(2 * margin + 60 + maxDepth * levelGap, 2) };
 }
 
+// Edge label lines: π(a|s) on policy edges (expectation only), p(s'|s,a) and r on transitions.
 function edgeLabel(e, mode) {
-  if (e.kind === "policy") {
-    return mode === "expectation" ? `π=${formatCompact(e.pi)}` : "";
-  }
-  return `p=${formatCompact(e.p)} r=${formatCompact(e.reward)}`;
+  if (e.kind === "policy") return mode === "expectation" ? [`π=${formatCompact(e.pi)}`] : [];
+  return [`p=${formatCompact(e.p)}`, `r=${formatCompact(e.reward)}`];
 }
 
 function nodeValue(node, variant) {
@@ -67,8 +66,9 @@ export function buildBackupDiagramSpec(payload, options = {}) {
     const b = pos[e.target];
     const on = highlight.has(e.id);
     const label = edgeLabel(e, mode);
-    const mx = round((a.x + b.x) / 2, 2);
-    const my = round((a.y + b.y) / 2, 2);
+    const t = e.kind === "policy" ? 0.5 : 0.68;
+    const mx = round(a.x + (b.x - a.x) * t, 2);
+    const my = round(a.y + (b.y - a.y) * t, 2);
     return h(
       "g",
       {
@@ -87,11 +87,11 @@ export function buildBackupDiagramSpec(payload, options = {}) {
         "stroke-width": on ? 3 : 1.25,
         "stroke-dasharray": on ? null : e.kind === "policy" && mode === "optimality" ? "4 3" : null,
       }),
-      label
+      label.length
         ? h(
             "text",
             { x: mx, y: my, "text-anchor": "middle", "font-size": 10, fill: ROLE_COLORS.ink, "paint-order": "stroke", stroke: "#FFFFFF", "stroke-width": 3, "data-testid": `backup-edge-label-${e.id}` },
-            label,
+            label.map((part, i) => h("tspan", { x: mx, dy: i ? "1.1em" : null }, part)),
           )
         : null,
     );
@@ -111,14 +111,14 @@ export function buildBackupDiagramSpec(payload, options = {}) {
       const a = pos[src];
       const first = pos[es[0].target];
       const last = pos[es[es.length - 1].target];
-      const t = 0.35;
+      const t = 0.6;
       const x0 = round(a.x + (first.x - a.x) * t, 2);
       const y0 = round(a.y + (first.y - a.y) * t, 2);
       const x1 = round(a.x + (last.x - a.x) * t, 2);
       const y1 = round(a.y + (last.y - a.y) * t, 2);
       arcs.push(
-        h("path", { d: `M${x0},${y0}Q${a.x},${round(y0 + (y0 - a.y) * 0.9, 2)} ${x1},${y1}`, fill: "none", stroke: ROLE_COLORS.ink, "stroke-width": 1.5, "data-testid": `backup-max-arc-${src}` }),
-        h("text", { x: a.x, y: round(y0 + (y0 - a.y) * 0.9 + 12, 2), "text-anchor": "middle", "font-size": 10, "font-style": "italic" }, "max"),
+        h("path", { d: `M${x0},${y0}Q${a.x},${round(y0 + (y0 - a.y) * 0.45, 2)} ${x1},${y1}`, fill: "none", stroke: ROLE_COLORS.ink, "stroke-width": 1.5, "data-testid": `backup-max-arc-${src}` }),
+        h("text", { x: round(x1 + 6, 2), y: round(y1 + 4, 2), "font-size": 10, "font-style": "italic" }, "max"),
       );
     }
   }
@@ -218,7 +218,7 @@ export function buildBackupDiagramSpec(payload, options = {}) {
     "div",
     { "data-testid": "backup-arithmetic", "data-mode": mode, style: `font-family:ui-monospace,Menlo,Consolas,monospace;font-size:13px` },
     h("p", { "data-testid": "backup-formula", style: "margin:4px 0" }, variant.formula),
-    h("ol", { style: "margin:4px 0;padding-left:1.6em" }, lines),
+    h("ol", { style: "margin:4px 0;padding-left:2.6em" }, lines),
     h(
       "p",
       { style: "margin:4px 0" },

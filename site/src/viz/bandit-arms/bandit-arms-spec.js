@@ -10,12 +10,12 @@ export function baseLayout(title, height = 300) {
   return {
     title: { text: title, font: { size: 14 } },
     height,
-    margin: { l: 56, r: 56, t: 40, b: 48 },
+    margin: { l: 56, r: 56, t: 40, b: 96 },
     font: { family: FONT, size: 12, color: ROLE_COLORS.ink },
     colorway: [...OKABE_ITO],
     paper_bgcolor: "#FFFFFF",
     plot_bgcolor: "#FFFFFF",
-    legend: { orientation: "h", y: -0.25 },
+    legend: { orientation: "h", x: 0, y: -0.3, yanchor: "top" },
     hoverlabel: { namelength: -1 },
   };
 }
@@ -41,7 +41,7 @@ export function buildBanditSpec(payload) {
       pattern: { shape: arms.map((_, a) => (a === payload.last_arm ? "/" : "")) },
     },
     text: payload.counts.map((c) => `N=${c}`),
-    textposition: "outside",
+    textposition: "none", // counts have their own panel; kept for the hover text
     customdata: arms.map((_, a) => a),
     hovertemplate: "%{x}<br>Q = %{y:.3f}<br>%{text}<extra></extra>",
   };
@@ -67,13 +67,13 @@ export function buildBanditSpec(payload) {
     });
   }
   const armsTitle = bonus
-    ? `${payload.title}: estimates + UCB bonus${payload.ucb_c !== null ? ` (c = ${formatCompact(payload.ucb_c)})` : ""}`
-    : post ? `${payload.title}: estimates ± posterior std` : `${payload.title}: estimates`;
+    ? `Estimates + UCB bonus${payload.ucb_c !== null ? ` (c = ${formatCompact(payload.ucb_c)})` : ""}`
+    : post ? "Estimates ± posterior std" : "Estimates";
   panels.push({
     id: "arms",
     title: armsTitle,
     data: armData,
-    layout: { ...baseLayout(armsTitle), xaxis: { title: { text: "arm" } }, yaxis: { title: { text: "value" }, zeroline: true }, bargap: 0.35 },
+    layout: { ...baseLayout(armsTitle), xaxis: {}, yaxis: { title: { text: "value" }, zeroline: true }, bargap: 0.35 },
     config: { ...PLOTLY_CONFIG },
   });
 
@@ -82,7 +82,7 @@ export function buildBanditSpec(payload) {
     id: "counts",
     title: `Pull counts (t = ${payload.t})`,
     data: [{ type: "bar", name: "N(a)", x, y: payload.counts, marker: { color: ROLE_COLORS.secondary, line: { color: ROLE_COLORS.ink, width: 1 } }, customdata: arms.map((_, a) => a), hovertemplate: "%{x}<br>N = %{y}<extra></extra>" }],
-    layout: { ...baseLayout(`Pull counts (t = ${payload.t})`, 240), xaxis: { title: { text: "arm" } }, yaxis: { title: { text: "pulls" }, rangemode: "tozero" } },
+    layout: { ...baseLayout(`Pull counts (t = ${payload.t})`, 300), xaxis: {}, yaxis: { title: { text: "pulls" }, rangemode: "tozero" } },
     config: { ...PLOTLY_CONFIG },
   });
 
@@ -96,7 +96,7 @@ export function buildBanditSpec(payload) {
         line: { color: categoryColor(a), dash: categoryDash(a), width: 2.5 },
         hovertemplate: `${arms[a]}<br>x = %{x:.3f}<br>density = %{y:.3f}<extra></extra>`,
       })),
-      layout: { ...baseLayout(`Posterior (${post.family})`, 260), xaxis: { title: { text: "mean reward" } }, yaxis: { title: { text: "density" }, rangemode: "tozero" } },
+      layout: { ...baseLayout(`Posterior (${post.family})`, 300), xaxis: { title: { text: "mean reward" } }, yaxis: { title: { text: "density" }, rangemode: "tozero" } },
       config: { ...PLOTLY_CONFIG },
     });
   }
@@ -107,10 +107,10 @@ export function buildBanditSpec(payload) {
     const data = [];
     if (c.regret) data.push({ type: "scatter", mode: "lines", name: "cumulative regret", x: c.x, y: c.regret, line: { color: ROLE_COLORS.highlight, width: 2 }, yaxis: "y" });
     if (c.pct_optimal) data.push({ type: "scatter", mode: "lines", name: "% optimal action", x: c.x, y: c.pct_optimal, line: { color: ROLE_COLORS.primary, width: 2, dash: "dash" }, yaxis: c.regret ? "y2" : "y" });
-    const layout = { ...baseLayout("Regret and % optimal action", 280), xaxis: { title: { text: "step" } } };
+    const layout = { ...baseLayout("Regret and % optimal action", 300), xaxis: { title: { text: "step" } } };
     if (c.regret) layout.yaxis = { title: { text: "cumulative regret" }, rangemode: "tozero" };
     if (c.pct_optimal) {
-      const ax = { title: { text: "% optimal" }, range: [0, 100] };
+      const ax = { title: { text: "% optimal" }, range: [0, 100], tickmode: "linear", tick0: 0, dtick: 25 };
       if (c.regret) layout.yaxis2 = { ...ax, overlaying: "y", side: "right" };
       else layout.yaxis = ax;
     }

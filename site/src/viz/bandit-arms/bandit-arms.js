@@ -14,6 +14,9 @@ export async function renderBanditArms(el, payload, options = {}) {
   root.setAttribute("data-testid", "bandit-arms");
   root.setAttribute("class", "rlf-viz rlf-bandit-arms");
   root.setAttribute("style", `font-family:${FONT}`);
+  const heading = doc.createElement("p");
+  heading.setAttribute("data-testid", "bandit-title");
+  heading.setAttribute("style", "font-weight:bold;margin:4px 0");
   const buttons = doc.createElement("div");
   buttons.setAttribute("role", "group");
   buttons.setAttribute("aria-label", "Pull an arm");
@@ -21,13 +24,14 @@ export async function renderBanditArms(el, payload, options = {}) {
   const charts = doc.createElement("div");
   charts.setAttribute("style", "display:flex;flex-wrap:wrap;gap:8px");
   const text = doc.createElement("div");
-  root.append(buttons, charts, text);
+  root.append(heading, buttons, charts, text);
   el.appendChild(root);
 
   const pull = (arm) => emit(el, "pull", { arm });
   const divs = new Map();
 
   async function draw() {
+    heading.textContent = `${payload.title} (t = ${payload.t})`;
     buttons.replaceChildren();
     for (const b of spec.buttons) {
       const btn = doc.createElement("button");

@@ -13,9 +13,9 @@ const LEGEND_W = 64;
 
 function arrowPath(cx, cy, dr, dc, size) {
   // A shaft from near the centre towards the edge plus a triangular head, in the (dc, dr) direction.
-  const len = size * 0.34;
-  const start = size * 0.12;
-  const head = size * 0.09;
+  const len = size * 0.24;
+  const start = size * 0.07;
+  const head = size * 0.08;
   const x0 = cx + dc * start;
   const y0 = cy + dr * start;
   const x1 = cx + dc * len;
@@ -58,6 +58,7 @@ export function buildQTableSpec(payload, options = {}) {
 
   const cells = [];
   const rowNodes = [];
+  const labelNodes = [];
   for (let r = 0; r < rows; r++) {
     const rowCells = [];
     for (let c = 0; c < cols; c++) {
@@ -102,7 +103,7 @@ export function buildQTableSpec(payload, options = {}) {
           if (act.dr || act.dc) {
             arrows.push(
               h("path", {
-                d: arrowPath(x + size / 2, y + size / 2, act.dr, act.dc, size),
+                d: arrowPath(x + size / 2, y + size * 0.42, act.dr, act.dc, size),
                 stroke: ink,
                 fill: ink,
                 "stroke-width": 2,
@@ -131,7 +132,6 @@ export function buildQTableSpec(payload, options = {}) {
             "data-q": payload.q[s].join(","),
             class: "rlf-q-cell",
           },
-          h("title", {}, tooltip.join("\n")),
           h("rect", {
             x,
             y,
@@ -148,35 +148,35 @@ export function buildQTableSpec(payload, options = {}) {
                 d: `M${x},${y + size}L${x + size},${y}M${x},${y + size / 2}L${x + size / 2},${y}M${x + size / 2},${y + size}L${x + size},${y + size / 2}`,
                 stroke: "#999999",
                 "stroke-width": 1,
-                "aria-hidden": "true",
               })
             : null,
-          label
-            ? h("text", { x: x + 5, y: y + 14, "font-size": 11, fill: ink, "font-weight": "bold", "aria-hidden": "true" }, label)
-            : null,
           ...arrows,
-          h(
-            "text",
-            {
-              x: x + size / 2,
-              y: terminal ? y + size / 2 + 4 : y + size - 8,
-              "text-anchor": "middle",
-              "font-size": 12,
-              fill: ink,
-              "data-testid": `q-cell-text-${s}`,
-              "data-value": round(value),
-              "aria-hidden": "true",
-            },
-            terminal ? "terminal" : view === "diff" ? formatSigned(value, d) : formatNumber(value, d),
-          ),
-          nonGridNames
-            ? h("text", { x: x + size / 2, y: y + size / 2, "text-anchor": "middle", "font-size": 10, fill: ink, "aria-hidden": "true" },
-                greedy.map((a) => payload.actions[a].name).join("/"))
-            : null,
-          !agrees && !terminal
-            ? h("text", { x: x + size - 6, y: y + 14, "text-anchor": "end", "font-size": 13, "font-weight": "bold", fill: ink, "aria-hidden": "true", "data-testid": `q-disagree-${s}` }, "≠")
-            : null,
         ),
+      );
+      // Visible numbers live in a separate aria-hidden layer: the cell's accessible name
+      // (aria-label) already carries them, and keeping text out of the focusable group keeps
+      // axe's label-content-name-mismatch rule satisfied.
+      labelNodes.push(
+        label ? h("text", { x: x + 5, y: y + 14, "font-size": 11, fill: ink, "font-weight": "bold" }, label) : null,
+        h(
+          "text",
+          {
+            x: x + size / 2,
+            y: terminal ? y + size / 2 + 4 : y + size - 8,
+            "text-anchor": "middle",
+            "font-size": 12,
+            fill: ink,
+            "data-testid": `q-cell-text-${s}`,
+            "data-value": round(value),
+          },
+          terminal ? "terminal" : view === "diff" ? formatSigned(value, d) : formatNumber(value, d),
+        ),
+        nonGridNames
+          ? h("text", { x: x + size / 2, y: y + size / 2, "text-anchor": "middle", "font-size": 10, fill: ink }, greedy.map((a) => payload.actions[a].name).join("/"))
+          : null,
+        !agrees && !terminal
+          ? h("text", { x: x + size - 6, y: y + 14, "text-anchor": "end", "font-size": 13, "font-weight": "bold", fill: ink, "data-testid": `q-disagree-${s}` }, "≠")
+          : null,
       );
     }
     rowNodes.push(h("g", { role: "row", "aria-rowindex": r + 1 }, rowCells));
@@ -236,6 +236,7 @@ export function buildQTableSpec(payload, options = {}) {
     },
     h("text", { x: 0, y: 18, "font-size": 14, "font-weight": "bold", "aria-hidden": "true", "data-testid": "q-table-title" }, title),
     rowNodes,
+    h("g", { "aria-hidden": "true", "pointer-events": "none", "data-testid": "q-labels" }, labelNodes),
     legend.length ? h("g", { "aria-hidden": "true", "data-testid": "q-legend" }, legend) : null,
   );
   return {
