@@ -104,5 +104,9 @@ def test_live_view_streams_deltas_and_full_payloads():
     view.log(**{"return": 1.0, "loss": 0.5})  # new stream -> full payload on next flush
     view.flush()
     assert sent[-1][0][MIME_TYPE]["schema"] == "rlf.viz.learning-curve/1"
+    view.close(png=False)
+    last = sent[-1][0][MIME_TYPE]
+    assert last["schema"] == "rlf.viz.learning-curve/1" and len(last["streams"][0]["y"]) == 10
+    assert sent[-1][1]["update"] is True
     view.update(load("q-table-frozenlake"), force=True)
     assert sent[-1][0][MIME_TYPE]["schema"] == "rlf.viz.q-table/1"

@@ -85,7 +85,8 @@ class LiveView:
     For learning curves, ``view.log(return_=..., epsilon=...)`` records values and every
     ``every`` calls pushes a ``learning-curve-delta`` (the JS renderer extends its traces).
     For any other visual, ``view.update(payload)`` replaces the output (at most every
-    ``every`` calls unless ``force=True``). The first push is always a full payload.
+    ``every`` calls unless ``force=True``). The first push is always a full payload; call
+    ``view.close()`` after training so the saved notebook keeps a full payload, not a delta.
 
     >>> sent = []
     >>> view = LiveView(every=2, png=False, publish=lambda b, **kw: sent.append((b, kw)))
@@ -130,6 +131,15 @@ class LiveView:
             self._push(self.recorder.payload(), png=self.png)
         else:
             self._push(self.recorder.delta(), png=False)
+
+    def close(self, png: bool = True) -> None:
+        """Replace the streamed output with one full payload (and a PNG fallback).
+
+        Call it when training ends: a saved notebook keeps only the last bundle of a display,
+        so without this it would hold a bare delta that no renderer can draw on its own.
+        """
+        if self.recorder.streams:
+            self._push(self.recorder.payload(), png=png)
 
     def update(self, payload: dict, force: bool = False) -> None:
         """Replace the output with another payload (any visual), rate-limited by ``every``."""

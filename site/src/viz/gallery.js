@@ -18,7 +18,11 @@ function section(doc, name, payload) {
   h2.id = `gallery-h-${name}`;
   h2.textContent = payload.title ?? name;
   const meta = doc.createElement("p");
-  meta.innerHTML = `<code>${name}.json</code> · <code>${payload.schema}</code>`;
+  const file = doc.createElement("code");
+  file.textContent = `${name}.json`;
+  const schema = doc.createElement("code");
+  schema.textContent = payload.schema;
+  meta.append(file, " · ", schema);
   const host = doc.createElement("div");
   host.setAttribute("data-testid", `gallery-host-${name}`);
   s.append(h2, meta, host);
