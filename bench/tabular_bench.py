@@ -78,11 +78,16 @@ def _timed(name: str, fn) -> dict:
 def run_benchmarks(n_episodes: int = 10_000, seed: int = 0, verbose: bool = False) -> list[dict]:
     """Time the three variants; returns one dict per variant (and prints JSON if verbose)."""
     cases = [
-        ("rlf.q_learning+FastFrozenLake",
-         lambda: q_learning(FastFrozenLake(), n_episodes, seed=seed, **CHAPTER_RECIPE).steps),
-        ("rlf.q_learning+gymnasium",
-         lambda: q_learning(gym.make("FrozenLake-v1"), n_episodes, seed=seed,
-                            **CHAPTER_RECIPE).steps),
+        (
+            "rlf.q_learning+FastFrozenLake",
+            lambda: q_learning(FastFrozenLake(), n_episodes, seed=seed, **CHAPTER_RECIPE).steps,
+        ),
+        (
+            "rlf.q_learning+gymnasium",
+            lambda: (
+                q_learning(gym.make("FrozenLake-v1"), n_episodes, seed=seed, **CHAPTER_RECIPE).steps
+            ),
+        ),
         ("chapter_style_numpy_loop", lambda: chapter_style_q_learning(n_episodes, seed)[1]),
     ]
     results = []

@@ -53,8 +53,9 @@ def test_thompson_and_ucb_beat_epsilon_greedy_on_the_testbed() -> None:
 
 def test_thompson_bernoulli_beats_epsilon_greedy_on_the_chapter_arms() -> None:
     res = {
-        name: run_testbed(agent, BanditTestbed(ARMS, kind="bernoulli", n_runs=100, seed=2),
-                          3000, seed=2)
+        name: run_testbed(
+            agent, BanditTestbed(ARMS, kind="bernoulli", n_runs=100, seed=2), 3000, seed=2
+        )
         for name, agent in [("ts", ThompsonBernoulli()), ("eps", EpsilonGreedyBandit(0.1))]
     }
     assert res["ts"].regret[-1] < 0.5 * res["eps"].regret[-1]
@@ -63,7 +64,7 @@ def test_thompson_bernoulli_beats_epsilon_greedy_on_the_chapter_arms() -> None:
 
 def test_constant_step_size_tracks_a_drifting_bandit() -> None:
     """S&B Exercise 2.5: sample averages lag behind drifting means; alpha = 0.1 keeps up."""
-    make = lambda s: BanditTestbed.gaussian_testbed(n_runs=200, seed=s, drift_std=0.01)  # noqa: E731
+    make = lambda s: BanditTestbed.gaussian_testbed(n_runs=200, seed=s, drift_std=0.01)
     out = compare_agents(
         [EpsilonGreedyBandit(0.1), EpsilonGreedyBandit(0.1, alpha=0.1)], make, 3000, seed=0
     )
@@ -72,7 +73,7 @@ def test_constant_step_size_tracks_a_drifting_bandit() -> None:
 
 
 def test_boltzmann_learns_and_temperature_controls_greediness() -> None:
-    tb = lambda: BanditTestbed(ARMS, kind="bernoulli", n_runs=100, seed=4)  # noqa: E731
+    tb = lambda: BanditTestbed(ARMS, kind="bernoulli", n_runs=100, seed=4)
     cold = run_testbed(BoltzmannBandit(tau=0.05), tb(), 2000, seed=4)
     hot = run_testbed(BoltzmannBandit(tau=10.0), tb(), 2000, seed=4)
     # Measured 0.58: a cold softmax over sample averages can lock onto a wrong arm
@@ -83,13 +84,19 @@ def test_boltzmann_learns_and_temperature_controls_greediness() -> None:
 
 @pytest.mark.parametrize(
     "make_agent",
-    [lambda: EpsilonGreedyBandit(0.1), lambda: UCB1(), lambda: BoltzmannBandit(0.2),
-     lambda: ThompsonBernoulli(), lambda: ThompsonGaussian()],
+    [
+        lambda: EpsilonGreedyBandit(0.1),
+        lambda: UCB1(),
+        lambda: BoltzmannBandit(0.2),
+        lambda: ThompsonBernoulli(),
+        lambda: ThompsonGaussian(),
+    ],
 )
 def test_same_seed_same_result(make_agent) -> None:
     def run(seed):
-        return run_testbed(make_agent(), BanditTestbed(ARMS, "bernoulli", n_runs=20, seed=seed),
-                           300, seed=seed)
+        return run_testbed(
+            make_agent(), BanditTestbed(ARMS, "bernoulli", n_runs=20, seed=seed), 300, seed=seed
+        )
 
     a, b, c = run(7), run(7), run(8)
     assert np.array_equal(a.regret, b.regret) and np.array_equal(a.counts, b.counts)

@@ -51,7 +51,11 @@ def test_identical_to_gymnasium_variants() -> None:
     _compare({"is_slippery": False}, "FrozenLake-v1", 4, 3000, [0.25] * 4)
     _compare({"success_rate": 0.8}, "FrozenLake-v1", 5, 3000, [0.1, 0.4, 0.4, 0.1])
     c = _compare(
-        {}, "FrozenLake8x8-v1", 6, 6000, [0.05, 0.05, 0.05, 0.85],
+        {},
+        "FrozenLake8x8-v1",
+        6,
+        6000,
+        [0.05, 0.05, 0.05, 0.85],
         fast_kwargs={"map_name": "8x8", "max_episode_steps": 200},
     )
     assert c["truncated"] > 5

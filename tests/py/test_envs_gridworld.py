@@ -104,7 +104,9 @@ def test_tabular_model_of_gymnasium_envs() -> None:
     fl = tabular_model(gym.make("FrozenLake-v1"))
     assert fl.P.shape == (16, 4, 16)
     assert fl.P[0, 0].tolist()[:5] == pytest.approx([2 / 3, 0, 0, 0, 1 / 3])
-    assert np.flatnonzero(fl.success.sum(axis=(1, 2))).tolist() == [14]  # only 14 borders G (11 is a hole)
+    assert np.flatnonzero(fl.success.sum(axis=(1, 2))).tolist() == [
+        14
+    ]  # only 14 borders G (11 is a hole)
     cliff = tabular_model(gym.make("CliffWalking-v1"))
     assert cliff.P.shape == (48, 4, 48)
     assert cliff.r[36, 1] == -100 and cliff.P[36, 1, 36] == 1.0  # off the cliff: back to start

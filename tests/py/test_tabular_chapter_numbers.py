@@ -68,7 +68,7 @@ def test_b1_three_state_chain() -> None:
 def test_b2_three_q_learning_updates() -> None:
     env, q = b2_path(), np.zeros((6, 4))
     A, B, C, GOAL = 0, 1, 4, 5
-    LEFT, DOWN, RIGHT, UP = 0, 1, 2, 3
+    DOWN, RIGHT = 1, 2
     env.reset(seed=0)
     assert _step_and_update(env, q, RIGHT, 0.1, 0.9) == (B, 0.0, False)
     assert q[A, RIGHT] == 0.0  # chapter: 0 (correct)

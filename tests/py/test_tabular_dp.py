@@ -12,6 +12,7 @@ from rlf.envs import corridor, five_by_five, tabular_model, two_by_two
 from rlf.tabular import (
     bellman_expectation_backup,
     greedy_policy,
+    monte_carlo_evaluate,
     optimal_success_probability,
     policy_evaluation,
     policy_evaluation_exact,
@@ -19,7 +20,6 @@ from rlf.tabular import (
     q_from_v,
     success_probability,
     value_iteration,
-    monte_carlo_evaluate,
 )
 
 

@@ -34,7 +34,7 @@ EXPLORERS = [
 @pytest.mark.parametrize("algo", ALGORITHMS)
 @pytest.mark.parametrize("explorer", EXPLORERS, ids=lambda e: type(e).__name__)
 def test_same_seed_same_result(algo, explorer) -> None:
-    kwargs = dict(alpha=0.2, gamma=0.95, explorer=explorer)
+    kwargs = {"alpha": 0.2, "gamma": 0.95, "explorer": explorer}
     a = algo(FastFrozenLake(), 200, seed=42, **kwargs)
     b = algo(FastFrozenLake(), 200, seed=42, **kwargs)
     c = algo(FastFrozenLake(), 200, seed=43, **kwargs)
@@ -59,8 +59,16 @@ def test_every_combination_solves_the_five_by_five(algo, explorer) -> None:
 
 
 def test_result_fields_snapshots_and_trace() -> None:
-    res = q_learning(two_by_two(), 20, alpha=0.5, gamma=0.9, epsilon=0.5, seed=1,
-                     snapshot_every=5, record_trace=True)
+    res = q_learning(
+        two_by_two(),
+        20,
+        alpha=0.5,
+        gamma=0.9,
+        epsilon=0.5,
+        seed=1,
+        snapshot_every=5,
+        record_trace=True,
+    )
     assert res.episodes == 20 and res.stopped == "completed" and res.algorithm == "q_learning"
     assert res.returns.shape == res.lengths.shape == res.exploration.shape == (20,)
     assert [s.episode for s in res.snapshots] == [5, 10, 15, 20]
@@ -103,9 +111,17 @@ def test_max_steps_budget() -> None:
 
 
 def test_max_episode_steps_truncates_and_still_bootstraps() -> None:
-    res = q_learning(corridor(5), 3, alpha=1.0, gamma=1.0, epsilon=0.0, seed=0,
-                     max_episode_steps=2, record_trace=True,
-                     q0=np.tile([0.0, 0.0, 0.0, 0.0], (6, 1)))
+    res = q_learning(
+        corridor(5),
+        3,
+        alpha=1.0,
+        gamma=1.0,
+        epsilon=0.0,
+        seed=0,
+        max_episode_steps=2,
+        record_trace=True,
+        q0=np.tile([0.0, 0.0, 0.0, 0.0], (6, 1)),
+    )
     assert res.lengths.tolist() == [2, 2, 2]
     assert not any(r.terminated for r in res.trace)
 
@@ -113,8 +129,16 @@ def test_max_episode_steps_truncates_and_still_bootstraps() -> None:
 def test_initial_table_and_visit_count_alpha() -> None:
     q0 = np.full((6, 4), 2.0)  # optimistic start on a slippery corridor
     alpha = VisitCountDecay(1.0, 0.7, 0.01)
-    res = q_learning(corridor(5, slip=0.2), 30, alpha=alpha, gamma=0.9, epsilon=0.1,
-                     q0=q0, seed=3, record_trace=True)
+    res = q_learning(
+        corridor(5, slip=0.2),
+        30,
+        alpha=alpha,
+        gamma=0.9,
+        epsilon=0.1,
+        q0=q0,
+        seed=3,
+        record_trace=True,
+    )
     # Replay: alpha = max(0.01, 1 / n(s, a) ** 0.7) for the n-th update of (s, a).
     q, n = q0.copy(), np.zeros((6, 4), dtype=int)
     for rec in res.trace:
@@ -141,7 +165,7 @@ def test_cliff_walking_sarsa_safe_q_learning_edge(seed: int) -> None:
     (one row away from the cliff) and Q-learning the optimal path along its edge."""
     env = gym.make("CliffWalking-v1")
     m = tabular_model(env)
-    kw = dict(alpha=0.1, gamma=1.0, epsilon=0.1, seed=seed)
+    kw = {"alpha": 0.1, "gamma": 1.0, "epsilon": 0.1, "seed": seed}
     s = sarsa(env, 1000, **kw)
     q = q_learning(env, 1000, **kw)
     assert greedy_path(m, s.pi) == CLIFF_SAFE

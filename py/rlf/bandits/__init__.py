@@ -16,6 +16,7 @@ from rlf.bandits.testbed import TestbedResult, compare_agents, fit_log_regret, r
 from rlf.envs.bandit import BanditTestbed, KArmedBandit
 
 __all__ = [
+    "UCB1",
     "BanditAgent",
     "BanditTestbed",
     "BoltzmannBandit",
@@ -24,7 +25,6 @@ __all__ = [
     "TestbedResult",
     "ThompsonBernoulli",
     "ThompsonGaussian",
-    "UCB1",
     "compare_agents",
     "fit_log_regret",
     "run_testbed",

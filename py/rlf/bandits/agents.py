@@ -21,10 +21,10 @@ import math
 import numpy as np
 
 __all__ = [
-    "BanditAgent",
-    "EpsilonGreedyBandit",
     "UCB1",
+    "BanditAgent",
     "BoltzmannBandit",
+    "EpsilonGreedyBandit",
     "ThompsonBernoulli",
     "ThompsonGaussian",
 ]
@@ -85,7 +85,9 @@ class EpsilonGreedyBandit(BanditAgent):
 
     def __init__(self, epsilon: float = 0.1, alpha: float | None = None, q0: float = 0.0):
         self.epsilon, self.alpha, self.q0 = float(epsilon), alpha, float(q0)
-        self.name = f"eps-greedy(eps={epsilon:g}" + (")" if alpha is None else f", alpha={alpha:g})")
+        self.name = f"eps-greedy(eps={epsilon:g}" + (
+            ")" if alpha is None else f", alpha={alpha:g})"
+        )
 
     def reset(self, k: int, n_runs: int = 1, rng: np.random.Generator | None = None) -> None:
         super().reset(k, n_runs, rng)

@@ -8,15 +8,15 @@ and cumulative (pseudo-)regret ``sum_t [max_a mu(a) - mu(A_t)]``.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 
 from rlf.bandits.agents import BanditAgent
 from rlf.envs.bandit import BanditTestbed
 
-__all__ = ["TestbedResult", "run_testbed", "compare_agents", "fit_log_regret"]
+__all__ = ["TestbedResult", "compare_agents", "fit_log_regret", "run_testbed"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,7 +124,9 @@ def compare_agents(
     """
     results: dict[str, TestbedResult] = {}
     for i, agent in enumerate(agents):
-        agent_seed = None if seed is None else int(np.random.SeedSequence([seed, i]).generate_state(1)[0])
+        agent_seed = (
+            None if seed is None else int(np.random.SeedSequence([seed, i]).generate_state(1)[0])
+        )
         name = agent.name if agent.name not in results else f"{agent.name}#{i}"
         results[name] = run_testbed(agent, make_testbed(seed), n_steps, seed=agent_seed)
     return results

@@ -21,8 +21,8 @@ from rlf.envs.gridworld import (
 from rlf.envs.model import TabularModel, model_from_transitions, tabular_model
 
 __all__ = [
-    "BanditTestbed",
     "DIRECTIONS",
+    "BanditTestbed",
     "FastFrozenLake",
     "GridWorld",
     "KArmedBandit",

@@ -17,7 +17,8 @@ Exercise 2.5); Bernoulli means are clipped to [0, 1].
 
 from __future__ import annotations
 
-from typing import Any, Literal, Sequence
+from collections.abc import Sequence
+from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -81,7 +82,7 @@ class BanditTestbed:
         seed: int | None = None,
         drift_std: float = 0.0,
         reward_std: float = 1.0,
-    ) -> "BanditTestbed":
+    ) -> BanditTestbed:
         """The 10-armed testbed of S&B section 2.3: means ~ N(0, 1), rewards ~ N(mean, 1).
 
         With ``drift_std > 0`` all means start equal (at 0) and then random-walk, as in
@@ -98,7 +99,7 @@ class BanditTestbed:
     @classmethod
     def bernoulli_testbed(
         cls, k: int = 10, n_runs: int = 2000, seed: int | None = None, drift_std: float = 0.0
-    ) -> "BanditTestbed":
+    ) -> BanditTestbed:
         """Bernoulli arms with success probabilities ~ Uniform(0, 1), one set per run.
 
         Example:
@@ -160,7 +161,7 @@ class KArmedBandit(gym.Env):
         (1.0, False, True)
     """
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
     def __init__(
         self,

@@ -22,20 +22,21 @@ Presets reproduce the small MDPs of the course chapter: :func:`two_by_two`,
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 __all__ = [
-    "GridWorld",
     "DIRECTIONS",
-    "two_by_two",
-    "five_by_five",
-    "three_state_chain",
+    "GridWorld",
     "b2_path",
     "corridor",
+    "five_by_five",
+    "three_state_chain",
+    "two_by_two",
 ]
 
 # (d_row, d_col) of every move the grid understands.
@@ -83,7 +84,7 @@ class GridWorld(gym.Env):
         (3, 1.0, True, False)
     """
 
-    metadata = {"render_modes": ["ansi"], "render_fps": 4}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi"], "render_fps": 4}
 
     def __init__(
         self,

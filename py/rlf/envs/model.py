@@ -25,12 +25,13 @@ contribute their reward but no future value.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-__all__ = ["TabularModel", "tabular_model", "model_from_transitions"]
+__all__ = ["TabularModel", "model_from_transitions", "tabular_model"]
 
 Transitions = Mapping[int, Mapping[int, Sequence[tuple[float, int, float, bool]]]]
 
@@ -115,7 +116,7 @@ def model_from_transitions(
         for a in range(A):
             outcomes = []
             for p, s2, rew, term in transitions[s][a]:
-                p, s2, rew, term = float(p), int(s2), rew, bool(term)
+                p, s2, term = float(p), int(s2), bool(term)
                 outcomes.append((p, s2, rew, term))
                 P[s, a, s2] += p
                 RP[s, a, s2] += p * float(rew)

@@ -63,8 +63,10 @@ from rlf.tabular.td import (
 )
 
 __all__ = [
-    "Boltzmann",
     "CHAPTER_RECIPE",
+    "ROBUST_FROZEN_LAKE",
+    "UCB",
+    "Boltzmann",
     "Constant",
     "EpsilonGreedy",
     "ExponentialDecay",
@@ -73,11 +75,9 @@ __all__ = [
     "MonteCarloResult",
     "PolicyEvaluationResult",
     "PolicyIterationResult",
-    "ROBUST_FROZEN_LAKE",
     "Snapshot",
     "TDResult",
     "TraceRecord",
-    "UCB",
     "ValueIterationResult",
     "VisitCountDecay",
     "as_schedule",

@@ -22,17 +22,17 @@ from rlf.envs.model import TabularModel
 
 __all__ = [
     "PolicyEvaluationResult",
-    "ValueIterationResult",
     "PolicyIterationResult",
-    "policy_matrix",
+    "ValueIterationResult",
     "bellman_expectation_backup",
     "bellman_optimality_backup",
+    "greedy_policy",
     "policy_evaluation",
     "policy_evaluation_exact",
-    "q_from_v",
-    "greedy_policy",
-    "value_iteration",
     "policy_iteration",
+    "policy_matrix",
+    "q_from_v",
+    "value_iteration",
 ]
 
 

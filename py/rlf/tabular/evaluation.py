@@ -15,8 +15,9 @@ attained by a *time-dependent* policy.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -24,13 +25,13 @@ from rlf.envs.model import TabularModel
 from rlf.tabular.dp import policy_matrix
 
 __all__ = [
-    "discounted_return",
-    "success_probability",
     "FiniteHorizonResult",
-    "optimal_success_probability",
     "MonteCarloResult",
-    "monte_carlo_evaluate",
+    "discounted_return",
     "greedy_path",
+    "monte_carlo_evaluate",
+    "optimal_success_probability",
+    "success_probability",
 ]
 
 
@@ -218,7 +219,9 @@ def monte_carlo_evaluate(
             cum = np.cumsum(table, axis=1)
 
             def act(obs: Any) -> int:
-                return int(np.searchsorted(cum[int(obs)], rng.random() * cum[int(obs), -1], "right"))
+                return int(
+                    np.searchsorted(cum[int(obs)], rng.random() * cum[int(obs), -1], "right")
+                )
 
     returns, discounted, lengths, wins = [], [], [], 0
     for episode in range(n_episodes):

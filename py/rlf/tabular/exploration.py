@@ -14,20 +14,20 @@ Exploration strategies only *describe* how to pick actions; the TD kernels in
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Union
 
 __all__ = [
-    "Constant",
-    "LinearDecay",
-    "ExponentialDecay",
-    "VisitCountDecay",
-    "Schedule",
-    "as_schedule",
-    "EpsilonGreedy",
-    "Boltzmann",
     "UCB",
+    "Boltzmann",
+    "Constant",
+    "EpsilonGreedy",
     "Explorer",
+    "ExponentialDecay",
+    "LinearDecay",
+    "Schedule",
+    "VisitCountDecay",
+    "as_schedule",
     "softmax_probs",
 ]
 
@@ -109,7 +109,7 @@ class VisitCountDecay:
         return float(max(self.minimum, self.scale / n**self.power))
 
 
-Schedule = Union[Constant, LinearDecay, ExponentialDecay, Callable[[int], float]]
+Schedule = Constant | LinearDecay | ExponentialDecay | Callable[[int], float]
 
 
 def as_schedule(value: float | Schedule) -> Callable[[int], float]:
@@ -188,7 +188,7 @@ class UCB:
         return float(self.c)
 
 
-Explorer = Union[EpsilonGreedy, Boltzmann, UCB]
+Explorer = EpsilonGreedy | Boltzmann | UCB
 
 
 def softmax_probs(row: list[float], tau: float) -> list[float]:

@@ -26,8 +26,9 @@ cooperatively: ``max_steps`` caps the total number of environment steps and
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -35,10 +36,9 @@ from rlf.tabular.dp import greedy_policy
 from rlf.tabular.exploration import (
     UCB,
     Boltzmann,
-    Constant,
     EpsilonGreedy,
-    ExponentialDecay,
     Explorer,
+    ExponentialDecay,
     LinearDecay,
     Schedule,
     VisitCountDecay,
@@ -46,19 +46,19 @@ from rlf.tabular.exploration import (
 )
 
 __all__ = [
-    "TraceRecord",
-    "Snapshot",
-    "TDResult",
-    "q_learning",
-    "sarsa",
-    "expected_sarsa",
-    "td_control",
-    "q_learning_update",
-    "sarsa_update",
-    "expected_sarsa_update",
     "CHAPTER_RECIPE",
     "ROBUST_FROZEN_LAKE",
+    "Snapshot",
+    "TDResult",
+    "TraceRecord",
+    "expected_sarsa",
+    "expected_sarsa_update",
     "moving_average",
+    "q_learning",
+    "q_learning_update",
+    "sarsa",
+    "sarsa_update",
+    "td_control",
 ]
 
 _BLOCK = 4096
@@ -125,8 +125,14 @@ class TDResult:
 
 # ── Single updates (for worked examples and exercises) ───────────────────────
 def q_learning_update(
-    q: np.ndarray, s: int, a: int, r: float, s_next: int, terminated: bool,
-    alpha: float, gamma: float,
+    q: np.ndarray,
+    s: int,
+    a: int,
+    r: float,
+    s_next: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
 ) -> float:
     """Apply one Q-learning update to ``q`` in place (S&B eq. 6.8); returns the TD error.
 
@@ -144,8 +150,15 @@ def q_learning_update(
 
 
 def sarsa_update(
-    q: np.ndarray, s: int, a: int, r: float, s_next: int, a_next: int, terminated: bool,
-    alpha: float, gamma: float,
+    q: np.ndarray,
+    s: int,
+    a: int,
+    r: float,
+    s_next: int,
+    a_next: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
 ) -> float:
     """Apply one SARSA update in place (S&B eq. 6.7); returns the TD error.
 
@@ -161,8 +174,15 @@ def sarsa_update(
 
 
 def expected_sarsa_update(
-    q: np.ndarray, s: int, a: int, r: float, s_next: int, terminated: bool,
-    alpha: float, gamma: float, epsilon: float,
+    q: np.ndarray,
+    s: int,
+    a: int,
+    r: float,
+    s_next: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+    epsilon: float,
 ) -> float:
     """Apply one Expected SARSA update under epsilon-greedy in place (S&B eq. 6.9).
 
@@ -381,8 +401,17 @@ def td_control(
             row[a] += step_size * delta
             if trace is not None and len(trace) < trace_limit:
                 trace.append(
-                    TraceRecord(episode, t, int(s), int(a), float(r), int(s2), bool(terminated),
-                                float(target), float(delta))
+                    TraceRecord(
+                        episode,
+                        t,
+                        int(s),
+                        int(a),
+                        float(r),
+                        int(s2),
+                        bool(terminated),
+                        float(target),
+                        float(delta),
+                    )
                 )
 
             total_steps += 1
@@ -400,10 +429,13 @@ def td_control(
             snapshots.append(Snapshot(len(returns), np.array(q, dtype=float)))
         if stopped != "completed":
             break
-        if callback is not None and (episode + 1) % callback_every == 0:
-            if callback(episode, partial_result("running")):
-                stopped = "callback"
-                break
+        if (
+            callback is not None
+            and (episode + 1) % callback_every == 0
+            and callback(episode, partial_result("running"))
+        ):
+            stopped = "callback"
+            break
 
     return partial_result(stopped)
 
