@@ -90,7 +90,10 @@ class CheckResult:
 
     def text(self) -> str:
         icon = self._ICON.get(self.status, "✘")
-        head = f"{icon} {self.exercise}: {self.status}"
+        name = self.exercise
+        if self.grade_id and self.grade_id != self.exercise:
+            name += f" [{self.grade_id}]"
+        head = f"{icon} {name}: {self.status}"
         if self.max_points:
             head += f" ({self.points:g}/{self.max_points:g} points)"
         return "\n".join([head] + [f"  - {line}" for line in self.feedback])

@@ -1,0 +1,537 @@
+"""The assign pipeline: one instructor source notebook -> instructor build, student build,
+and the grader's master file.
+
+Notebooks are plain nbformat-4 dicts (``json.load``); every transform is a pure
+function ``transform(nb, ctx) -> new nb`` that never mutates its input.
+
+Pipeline (in this order; :data:`PIPELINE`)
+------------------------------------------
+====  =====================  ========  ====================================================
+ #    transform              builds    why here
+====  =====================  ========  ====================================================
+ 1    validate_metadata      both      fail fast: later steps assume valid metadata
+ 2    normalise              both      str sources, complete nbgrader blocks, tests locked
+ 3    assign_cell_ids        both      stable ids *before* anything is removed, so the
+                                       instructor build, student build and master agree
+ 4    insert_key_cell        both      needs the answer keys (before they are stripped)
+                                       and must exist before locking and checksums
+ 5    strip_solutions        student   ``# BEGIN/END SOLUTION`` -> placeholders
+ 6    strip_hidden_tests     student   drops hidden-tests cells and HIDDEN TESTS blocks
+ 7    strip_answer_keys      student   drops ``rlf.answer`` / ``rlf.hidden_cases``; after 5
+                                       (placeholders use metadata such as ``variable``)
+ 8    lock_cells             both      after all source edits: locked, tests and key cells
+                                       become ``editable: false, deletable: false``
+ 9    clear_outputs          both      no stale outputs (and no answers in outputs)
+10    compute_checksums      both      over final sources, so they match what ships
+11    stamp                  both      notebook ``metadata.rlf`` incl. the release id,
+                                       a hash of the final student cells; last, because
+                                       it hashes the result of every step before it
+====  =====================  ========  ====================================================
+
+The master file (:func:`build_master`) is computed from the instructor and student
+builds; it must go to ``--grader-dir`` and never into the student site.
+
+CLI::
+
+    python -m rlf.grading.assign --mode student IN.ipynb|IN.md ... --out site/files/lessons \
+        [--grader-dir build/grader] [--salt SECRET] [--no-resolve]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import hashlib
+import json
+import pprint
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .exercises import SECRET_KEYS, Exercise, default_variable
+from .keys import build_key
+from .metadata import (
+    GRADED_ANSWER_KINDS, NBGRADER_SCHEMA_VERSION, NOTEBOOK_SCHEMA, MetadataError, Problem,
+    cell_info, check_notebook, exercise_specs, find_secrets, notebook_lesson, source_text,
+)
+
+MASTER_SCHEMA = "rlf.master/1"
+ASSIGN_VERSION = "rlf.grading.assign/1"
+
+BEGIN_SOLUTION = re.compile(r"^\s*(?:#+|<!--)\s*BEGIN SOLUTION\s*(?:-->)?\s*$")
+END_SOLUTION = re.compile(r"^\s*(?:#+|<!--)\s*END SOLUTION\s*(?:-->)?\s*$")
+BEGIN_HIDDEN = re.compile(r"^\s*#+\s*BEGIN HIDDEN TESTS\s*$")
+END_HIDDEN = re.compile(r"^\s*#+\s*END HIDDEN TESTS\s*$")
+
+CODE_PLACEHOLDER = "# YOUR CODE HERE\nraise NotImplementedError()"
+TEXT_PLACEHOLDER = "YOUR ANSWER HERE"
+
+__all__ = [
+    "AssignContext", "AssignResult", "PIPELINE", "assign_notebook", "assign_all", "build_master",
+    "cell_role", "load_notebook", "main", "MASTER_SCHEMA", "AssignError",
+]
+
+
+class AssignError(MetadataError):
+    pass
+
+
+@dataclass
+class AssignContext:
+    mode: str  # "student" | "instructor"
+    name: str = "<notebook>"
+    salt: str = ""
+    resolve_refs: bool = True
+
+    def __post_init__(self):
+        if self.mode not in ("student", "instructor"):
+            raise ValueError("mode must be 'student' or 'instructor'")
+
+
+# ------------------------------------------------------------------------------ helpers
+def _copy(nb):
+    return copy.deepcopy(nb)
+
+
+def _cells(nb):
+    return nb["cells"]
+
+
+def _md(cell):
+    return cell.setdefault("metadata", {})
+
+
+def cell_role(cell: dict) -> str:
+    """How the grader treats a cell: markdown, context, locked, key, identity, answer,
+    tests or hidden-tests."""
+    info = cell_info(cell)
+    kind = info["kind"]
+    if kind == "key":
+        return "key"
+    if kind == "identity":
+        return "identity"
+    if kind == "hidden-tests":
+        return "hidden-tests"
+    if info["solution"]:
+        return "answer"
+    if kind == "tests" or (info["grade"] and info["cell_type"] == "code"):
+        return "tests"
+    if info["cell_type"] != "code":
+        return "markdown"
+    if info["locked"]:
+        return "locked"
+    return "context"
+
+
+def _err(ctx, i, gid, msg):
+    raise AssignError([Problem(ctx.name, i + 1, gid, msg)])
+
+
+def _regions(lines, begin, end, ctx, i, gid, what):
+    """Yield (start, stop) line index pairs of marked regions; error on imbalance."""
+    out, start = [], None
+    for j, line in enumerate(lines):
+        if begin.match(line):
+            if start is not None:
+                _err(ctx, i, gid, f"nested '{what}' markers (line {j + 1})")
+            start = j
+        elif end.match(line):
+            if start is None:
+                _err(ctx, i, gid, f"END without BEGIN for '{what}' (line {j + 1})")
+            out.append((start, j))
+            start = None
+    if start is not None:
+        _err(ctx, i, gid, f"BEGIN without END for '{what}' (line {start + 1})")
+    return out
+
+
+def _placeholder(cell) -> str:
+    info = cell_info(cell)
+    rlf = _md(cell).get("rlf") or {}
+    if info["cell_type"] != "code":
+        return TEXT_PLACEHOLDER
+    kind = info["kind"]
+    if kind in ("mcq", "numeric", "array"):
+        var = rlf.get("variable") or default_variable(info["grade_id"])
+        return f"{var} = ...  # YOUR ANSWER HERE"
+    if kind == "identity":
+        return 'set_student("")  # YOUR STUDENT ID HERE (between the quotes)'
+    if kind == "rubric":
+        return "# YOUR ANSWER HERE"
+    return CODE_PLACEHOLDER
+
+
+def _indent(line: str) -> str:
+    return line[: len(line) - len(line.lstrip())]
+
+
+# ------------------------------------------------------------------------------ transforms
+def validate_metadata(nb, ctx):
+    check_notebook(nb, ctx.name, source=True, resolve_refs=ctx.resolve_refs)
+    for i, cell in enumerate(_cells(nb)):
+        src = source_text(cell)
+        info = cell_info(cell)
+        lines = src.split("\n")
+        if not info["solution"] and any(BEGIN_SOLUTION.match(x) for x in lines):
+            _err(ctx, i, info["grade_id"], "solution markers in a cell that is not a solution cell")
+        if cell_role(cell) != "tests" and any(BEGIN_HIDDEN.match(x) for x in lines):
+            _err(ctx, i, info["grade_id"], "HIDDEN TESTS markers outside a tests cell")
+        _regions(lines, BEGIN_SOLUTION, END_SOLUTION, ctx, i, info["grade_id"], "SOLUTION")
+        _regions(lines, BEGIN_HIDDEN, END_HIDDEN, ctx, i, info["grade_id"], "HIDDEN TESTS")
+    return nb
+
+
+def normalise(nb, ctx):
+    nb = _copy(nb)
+    for cell in _cells(nb):
+        cell["source"] = source_text(cell)
+        md = _md(cell)
+        if cell["cell_type"] == "code":
+            cell.setdefault("outputs", [])
+            cell.setdefault("execution_count", None)
+        nbg = md.get("nbgrader")
+        if nbg is None:
+            continue
+        role = cell_role(cell)
+        nbg.setdefault("solution", False)
+        nbg.setdefault("grade", False)
+        nbg.setdefault("locked", False)
+        if role in ("tests", "hidden-tests", "key"):
+            nbg["locked"] = True
+        nbg.setdefault("points", 0)
+        if not nbg["grade"]:
+            nbg["points"] = 0
+        nbg["schema_version"] = NBGRADER_SCHEMA_VERSION
+        nbg["cell_type"] = cell["cell_type"]
+    return nb
+
+
+def assign_cell_ids(nb, ctx):
+    nb = _copy(nb)
+    lesson = notebook_lesson(nb)
+    for i, cell in enumerate(_cells(nb)):
+        gid = cell_info(cell)["grade_id"]
+        cell["id"] = gid if gid else f"{lesson}-c{i:03d}"
+    nb["nbformat_minor"] = max(int(nb.get("nbformat_minor", 5)), 5)
+    return nb
+
+
+def _exercises(nb) -> list[Exercise]:
+    return [Exercise.from_spec(spec) for _, spec in exercise_specs(nb)]
+
+
+def key_source(key: dict) -> str:
+    lesson = key["lesson"]
+    body = pprint.pformat(key, width=100, sort_dicts=True)
+    note = ("answers are salted hashes; check() is advisory, the course grader decides"
+            if key["mode"] == "hashed" else "INSTRUCTOR BUILD: plaintext answers")
+    return (f"# Answer key for lesson {lesson}, generated by rlf.grading.assign; do not edit.\n"
+            f"# ({note})\n"
+            "from rlf.grading import install_key as _rlf_install_key\n"
+            f"_rlf_install_key({body})\n"
+            "del _rlf_install_key")
+
+
+def insert_key_cell(nb, ctx):
+    nb = _copy(nb)
+    exs = _exercises(nb)
+    if not exs:
+        return nb
+    lesson = notebook_lesson(nb)
+    key = build_key(exs, lesson, mode="plain" if ctx.mode == "instructor" else "hashed",
+                    secret=ctx.salt)
+    src = key_source(key)
+    cells = _cells(nb)
+    for cell in cells:
+        if cell_info(cell)["kind"] == "key":
+            cell["source"] = src
+            return nb
+    first = next(i for i, c in enumerate(cells) if cell_info(c)["kind"] in GRADED_ANSWER_KINDS
+                 or cell_info(c)["kind"] == "identity")
+    # put it after the identity cell if that is the first exercise-related cell
+    if cell_info(cells[first])["kind"] == "identity":
+        first += 1
+    cells.insert(first, {
+        "cell_type": "code", "id": f"{lesson}-key", "execution_count": None, "outputs": [],
+        "source": src,
+        "metadata": {
+            "nbgrader": {"grade_id": f"{lesson}-key", "solution": False, "grade": False,
+                         "locked": True, "points": 0, "schema_version": NBGRADER_SCHEMA_VERSION,
+                         "cell_type": "code"},
+            "rlf": {"kind": "key"},
+        },
+    })
+    return nb
+
+
+def strip_solutions(nb, ctx):
+    nb = _copy(nb)
+    for i, cell in enumerate(_cells(nb)):
+        info = cell_info(cell)
+        if not info["solution"]:
+            continue
+        lines = cell["source"].split("\n")
+        regions = _regions(lines, BEGIN_SOLUTION, END_SOLUTION, ctx, i, info["grade_id"], "SOLUTION")
+        ph = _placeholder(cell)
+        if not regions:
+            cell["source"] = ph
+            continue
+        out, pos = [], 0
+        for a, b in regions:
+            out.extend(lines[pos:a])
+            ind = _indent(lines[a])
+            out.extend(ind + x if x else x for x in ph.split("\n"))
+            pos = b + 1
+        out.extend(lines[pos:])
+        cell["source"] = "\n".join(out)
+    return nb
+
+
+def strip_hidden_tests(nb, ctx):
+    nb = _copy(nb)
+    kept = []
+    for i, cell in enumerate(_cells(nb)):
+        if cell_role(cell) == "hidden-tests":
+            continue
+        lines = cell["source"].split("\n")
+        regions = _regions(lines, BEGIN_HIDDEN, END_HIDDEN, ctx, i, cell_info(cell)["grade_id"],
+                           "HIDDEN TESTS")
+        if regions:
+            out, pos = [], 0
+            for a, b in regions:
+                out.extend(lines[pos:a])
+                pos = b + 1
+            out.extend(lines[pos:])
+            cell["source"] = "\n".join(out).rstrip("\n")
+        kept.append(cell)
+    nb["cells"] = kept
+    return nb
+
+
+def strip_answer_keys(nb, ctx):
+    nb = _copy(nb)
+    for cell in _cells(nb):
+        rlf = _md(cell).get("rlf")
+        if isinstance(rlf, dict):
+            for k in SECRET_KEYS:
+                rlf.pop(k, None)
+    return nb
+
+
+def lock_cells(nb, ctx):
+    nb = _copy(nb)
+    for cell in _cells(nb):
+        role = cell_role(cell)
+        md = _md(cell)
+        if role in ("locked", "tests", "hidden-tests", "key") or (
+            role == "markdown" and cell_info(cell)["locked"]
+        ):
+            md["editable"] = False
+            md["deletable"] = False
+        elif role in ("answer", "identity"):
+            md.pop("editable", None)
+            md["deletable"] = False
+    return nb
+
+
+def clear_outputs(nb, ctx):
+    nb = _copy(nb)
+    for cell in _cells(nb):
+        if cell["cell_type"] == "code":
+            cell["outputs"] = []
+            cell["execution_count"] = None
+        md = _md(cell)
+        md.pop("execution", None)
+    return nb
+
+
+def checksum(cell: dict) -> str:
+    info = cell_info(cell)
+    parts = [str(info["grade_id"]), str(cell.get("cell_type")), repr(float(info["points"] or 0)),
+             str(info["solution"]), str(info["grade"]), str(info["locked"]), source_text(cell)]
+    return hashlib.sha256("\x1f".join(parts).encode("utf-8")).hexdigest()
+
+
+def compute_checksums(nb, ctx):
+    nb = _copy(nb)
+    for cell in _cells(nb):
+        nbg = _md(cell).get("nbgrader")
+        if isinstance(nbg, dict):
+            nbg.pop("checksum", None)
+            nbg["checksum"] = checksum(cell)
+    return nb
+
+
+def release_id(student_nb: dict) -> str:
+    h = hashlib.sha256()
+    for cell in student_nb["cells"]:
+        nbg = (cell.get("metadata") or {}).get("nbgrader") or {}
+        h.update(json.dumps([cell.get("cell_type"), source_text(cell), nbg], sort_keys=True).encode())
+    return h.hexdigest()[:16]
+
+
+def stamp(nb, ctx):
+    nb = _copy(nb)
+    rlf = nb["metadata"].setdefault("rlf", {})
+    rlf["schema"] = NOTEBOOK_SCHEMA
+    rlf["mode"] = ctx.mode
+    rlf["source"] = Path(ctx.name).name
+    rlf.pop("release", None)
+    if ctx.mode == "student":
+        rlf["release"] = release_id(nb)
+    return nb
+
+
+PIPELINE = [
+    ("validate_metadata", validate_metadata, ("student", "instructor")),
+    ("normalise", normalise, ("student", "instructor")),
+    ("assign_cell_ids", assign_cell_ids, ("student", "instructor")),
+    ("insert_key_cell", insert_key_cell, ("student", "instructor")),
+    ("strip_solutions", strip_solutions, ("student",)),
+    ("strip_hidden_tests", strip_hidden_tests, ("student",)),
+    ("strip_answer_keys", strip_answer_keys, ("student",)),
+    ("lock_cells", lock_cells, ("student", "instructor")),
+    ("clear_outputs", clear_outputs, ("student", "instructor")),
+    ("compute_checksums", compute_checksums, ("student", "instructor")),
+    ("stamp", stamp, ("student", "instructor")),
+]
+
+
+def assign_notebook(nb: dict, mode: str = "student", *, name: str = "<notebook>", salt: str = "",
+                    resolve_refs: bool = True) -> dict:
+    """Run the pipeline for one build; returns a new notebook dict."""
+    ctx = AssignContext(mode, name, salt, resolve_refs)
+    for _, fn, modes in PIPELINE:
+        if mode in modes:
+            nb = fn(nb, ctx)
+    if mode == "student":
+        leaks = find_secrets(nb)
+        if leaks:  # pragma: no cover - a pipeline bug, never an authoring error
+            raise AssertionError(f"{name}: secrets left in the student build: {leaks}")
+    return nb
+
+
+@dataclass
+class AssignResult:
+    instructor: dict
+    student: dict
+    master: dict
+    lesson: str = field(default="")
+
+
+def assign_all(nb: dict, *, name: str = "<notebook>", salt: str = "",
+               resolve_refs: bool = True) -> AssignResult:
+    inst = assign_notebook(nb, "instructor", name=name, salt=salt, resolve_refs=resolve_refs)
+    stud = assign_notebook(nb, "student", name=name, salt=salt, resolve_refs=False)
+    inst["metadata"]["rlf"]["release"] = stud["metadata"]["rlf"]["release"]
+    master = build_master(inst, stud, name=name)
+    return AssignResult(inst, stud, master, notebook_lesson(nb) or "")
+
+
+def build_master(instructor: dict, student: dict, *, name: str = "<notebook>") -> dict:
+    """The grader's master file: structure + release sources (public part) and the
+    instructor's tests and answer keys (``secrets``)."""
+    rel = {c["id"]: (j, c) for j, c in enumerate(student["cells"])}
+    cells, tests, exercises = [], {}, {}
+    for cell in instructor["cells"]:
+        info = cell_info(cell)
+        role = cell_role(cell)
+        j, rc = rel.get(cell["id"], (None, None))
+        entry = {
+            "id": cell["id"], "role": role, "cell_type": cell["cell_type"],
+            "grade_id": info["grade_id"], "kind": info["kind"], "exercise": info["exercise"],
+            "points": float(info["points"] or 0) if info["grade"] else 0.0,
+            "solution": info["solution"], "grade": info["grade"], "locked": role in (
+                "locked", "tests", "hidden-tests", "key"),
+            "release_index": j,
+            "source": source_text(rc) if rc is not None else "",
+            "checksum": ((rc.get("metadata") or {}).get("nbgrader") or {}).get("checksum")
+            if rc is not None else None,
+        }
+        cells.append(entry)
+        if role in ("tests", "hidden-tests"):
+            tests[info["grade_id"]] = source_text(cell)
+    for _, spec in exercise_specs(instructor):
+        ex = Exercise.from_spec(spec)
+        exercises[ex.id] = ex.to_spec(include_key=True)
+    public = {
+        eid: {k: spec[k] for k in ("kind", "points", "grade_id") if k in spec}
+        | ({"variable": spec["variable"]} if "variable" in spec else {})
+        | ({"function": spec["function"]} if "function" in spec else {})
+        for eid, spec in exercises.items()
+    }
+    total = sum(c["points"] for c in cells)
+    return {
+        "schema": MASTER_SCHEMA,
+        "generator": ASSIGN_VERSION,
+        "lesson": notebook_lesson(instructor),
+        "release": student["metadata"]["rlf"]["release"],
+        "source": Path(name).name,
+        "total_points": total,
+        "cells": cells,
+        "exercises": public,
+        "secrets": {"tests": tests, "keys": exercises},
+    }
+
+
+# ------------------------------------------------------------------------------ CLI
+def load_notebook(path: str | Path) -> dict:
+    """Load ``.ipynb`` (json) or a jupytext MyST ``.md`` source (needs jupytext)."""
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    if path.suffix == ".ipynb":
+        return json.loads(text)
+    import jupytext  # build-time dependency only
+
+    return json.loads(jupytext.writes(jupytext.reads(text, fmt="md:myst"), fmt="ipynb"))
+
+
+def _dump(nb) -> str:
+    return json.dumps(nb, indent=1, ensure_ascii=False, sort_keys=True) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rlf.grading.assign", description=__doc__.split("\n")[0])
+    ap.add_argument("inputs", nargs="+", help="source notebooks (.ipynb or MyST .md)")
+    ap.add_argument("--mode", choices=("student", "instructor", "both"), default="student")
+    ap.add_argument("--out", required=True, help="directory for the built notebooks (release dir)")
+    ap.add_argument("--instructor-out", help="directory for instructor builds with --mode both")
+    ap.add_argument("--grader-dir", help="directory for <lesson>.master.json (NOT the student site)")
+    ap.add_argument("--salt", default="", help="secret mixed into formative-key salts")
+    ap.add_argument("--no-resolve", action="store_true", help="do not import generators/solvers")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.grader_dir and Path(args.grader_dir).resolve() == out.resolve():
+        ap.error("--grader-dir must differ from --out: the master file holds the answer keys")
+    status = 0
+    for inp in args.inputs:
+        try:
+            nb = load_notebook(inp)
+            res = assign_all(nb, name=str(inp), salt=args.salt, resolve_refs=not args.no_resolve)
+        except (MetadataError, json.JSONDecodeError, OSError) as e:
+            print(f"error: {inp}: {e}", file=sys.stderr)
+            status = 1
+            continue
+        stem = Path(inp).stem
+        if args.mode in ("student", "both"):
+            (out / f"{stem}.ipynb").write_text(_dump(res.student), encoding="utf-8")
+        if args.mode == "instructor":
+            (out / f"{stem}.ipynb").write_text(_dump(res.instructor), encoding="utf-8")
+        if args.mode == "both":
+            iout = Path(args.instructor_out or out / "instructor")
+            iout.mkdir(parents=True, exist_ok=True)
+            (iout / f"{stem}.ipynb").write_text(_dump(res.instructor), encoding="utf-8")
+        if args.grader_dir:
+            g = Path(args.grader_dir)
+            g.mkdir(parents=True, exist_ok=True)
+            (g / f"{res.lesson}.master.json").write_text(
+                json.dumps(res.master, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+        print(f"{inp}: lesson {res.lesson}, release {res.master['release']}, "
+              f"{res.master['total_points']:g} points")
+    return status
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
