@@ -57,6 +57,14 @@ class FakeElement extends FakeNode {
   append(...cs) {
     for (const c of cs) this.appendChild(typeof c === "string" ? this.ownerDocument.createTextNode(c) : c);
   }
+  insertBefore(c, ref) {
+    if (c.parentNode) c.parentNode.removeChild(c);
+    const i = ref ? this.childNodes.indexOf(ref) : -1;
+    c.parentNode = this;
+    if (i < 0) this.childNodes.push(c);
+    else this.childNodes.splice(i, 0, c);
+    return c;
+  }
   removeChild(c) {
     this.childNodes = this.childNodes.filter((x) => x !== c);
     c.parentNode = null;
