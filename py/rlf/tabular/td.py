@@ -11,12 +11,18 @@ All three share one loop; only the TD target differs::
 with ``target = r`` when the move *terminated* the episode.  A *truncated*
 episode (time limit) still bootstraps: the state after the cut is not terminal.
 
-Speed notes (measured in CPython 3.11; Pyodide is ~2.3x slower): the table is a
-Python list of lists of floats -- indexing ``q[s][a]`` and ``max(q[s])`` on 4-element
-lists beats numpy row operations by ~5x for tabular sizes; uniforms come from
-the Generator in blocks of 4096 (``rng.random(n).tolist()``) instead of one call
-per step.  Pair the kernels with :class:`rlf.envs.FastFrozenLake` to also skip
-gymnasium's wrapper overhead (~3 us/step instead of ~15 us/step in total).
+Speed notes: the table is a Python list of lists of floats -- ``q[s][a]`` and
+``max(q[s])`` on 4-element lists are cheaper than numpy scalar indexing and
+``np.argmax`` on tiny rows; uniforms come from the Generator in blocks of 4096
+(``rng.random(n).tolist()``) instead of one call per step.  Measured with
+``bench/tabular_bench.py`` (10,000 FrozenLake episodes, chapter hyper-parameters):
+
+    microseconds per step                    CPython 3.11   Pyodide 0.27.7
+    this kernel + rlf.envs.FastFrozenLake         1.4             3.4
+    this kernel + gymnasium.make(...)             6.5            14.2
+    chapter-style numpy loop + gymnasium         10.2            28.7
+
+Results are bit-for-bit the same in CPython and Pyodide (same numpy 2.0.2 streams).
 
 The browser cannot interrupt a running kernel, so every run can be stopped
 cooperatively: ``max_steps`` caps the total number of environment steps and
