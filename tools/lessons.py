@@ -24,7 +24,7 @@ class LessonError(ValueError):
 def load_lesson(path: Path) -> dict:
     """Read one source into an nbformat-4 dict, checking its header."""
     if not ID.match(path.stem):
-        raise LessonError(f"{path}: lesson file names look like '06-q-learning.md' ({ID.pattern})")
+        raise LessonError(f"{path}: lesson file names look like '06a-q-learning-frozenlake.md' ({ID.pattern})")
     nb = jupytext.read(path, fmt="md:myst")
     meta = nb.metadata.get("rlf")
     if not isinstance(meta, dict) or not {"title", "section"} <= meta.keys():

@@ -19,7 +19,7 @@ for (const lesson of builtLessons()) {
     timings[lesson.name] = { kernelIdleSeconds: r.kernelIdleSeconds, runAllSeconds: r.runAllSeconds };
     expect(r.externalRequests, "requests that left the site").toEqual([]);
     expect(r.ok, r.error ? formatFailure(r) : "").toBe(true);
-    if (lesson.name === "06-q-learning-frozenlake") checkFrozenLake(r);
+    if (lesson.name === "06a-q-learning-frozenlake") checkFrozenLake(r);
   });
 }
 

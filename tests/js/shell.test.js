@@ -3,8 +3,8 @@ import { lessonUrl } from "../../site/src/shell/main.js";
 
 describe("front page", () => {
   test("a lesson link opens the notebook view of JupyterLite with the path encoded", () => {
-    expect(lessonUrl({ path: "lessons/06-q-learning-frozenlake.ipynb" })).toBe(
-      "./lite/notebooks/index.html?path=lessons%2F06-q-learning-frozenlake.ipynb",
+    expect(lessonUrl({ path: "lessons/06a-q-learning-frozenlake.ipynb" })).toBe(
+      "./lite/notebooks/index.html?path=lessons%2F06a-q-learning-frozenlake.ipynb",
     );
   });
 });
