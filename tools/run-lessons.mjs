@@ -135,6 +135,11 @@ export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 30
   const external = await guardNetwork(context, baseUrl);
   const page = await context.newPage();
   const consoleErrors = [];
+  const transfer = { bytes: 0, requests: 0 };
+  page.on("response", (res) => {
+    transfer.requests += 1;
+    transfer.bytes += Number(res.headers()["content-length"] || 0);
+  });
   page.on("console", (msg) => {
     if (msg.type() === "error") consoleErrors.push(msg.text());
     if (onConsole) onConsole(msg);
@@ -149,9 +154,11 @@ export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 30
       await uploadNotebook(page, path, lesson.notebook);
     }
     const t0 = Date.now();
+    const before = transfer.bytes;
     await page.goto(`${baseUrl}lite/notebooks/index.html?path=${encodeURIComponent(path)}`);
     await waitForKernel(page, kernelTimeoutMs);
     report.kernelIdleSeconds = (Date.now() - t0) / 1000;
+    report.bytesToKernelIdle = transfer.bytes - before;
     const t1 = Date.now();
     const { cells, timedOut } = await runCells(page, cellTimeoutMs);
     report.runAllSeconds = (Date.now() - t1) / 1000;
@@ -165,6 +172,8 @@ export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 30
     report.error = { cell: null, ename: "RunnerError", evalue: err.message.split("\n")[0], traceback: err.stack || "" };
   } finally {
     report.externalRequests = external;
+    report.bytesTotal = transfer.bytes;
+    report.requests = transfer.requests;
     if (external.length) {
       report.ok = false;
       report.error = report.error || { cell: null, ename: "ExternalRequest", evalue: `tried to fetch ${external[0]}`, traceback: "" };
