@@ -337,8 +337,8 @@ def _with_answers(plan, master, answers=None):
         info["function"] = meta.get("function")
     plan["answers"] = answers
     plan["checkpoints"] = [{"grade_id": c["grade_id"], "exercise": c.get("exercise"),
-                            "points": c["points"], "test_role": c["test_role"]}
-                           for c in plan["cells"] if c["role"] == "checkpoint"]
+                            "points": c["points"], "test_role": c["role"]}
+                           for c in master["cells"] if c["role"] in ("tests", "hidden-tests")]
     return plan
 
 

@@ -564,7 +564,7 @@ class ArrayAnswer(Exercise):
             first = self.labels[0] if self.labels else None
             parts = [f"{self.name}[{first + '=' if first else ''}{r}]" for r in worst]
             where = "check " + ", ".join(parts) + (", ..." if len(rows) > 3 else "")
-        fb = [f"{bad} of {n} entries are off; {where}."]
+        fb = [f"{bad} of {n} entries are off; {where}" + ("" if where.endswith(".") else ".")]
         if n_nonfinite:
             fb.append(f"{n_nonfinite} entries are NaN or infinite.")
         fb.append(f"Entries must be {self.tolerance.describe()}.")
@@ -764,6 +764,8 @@ class CodeExercise(Exercise):
                 st = "error"
         passed = sum(s == "ok" for s in statuses)
         head = [f"{passed} of {len(cases)} {'hidden' if hidden else 'public'} test cases pass."]
+        if st == "unanswered":
+            head, fb = [f"{self.function} is not implemented yet."], []
         return CheckResult(self.id, self.kind, pts, self.points, st,
                            head + (fb if st != "correct" else []), grade_id=self.grade_id,
                            details={"cases": len(cases), "passed": passed})

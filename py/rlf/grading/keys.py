@@ -9,8 +9,8 @@ a formative key aims only at *not handing out answers in clear*:
   the plaintext key.  (A determined student can brute-force ``2**n`` subsets; that is
   no more than asking ``check`` ``2**n`` times.)
 * fixed numbers / tables: per value a salted SHA-256 of a *tolerance bucket*
-  (:meth:`Tolerance.bucket`); the student's value is accepted if its bucket or a
-  neighbouring bucket matches.  This accepts everything the grader accepts and may
+  (:meth:`Tolerance.bucket`); the student's value is accepted if one of its candidate
+  buckets (its own and the neighbours, :meth:`Tolerance.candidates`) matches.  This accepts everything the grader accepts and may
   accept values up to about twice the tolerance away: formative only.
 * randomised exercises: no key at all; the answer is recomputed from the student's
   parameters by the (public, library) solver.  That is honest: the solver is course
@@ -62,13 +62,6 @@ def _h(salt: str, exercise_id: str, *parts) -> str:
 
 def _bucket_text(b) -> str:
     return b if isinstance(b, str) else f"{b[0]}:{b[1]}"
-
-
-def _neighbours(b):
-    if isinstance(b, str) or b[0] in ("0", "="):
-        return [b]
-    kind, k = b
-    return [(kind, k - 1), (kind, k), (kind, k + 1)]
 
 
 def hashed_entry(ex: Exercise, lesson: str, secret: str = "") -> dict:
@@ -186,7 +179,7 @@ class FormativeKey:
         ex, salt = self.exercise, self.key["salt"]
         tag = "num" if not prefix else prefix[0]
         extra = list(prefix[1:])
-        for b in _neighbours(ex.tolerance.bucket(value)):
+        for b in ex.tolerance.candidates(value):
             if _h(salt, ex.id, tag, *extra, _bucket_text(b)) == digest:
                 return True
         return False

@@ -126,9 +126,9 @@ class Tolerance:
         return "exactly equal"
 
     # ------------------------------------------------------------------ hashing support
-    def bucket(self, x: float) -> tuple[str, int] | str:
-        """Quantise ``x`` so that any value the comparison accepts for a truth ``t``
-        lands in ``bucket(t)`` or one of its two neighbours.  Used by hashed
+    def bucket(self, x: float):
+        """Quantise a truth ``t`` into a hashable bucket.  :meth:`candidates` of any
+        value the comparison accepts for ``t`` contains ``bucket(t)``.  Used by hashed
         (formative) numeric keys; see :mod:`rlf.grading.keys`."""
         x = float(x)
         if math.isnan(x):
@@ -136,18 +136,51 @@ class Tolerance:
         if math.isinf(x):
             return "+inf" if x > 0 else "-inf"
         if self.comparison == "exact":
-            return ("=", 0) if x == 0 else (repr(x), 0)
+            return ("=", repr(0.0 if x == 0 else x))
         if self.comparison == "decimal":
-            step = 0.51 * 10.0 ** (-int(self.digits))
-            return ("lin", math.floor(x / step))
+            return ("lin", math.floor(x / (0.51 * 10.0 ** (-int(self.digits)))))
+        if self.comparison == "relabs" and self.atol > 0 and abs(x) <= self._lin_limit():
+            return ("lin", math.floor(x / self._lin_step()))
+        if x == 0:
+            return ("0", 0)
+        return ("+" if x > 0 else "-", math.floor(math.log(abs(x)) / self._log_step()))
+
+    def candidates(self, x: float) -> list:
+        """Buckets to try for a submitted value ``x`` (its bucket and the neighbours)."""
+        x = float(x)
+        if not math.isfinite(x):
+            return [self.bucket(x)]
+        if self.comparison == "exact":
+            return [self.bucket(x)]
+        out = []
+        if self.comparison == "decimal":
+            k = math.floor(x / (0.51 * 10.0 ** (-int(self.digits))))
+            return [("lin", k - 1), ("lin", k), ("lin", k + 1)]
+        if self.comparison == "relabs" and self.atol > 0:
+            k = math.floor(x / self._lin_step())
+            out += [("lin", k - 1), ("lin", k), ("lin", k + 1)]
+        if self.comparison == "sigfig" and abs(x) < 0.51 * 10.0 ** (1 - int(self.digits)):
+            out.append(("0", 0))
+        if x == 0:
+            out.append(("0", 0))
+        else:
+            k = math.floor(math.log(abs(x)) / self._log_step())
+            sign = "+" if x > 0 else "-"
+            out += [(sign, k - 1), (sign, k), (sign, k + 1)]
+        return out
+
+    # relabs: below |t| <= L = 10 atol / rtol buckets are linear with width atol + rtol L
+    # (= 11 atol); above, logarithmic with relative width rtol + atol / L (= 1.1 rtol).
+    def _lin_limit(self) -> float:
+        return 10 * self.atol / self.rtol if self.rtol > 0 else math.inf
+
+    def _lin_step(self) -> float:
+        lim = self._lin_limit()
+        return self.atol + (self.rtol * lim if math.isfinite(lim) else 0.0)
+
+    def _log_step(self) -> float:
         if self.comparison == "sigfig":
             r = 0.51 * 10.0 ** (1 - int(self.digits))
-            floor = 0.0
         else:
-            r = max(self.rtol, 1e-12)
-            floor = self.atol
-        if abs(x) <= floor or x == 0:
-            return ("0", 0)
-        r = min(r, 0.9)
-        step = -math.log1p(-r)
-        return ("+" if x > 0 else "-", math.floor(math.log(abs(x)) / step))
+            r = max(self.rtol, 1e-12) * (1.1 if self.atol > 0 else 1.0)
+        return -math.log1p(-min(r, 0.9))
