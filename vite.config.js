@@ -8,7 +8,7 @@ export default defineConfig({
   base: "./",
   publicDir: false,
   build: {
-    outDir: resolve(import.meta.dirname, "dist"),
+    outDir: process.env.RLF_DIST_OUT || resolve(import.meta.dirname, "dist"),
     emptyOutDir: true,
     rollupOptions: { input: { index: resolve(import.meta.dirname, "site", "index.html") } },
   },

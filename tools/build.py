@@ -10,6 +10,7 @@ Steps, in order (each one's output is the next one's input):
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -24,7 +25,8 @@ from pyodide_dist import BuildError, assemble  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build"
 LITE_SRC = BUILD / "lite"
-DIST = ROOT / "dist"
+# tools/cli.mjs builds into a fresh directory and swaps it in, so readers never see half a site.
+DIST = Path(os.environ.get("RLF_DIST_OUT", ROOT / "dist"))
 LAB_EXTENSIONS = ["@jupyterlite/pyodide-kernel-extension"]
 
 

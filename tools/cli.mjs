@@ -3,7 +3,7 @@
 // Uses only Node built-ins until the npm packages are installed, so it works on a fresh clone.
 import { spawnSync } from "node:child_process";
 import { createHash } from "node:crypto";
-import { existsSync, mkdirSync, readFileSync, readdirSync, statSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, readFileSync, readdirSync, renameSync, rmSync, statSync, writeFileSync } from "node:fs";
 import { dirname, join, relative } from "node:path";
 import { fileURLToPath } from "node:url";
 
@@ -100,20 +100,54 @@ export function setup() {
 // ── build ──────────────────────────────────────────────────────────────────────
 const BUILD_INPUTS = ["py", "lessons", "site", "tools", "pyproject.toml", "package-lock.json", "vite.config.js"];
 
+// One build at a time (a lock directory), into dist.next/, then swapped in for dist/.
+function withBuildLock(fn) {
+  const lock = join(ROOT, ".build-lock");
+  const deadline = Date.now() + 10 * 60_000;
+  for (;;) {
+    try {
+      mkdirSync(lock);
+      break;
+    } catch {
+      const age = Date.now() - statSync(lock).mtimeMs;
+      if (age > 15 * 60_000) rmSync(lock, { recursive: true, force: true }); // a crashed build
+      else if (Date.now() > deadline) die("another build has held .build-lock for 10 minutes");
+      else spawnSync("sleep", ["1"]);
+    }
+  }
+  try {
+    return fn();
+  } finally {
+    rmSync(lock, { recursive: true, force: true });
+  }
+}
+
 export function build({ force = false } = {}) {
   const stampFile = join(DIST, ".build-stamp");
-  const want = treeHash(BUILD_INPUTS);
-  if (!force && existsSync(stampFile) && readFileSync(stampFile, "utf8") === want) {
+  const upToDate = () => existsSync(stampFile) && readFileSync(stampFile, "utf8") === treeHash(BUILD_INPUTS);
+  if (!force && upToDate()) {
     log("site is up to date (dist/)");
     return;
   }
-  const t0 = Date.now();
-  log("building the front page (vite)");
-  must(join(ROOT, "node_modules", ".bin", "vite"), ["build", "--logLevel", "warn"], "vite build");
-  log("building the JupyterLite site");
-  must(PY, [join(ROOT, "tools", "build.py")], "the JupyterLite build");
-  writeFileSync(stampFile, want);
-  log(`built dist/ in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+  withBuildLock(() => {
+    if (!force && upToDate()) return log("site is up to date (dist/, built by another run)");
+    const want = treeHash(BUILD_INPUTS);
+    const next = join(ROOT, "dist.next");
+    rmSync(next, { recursive: true, force: true });
+    const env = { ...process.env, RLF_DIST_OUT: next };
+    const t0 = Date.now();
+    log("building the front page (vite)");
+    must(join(ROOT, "node_modules", ".bin", "vite"), ["build", "--logLevel", "warn"], "vite build", { env });
+    log("building the JupyterLite site");
+    must(PY, [join(ROOT, "tools", "build.py")], "the JupyterLite build", { env });
+    writeFileSync(join(next, ".build-stamp"), want);
+    const old = join(ROOT, "dist.old");
+    rmSync(old, { recursive: true, force: true });
+    if (existsSync(DIST)) renameSync(DIST, old);
+    renameSync(next, DIST);
+    rmSync(old, { recursive: true, force: true });
+    log(`built dist/ in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+  });
 }
 
 // ── commands ──────────────────────────────────────────────────────────────────
@@ -175,5 +209,4 @@ const commands = {
 
 const [cmd, ...rest] = process.argv.slice(2);
 if (!commands[cmd]) die(`unknown command ${cmd}; one of: ${Object.keys(commands).join(", ")}`);
-mkdirSync(DIST, { recursive: true });
 await commands[cmd](rest);
