@@ -699,7 +699,7 @@ def runner_snippets(k: int | None = None) -> dict[str, str]:
         "cell": f"__rlf_session__.run_cell_json({'K' if k is None else int(k)})",
         "collect": "__rlf_session__.collect()",
         "finish": "__rlf_session__.finish_json(SECRETS_JSON, NONCE)",
-        "snapshot": _guard.SNAPSHOT_SOURCE + "\nimport json as _j\n_j.dumps(_rlf_snapshot(GUARDED))",
+        "snapshot": _guard.SNAPSHOT_SOURCE + "\nimport json as _j\n_j.dumps(_rlf_snapshot())",
     }
 
 

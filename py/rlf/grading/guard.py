@@ -46,9 +46,10 @@ GUARDED_MODULES = ("numpy", "numpy.linalg", "numpy.random", "numpy.testing", "ma
 
 # The snapshot code is a *string* so that the JavaScript runner can exec it in a fresh
 # namespace and compare results without calling any (possibly patched) grading code.
-SNAPSHOT_SOURCE = r'''
-def _rlf_snapshot(guarded=GUARDED):
+SNAPSHOT_SOURCE = "GUARDED = " + repr(GUARDED_MODULES) + r'''
+def _rlf_snapshot(guarded=None):
     import builtins as B, sys as S
+    guarded = GUARDED if guarded is None else guarded
     FT = type(_rlf_snapshot)
     MT = type(S)
     out = {}
@@ -90,7 +91,7 @@ def _rlf_snapshot(guarded=GUARDED):
 
 
 def _compile_snapshot():
-    ns: dict = {"GUARDED": GUARDED_MODULES}
+    ns: dict = {}
     exec(compile(SNAPSHOT_SOURCE, "<rlf.guard.snapshot>", "exec"), ns)
     return ns["_rlf_snapshot"]
 
