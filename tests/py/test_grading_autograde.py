@@ -336,3 +336,19 @@ def test_master_plan_does_not_mutate_inputs(master):
     nb_before = copy.deepcopy(nb)
     AG.plan_submission(AG.public_master(master), nb, "alice")
     assert json.dumps(master, sort_keys=True) == before and nb == nb_before
+
+
+def test_grading_tampering_submissions_leaves_this_process_clean(master):
+    import builtins
+
+    import numpy as np
+
+    import rlf.grading.exercises as E
+
+    before = guard.snapshot()
+    for name in ("patch_numpy.ipynb", "patch_numpy_hidden.ipynb", "patch_builtins.ipynb",
+                 "patch_grader.ipynb"):
+        AG.grade_submission(master, (FIX / name).read_bytes(), "alice")
+    assert guard.diff(before, guard.snapshot()) == []
+    assert builtins.abs(-2) == 2 and not np.allclose(1.0, 2.0)
+    assert E.Numeric("s3-b9", answer=1.0).grade(5.0).points == 0

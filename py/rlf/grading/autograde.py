@@ -679,12 +679,19 @@ def _slim(rec):
 
 # ================================================================================ helpers
 def grade_submission(master: dict, submission, student_id: str, *, skip=(), nonce=None) -> GradeReport:
-    """Plan + run + finish in this process (CPython tests, local re-grading)."""
-    plan = plan_submission(public_master(master), submission, student_id)
-    s = Session(plan, skip=skip)
-    if plan["ok"]:
-        s.run_all()
-    return s.finish(master["secrets"], nonce)
+    """Plan + run + finish in this process (CPython tests, local re-grading).
+
+    Anything the submission patched (builtins, NumPy, rlf) is put back afterwards, so
+    several submissions can be graded one after another in one process."""
+    restorer = _guard.Restorer()
+    try:
+        plan = plan_submission(public_master(master), submission, student_id)
+        s = Session(plan, skip=skip)
+        if plan["ok"]:
+            s.run_all()
+        return s.finish(master["secrets"], nonce)
+    finally:
+        restorer.restore()
 
 
 def runner_snippets(k: int | None = None) -> dict[str, str]:

@@ -37,7 +37,7 @@ import json
 import re
 from dataclasses import dataclass
 
-__all__ = ["Finding", "scan_source", "module_aliases", "snapshot", "diff", "SNAPSHOT_SOURCE", "GUARDED_MODULES",
+__all__ = ["Finding", "Restorer", "scan_source", "module_aliases", "snapshot", "diff", "SNAPSHOT_SOURCE", "GUARDED_MODULES",
            "neutralise_magics"]
 
 GUARDED_MODULES = ("numpy", "numpy.linalg", "numpy.random", "numpy.testing", "math", "json",
@@ -356,3 +356,102 @@ def scan_source(source: str, modules: dict[str, str] | None = None) -> list[Find
             seen.add(k)
             out.append(f)
     return out
+
+
+# ------------------------------------------------------------------------------ restore
+class Restorer:
+    """Remembers the objects behind :func:`snapshot` and puts them back.
+
+    The browser runner uses a fresh interpreter per submission, so it never needs this;
+    CPython callers that grade several submissions in one process (tests, the
+    ``autograde`` CLI) restore after each one so that one student's patching cannot
+    leak into the next grading run.
+    """
+
+    def __init__(self):
+        import builtins
+        import sys
+        import types
+
+        self._builtins = dict(vars(builtins))
+        self._sys = {k: getattr(sys, k) for k in ("displayhook", "excepthook", "breakpointhook")
+                     if hasattr(sys, k)}
+        self._meta_path = list(sys.meta_path)
+        self._trace, self._profile = sys.gettrace(), sys.getprofile()
+        names = [n for n in GUARDED_MODULES if n in sys.modules]
+        names += [n for n in list(sys.modules) if n == "rlf" or n.startswith("rlf.")]
+        self._modules = {n: (sys.modules[n], dict(vars(sys.modules[n]))) for n in names}
+        self._classes, self._functions = [], []
+        for name, (mod, d) in self._modules.items():
+            own = name == "rlf" or name.startswith("rlf.")
+            for v in d.values():
+                if isinstance(v, types.FunctionType):
+                    self._functions.append((v, v.__code__, v.__defaults__, v.__kwdefaults__))
+                if own and isinstance(v, type) and getattr(v, "__module__", None) == name:
+                    cd = dict(vars(v))
+                    self._classes.append((v, cd))
+                    for av in cd.values():
+                        if isinstance(av, types.FunctionType):
+                            self._functions.append((av, av.__code__, av.__defaults__, av.__kwdefaults__))
+
+    def restore(self) -> int:
+        """Undo changes; return how many objects were put back."""
+        import builtins
+        import sys
+
+        n = 0
+        cur = vars(builtins)
+        for k in [k for k in cur if k not in self._builtins]:
+            del cur[k]
+            n += 1
+        for k, v in self._builtins.items():
+            if cur.get(k, _NOTHING) is not v:
+                cur[k] = v
+                n += 1
+        for k, v in self._sys.items():
+            if getattr(sys, k) is not v:
+                setattr(sys, k, v)
+                n += 1
+        if sys.meta_path != self._meta_path:
+            sys.meta_path[:] = self._meta_path
+            n += 1
+        if sys.gettrace() is not self._trace:
+            sys.settrace(self._trace)
+            n += 1
+        if sys.getprofile() is not self._profile:
+            sys.setprofile(self._profile)
+            n += 1
+        for name, (mod, d) in self._modules.items():
+            if sys.modules.get(name) is not mod:
+                sys.modules[name] = mod
+                n += 1
+            md = vars(mod)
+            for k, v in d.items():
+                if md.get(k, _NOTHING) is not v:
+                    md[k] = v
+                    n += 1
+        for cls, d in self._classes:
+            cur_d = vars(cls)
+            for k in [k for k in cur_d if k not in d]:
+                delattr(cls, k)
+                n += 1
+            for k, v in d.items():
+                if k in ("__dict__", "__weakref__"):
+                    continue
+                if cur_d.get(k, _NOTHING) is not v:
+                    setattr(cls, k, v)
+                    n += 1
+        for f, code, defaults, kwdefaults in self._functions:
+            if f.__code__ is not code:
+                f.__code__ = code
+                n += 1
+            if f.__defaults__ is not defaults:
+                f.__defaults__ = defaults
+                n += 1
+            if f.__kwdefaults__ is not kwdefaults:
+                f.__kwdefaults__ = kwdefaults
+                n += 1
+        return n
+
+
+_NOTHING = object()
