@@ -99,6 +99,8 @@ class TrainResult:
     """``"budget"``, ``"threshold"``, ``"callback"`` or ``"stop_flag"``."""
     extra: dict[str, Any] = field(default_factory=dict)
     """Algorithm-specific diagnostics."""
+    model: Any = field(default=None, repr=False, compare=False)
+    """The trained agent object (networks); not part of :meth:`to_dict`."""
 
     def mean_last(self, n: int = 100) -> float:
         """Mean return of the last ``n`` finished episodes (nan if none)."""
@@ -106,7 +108,11 @@ class TrainResult:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python dict (JSON-serialisable) of the result."""
-        return asdict(self)
+        model, self.model = self.model, None
+        try:
+            return asdict(self)
+        finally:
+            self.model = model
 
 
 def make_env_fn(env_id: str = "CartPole-v1", **kwargs: Any) -> Callable[[], Any]:
@@ -194,7 +200,7 @@ def linear_schedule(start: float, end: float, duration: float, t: float) -> floa
     if duration <= 0:
         return end
     frac = min(max(t / duration, 0.0), 1.0)
-    return start + frac * (end - start)
+    return end if frac >= 1.0 else start + frac * (end - start)
 
 
 class Monitor:

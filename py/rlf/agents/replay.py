@@ -36,7 +36,7 @@ class ReplayBuffer:
     Example:
         >>> buf = ReplayBuffer(3, obs_dim=1)
         >>> for i in range(5):
-        ...     buf.add(np.array([i]), 0, 1.0, np.array([i + 1]), False)
+        ...     _ = buf.add(np.array([i]), 0, 1.0, np.array([i + 1]), False)
         >>> len(buf), sorted(buf.obs[:, 0].tolist())   # oldest two were overwritten
         (3, [2.0, 3.0, 4.0])
         >>> buf.sample(2, np.random.default_rng(0)).obs.shape

@@ -1,0 +1,340 @@
+"""Deep Q-Network (Mnih et al. 2015) and its classic variants, in numpy.
+
+Variants are flags of :class:`DQNConfig`:
+
+* ``double=True``  -- Double DQN (van Hasselt et al. 2016): the online net *chooses* the next
+  action, the target net *evaluates* it.
+* ``dueling=True`` -- dueling head ``Q = V + A - mean(A)`` (Wang et al. 2016).
+* ``prioritized=True`` -- proportional prioritized replay (Schaul et al. 2016).
+* ``tau < 1`` -- Polyak-averaged target network instead of a hard copy every C steps.
+* ``bug=...`` -- re-creates the textbook's "find the bug" DQN (see :data:`BUGS`).
+
+Layout follows CleanRL's ``dqn.py``: a config dataclass, the agent (networks + update rule,
+unit-testable) and a ``train_dqn`` loop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..nn import Adam, Linear, Module, clip_grad_norm, hard_update, huber_loss, mlp, mse_loss, polyak_update
+from ..nn.layers import ReLU, Sequential
+from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
+from .replay import Batch, PrioritizedReplayBuffer, ReplayBuffer
+
+__all__ = ["DQNConfig", "DuelingQNet", "DQNAgent", "td_targets", "train_dqn", "BUGS"]
+
+BUGS = {
+    "online_target": "next-state values come from the online net instead of the target net",
+    "grad_through_target": "the target is not treated as a constant: the gradient also flows "
+    "through max_a' Q(s', a') (PyTorch: missing torch.no_grad())",
+    "no_zero_grad": "gradients are never reset, so they accumulate over all past updates",
+    "broadcast": "Q(s,a) of shape (B, 1) is compared with targets of shape (B,): the loss "
+    "broadcasts to (B, B) and every Q-value is pulled to the mean target",
+}
+"""Bugs that ``DQNConfig.bug`` can switch on (comma-separated). ``"chapter"`` means the three
+the textbook's answer names: ``online_target,grad_through_target,no_zero_grad``."""
+
+
+@dataclass
+class DQNConfig:
+    """Hyperparameters of DQN and its variants (defaults tuned for CartPole-v1)."""
+
+    env_id: str = "CartPole-v1"
+    """Gymnasium environment id (ignored when ``train_dqn`` gets ``env_fn``)."""
+    seed: int = 0
+    """Seed of the networks, exploration and the environment."""
+    total_steps: int = 100_000
+    """Step budget."""
+    learning_rate: float = 1e-3
+    """Adam step size."""
+    anneal_lr: bool = True
+    """Decay the step size linearly to ``lr_end_fraction * learning_rate`` over the budget."""
+    lr_end_fraction: float = 0.1
+    """Final step size as a fraction of the initial one."""
+    buffer_size: int = 50_000
+    """Replay capacity (transitions)."""
+    gamma: float = 0.99
+    """Discount factor."""
+    tau: float = 1.0
+    """Target update rate: 1.0 = hard copy every ``target_update_every`` steps, < 1 = Polyak."""
+    target_update_every: int = 500
+    """Steps between target updates (C in the paper)."""
+    batch_size: int = 64
+    """Transitions per gradient step."""
+    start_epsilon: float = 1.0
+    """Initial exploration rate."""
+    end_epsilon: float = 0.01
+    """Final exploration rate."""
+    exploration_steps: int = 10_000
+    """Steps over which epsilon decays linearly."""
+    learning_starts: int = 1_000
+    """Steps of pure collection before the first update."""
+    train_every: int = 1
+    """Environment steps between training phases."""
+    gradient_steps: int = 1
+    """Gradient steps per training phase (Zoo's CartPole recipe: 128 every 256 steps)."""
+    hidden: tuple[int, ...] = (64, 64)
+    """Hidden layer widths."""
+    loss: str = "huber"
+    """``"huber"`` (Mnih et al.'s error clipping) or ``"mse"``."""
+    max_grad_norm: float | None = 10.0
+    """Global gradient-norm clip (None: off)."""
+    double: bool = False
+    """Double DQN target."""
+    dueling: bool = False
+    """Dueling value/advantage head."""
+    prioritized: bool = False
+    """Prioritized replay."""
+    per_alpha: float = 0.6
+    """Priority exponent alpha."""
+    per_beta0: float = 0.4
+    """Initial importance-sampling exponent (annealed to 1 over the budget)."""
+    bootstrap_on_truncation: bool = True
+    """Bootstrap through time-limit truncation (correct); False stores ``terminated or truncated``."""
+    bug: str = ""
+    """Comma-separated keys of :data:`BUGS`, or ``"chapter"``; empty = correct DQN."""
+    threshold: float | None = 475.0
+    """Solved when the mean of the last 100 returns reaches this."""
+    stop_at_threshold: bool = True
+    """Stop as soon as solved."""
+
+    def bugs(self) -> set[str]:
+        """The set of active bug keys."""
+        keys = {b.strip() for b in self.bug.split(",") if b.strip()}
+        if "chapter" in keys:
+            keys = (keys - {"chapter"}) | {"online_target", "grad_through_target", "no_zero_grad"}
+        unknown = keys - set(BUGS)
+        if unknown:
+            raise ValueError(f"unknown bug(s) {sorted(unknown)}; choose from {sorted(BUGS)}")
+        return keys
+
+
+class DuelingQNet(Module):
+    """Dueling architecture: shared trunk, then ``Q = V(h) + A(h) - mean_a A(h)``.
+
+    Subtracting the mean advantage makes V and A identifiable (Wang et al. 2016, eq. 9).
+
+    Example:
+        >>> net = DuelingQNet(4, 2, (8,), rng=np.random.default_rng(0))
+        >>> q = net(np.zeros((3, 4))); q.shape
+        (3, 2)
+        >>> net.backward(np.ones((3, 2))).shape
+        (3, 4)
+    """
+
+    def __init__(
+        self, obs_dim: int, n_actions: int, hidden: tuple[int, ...], *,
+        rng: np.random.Generator, dtype: type = np.float64,
+    ) -> None:
+        super().__init__()
+        self.trunk = mlp([obs_dim, *hidden], rng=rng, dtype=dtype)
+        self.trunk.layers.append(ReLU())
+        self.value = Linear(hidden[-1], 1, rng=rng, dtype=dtype)
+        self.advantage = Linear(hidden[-1], n_actions, rng=rng, dtype=dtype)
+
+    def children(self):
+        return iter((("trunk", self.trunk), ("value", self.value), ("advantage", self.advantage)))
+
+    def forward(self, x: np.ndarray) -> np.ndarray:
+        h = self.trunk.forward(x)
+        v = self.value.forward(h)
+        a = self.advantage.forward(h)
+        return v + a - a.mean(axis=1, keepdims=True)
+
+    def backward(self, grad_out: np.ndarray) -> np.ndarray:
+        gv = grad_out.sum(axis=1, keepdims=True)
+        ga = grad_out - grad_out.mean(axis=1, keepdims=True)
+        gh = self.value.backward(gv) + self.advantage.backward(ga)
+        return self.trunk.backward(gh)
+
+
+def td_targets(
+    rewards: np.ndarray,
+    terminated: np.ndarray,
+    next_q_target: np.ndarray,
+    gamma: float,
+    next_q_online: np.ndarray | None = None,
+) -> np.ndarray:
+    """One-step Q-learning targets ``y = r + gamma * (1 - terminated) * Q^-(s', a*)``.
+
+    Args:
+        rewards: ``(B,)``.
+        terminated: ``(B,)`` 1.0 for true terminal transitions only (never for truncation).
+        next_q_target: ``(B, A)`` target-network values ``Q(s', .; theta^-)``.
+        gamma: discount.
+        next_q_online: ``(B, A)`` online values ``Q(s', .; theta)``; if given, Double DQN:
+            ``a* = argmax_a Q(s', a; theta)``, else ``a* = argmax_a Q(s', a; theta^-)``.
+
+    Example:
+        >>> qt = np.array([[1.0, 5.0]]); qo = np.array([[2.0, 0.0]])
+        >>> td_targets(np.ones(1), np.zeros(1), qt, 0.5).tolist()        # max of target: 5
+        [3.5]
+        >>> td_targets(np.ones(1), np.zeros(1), qt, 0.5, qo).tolist()    # online picks a=0: 1
+        [1.5]
+        >>> td_targets(np.ones(1), np.ones(1), qt, 0.5).tolist()         # terminal: no bootstrap
+        [1.0]
+    """
+    if next_q_online is None:
+        next_v = next_q_target.max(axis=1)
+    else:
+        a_star = next_q_online.argmax(axis=1)
+        next_v = next_q_target[np.arange(len(a_star)), a_star]
+    return rewards + gamma * (1.0 - terminated) * next_v
+
+
+class DQNAgent:
+    """Online and target Q-networks, the replay buffer and the DQN update rule.
+
+    Args:
+        cfg: hyperparameters.
+        obs_dim: observation size.
+        n_actions: number of discrete actions.
+        rng: generator for initial weights, exploration and replay sampling.
+    """
+
+    def __init__(self, cfg: DQNConfig, obs_dim: int, n_actions: int, rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        self.n_actions = n_actions
+        self.rng = rng
+        self.bugs = cfg.bugs()
+        self.q = self._make_net(obs_dim, n_actions)
+        self.q_target = self._make_net(obs_dim, n_actions)
+        hard_update(self.q_target, self.q)
+        self.opt = Adam(self.q, lr=cfg.learning_rate)
+        if cfg.prioritized:
+            self.buffer: ReplayBuffer = PrioritizedReplayBuffer(cfg.buffer_size, obs_dim, alpha=cfg.per_alpha)
+        else:
+            self.buffer = ReplayBuffer(cfg.buffer_size, obs_dim)
+        self.updates = 0
+
+    def _make_net(self, obs_dim: int, n_actions: int) -> Module:
+        if self.cfg.dueling:
+            return DuelingQNet(obs_dim, n_actions, self.cfg.hidden, rng=self.rng)
+        return mlp([obs_dim, *self.cfg.hidden, n_actions], rng=self.rng)
+
+    def act(self, obs: np.ndarray, epsilon: float) -> np.ndarray:
+        """Epsilon-greedy actions for a batch of observations ``(n, obs_dim)``."""
+        greedy = self.q.forward(obs).argmax(axis=1)
+        explore = self.rng.random(len(obs)) < epsilon
+        return np.where(explore, self.rng.integers(0, self.n_actions, len(obs)), greedy)
+
+    # ALGO LOGIC: the TD target -------------------------------------------------------------
+    def targets(self, batch: Batch) -> np.ndarray:
+        """TD targets for a batch, honouring ``double`` and the ``online_target`` bug."""
+        if "online_target" in self.bugs:
+            q_next = self.q.forward(batch.next_obs)
+            return td_targets(batch.rewards, batch.terminated, q_next, self.cfg.gamma)
+        q_next_target = self.q_target.forward(batch.next_obs)
+        q_next_online = self.q.forward(batch.next_obs) if self.cfg.double else None
+        return td_targets(batch.rewards, batch.terminated, q_next_target, self.cfg.gamma, q_next_online)
+
+    # ALGO LOGIC: one gradient step on the TD error -----------------------------------------
+    def update(self, batch: Batch) -> float:
+        """One gradient step on ``L = mean loss(Q(s, a) - y)``; returns the loss."""
+        cfg, bugs = self.cfg, self.bugs
+        b = len(batch.actions)
+        rows = np.arange(b)
+        y = self.targets(batch)
+        through = "grad_through_target" in bugs and "online_target" in bugs
+        if through:
+            # One forward over [s; s'] so that both halves are cached for backward.
+            q_all = self.q.forward(np.concatenate([batch.obs, batch.next_obs]))
+            q_all_s = q_all[:b]
+        else:
+            q_all_s = self.q.forward(batch.obs)
+        q_sa = q_all_s[rows, batch.actions]
+        loss_fn = huber_loss if cfg.loss == "huber" else mse_loss
+        if "broadcast" in bugs:
+            # (B, 1) - (B,) -> (B, B): every prediction regressed on every target.
+            pred, targ = np.broadcast_arrays(q_sa[:, None], y[None, :])
+            loss, g2 = loss_fn(pred, targ)
+            g = g2.sum(axis=1)
+        else:
+            loss, g = loss_fn(q_sa, y, weights=batch.weights)
+        if "no_zero_grad" not in bugs:
+            self.opt.zero_grad()
+        if through:
+            # dL/dy flows into max_a' Q(s', a'; theta) with factor gamma * (1 - terminated)
+            grad_q = np.zeros_like(q_all)
+            grad_q[rows, batch.actions] = g
+            a_star = q_all[b:].argmax(axis=1)
+            grad_q[b + rows, a_star] = -g * cfg.gamma * (1.0 - batch.terminated)
+        else:
+            grad_q = np.zeros_like(q_all_s)
+            grad_q[rows, batch.actions] = g
+        self.q.backward(grad_q)
+        if cfg.max_grad_norm is not None:
+            clip_grad_norm(self.opt.grads, cfg.max_grad_norm)
+        self.opt.step()
+        if cfg.prioritized:
+            self.buffer.update_priorities(batch.indices, y - q_sa)
+        self.updates += 1
+        return loss
+
+    def update_target(self) -> None:
+        """Hard copy (tau = 1) or Polyak step of the target network."""
+        if self.cfg.tau >= 1.0:
+            hard_update(self.q_target, self.q)
+        else:
+            polyak_update(self.q_target, self.q, self.cfg.tau)
+
+
+def train_dqn(
+    cfg: DQNConfig | None = None,
+    *,
+    env_fn: Callable[[], Any] | None = None,
+    callback: Callback | None = None,
+    stop: StopFlag | None = None,
+) -> TrainResult:
+    """Train DQN (or a variant) and return a :class:`TrainResult`.
+
+    Example:
+        >>> res = train_dqn(DQNConfig(total_steps=300, learning_starts=100, threshold=None))
+        >>> res.steps, res.updates > 0, res.stopped_by
+        (300, True, 'budget')
+    """
+    cfg = cfg or DQNConfig()
+    rng = np.random.default_rng(cfg.seed)
+    pool = EnvPool(env_fn or make_env_fn(cfg.env_id), 1, seed=cfg.seed)
+    agent = DQNAgent(cfg, pool.obs_dim, pool.n_actions, rng)
+    name = "dqn" + ("-double" if cfg.double else "") + ("-dueling" if cfg.dueling else "") + (
+        "-per" if cfg.prioritized else "") + (f"-bug[{cfg.bug}]" if cfg.bug else "")
+    result = TrainResult(agent=name, seed=cfg.seed)
+    mon = Monitor(result, total_steps=cfg.total_steps, threshold=cfg.threshold,
+                  stop_at_threshold=cfg.stop_at_threshold, callback=callback, stop=stop)
+    obs = pool.reset()
+    step = 0
+    while not mon.check(step):
+        epsilon = linear_schedule(cfg.start_epsilon, cfg.end_epsilon, cfg.exploration_steps, step)
+        action = agent.act(obs, epsilon)
+        next_obs, reward, term, trunc, final_obs = pool.step(action)
+        step += 1
+        # ALGO LOGIC: store s' = the true final observation; flag only real terminations.
+        done_flag = term[0] if cfg.bootstrap_on_truncation else (term[0] or trunc[0])
+        agent.buffer.add(obs[0], action[0], reward[0], final_obs[0], done_flag)
+        obs = next_obs
+
+        if step > cfg.learning_starts and step % cfg.train_every == 0:
+            if cfg.anneal_lr:
+                agent.opt.lr = cfg.learning_rate * linear_schedule(1.0, cfg.lr_end_fraction, cfg.total_steps, step)
+            for _ in range(cfg.gradient_steps):
+                if cfg.prioritized:
+                    beta = linear_schedule(cfg.per_beta0, 1.0, cfg.total_steps, step)
+                    batch = agent.buffer.sample(cfg.batch_size, rng, beta=beta)
+                else:
+                    batch = agent.buffer.sample(cfg.batch_size, rng)
+                result.losses.append(agent.update(batch))
+        if step % cfg.target_update_every == 0:  # tau < 1 with every=1: Polyak each step
+            agent.update_target()
+        for _, ret, length in pool.finished:
+            mon.episode(ret, length, step, epsilon=epsilon)
+    result.updates = agent.updates
+    result.model = agent
+    result.extra["epsilon"] = epsilon if step else cfg.start_epsilon
+    pool.close()
+    return mon.close(step)

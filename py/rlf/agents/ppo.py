@@ -1,0 +1,194 @@
+"""Proximal Policy Optimization with the clipped surrogate (Schulman et al. 2017).
+
+Follows CleanRL's ``ppo.py`` and "The 37 implementation details of PPO" (Huang et al. 2022):
+parallel envs, GAE, several epochs of shuffled minibatches, advantage normalisation per
+minibatch, clipped surrogate, value loss, entropy bonus, global gradient clipping and linear
+learning-rate annealing. Defaults are RL Baselines3 Zoo's tuned CartPole-v1 values
+(8 envs x 32 steps, 20 epochs, gamma 0.98, lambda 0.8, lr 1e-3 annealed, no entropy bonus).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..nn import Adam, Categorical, clip_grad_norm
+from .advantages import compute_gae
+from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
+from .rollout import ActorCritic, Rollout, collect_rollout
+
+__all__ = ["PPOConfig", "PPOAgent", "clipped_surrogate", "train_ppo"]
+
+
+@dataclass
+class PPOConfig:
+    """Hyperparameters of PPO (defaults solve CartPole-v1)."""
+
+    env_id: str = "CartPole-v1"
+    """Gymnasium environment id (ignored when ``train_ppo`` gets ``env_fn``)."""
+    seed: int = 0
+    """Seed of networks, action sampling, minibatch shuffling and environments."""
+    total_steps: int = 150_000
+    """Step budget (all envs)."""
+    num_envs: int = 8
+    """Parallel environments."""
+    n_steps: int = 32
+    """Steps per env per rollout."""
+    learning_rate: float = 1e-3
+    """Adam step size."""
+    anneal_lr: bool = True
+    """Decay the step size linearly to 0 over the budget."""
+    gamma: float = 0.98
+    """Discount factor."""
+    gae_lambda: float = 0.8
+    """GAE lambda."""
+    update_epochs: int = 20
+    """Passes over each rollout."""
+    num_minibatches: int = 1
+    """Minibatches per epoch."""
+    clip_coef: float = 0.2
+    """Surrogate clipping epsilon."""
+    anneal_clip: bool = True
+    """Decay the clipping epsilon linearly to 0 with the learning rate (Zoo)."""
+    norm_adv: bool = True
+    """Standardise advantages per minibatch."""
+    ent_coef: float = 0.0
+    """Entropy bonus weight."""
+    vf_coef: float = 0.5
+    """Value loss weight."""
+    max_grad_norm: float = 0.5
+    """Global gradient-norm clip."""
+    hidden: tuple[int, ...] = (64, 64)
+    """Hidden widths of the actor and of the critic."""
+    bootstrap_on_truncation: bool = True
+    """Bootstrap V(final obs) at time-limit truncation."""
+    threshold: float | None = 475.0
+    """Solved when the mean of the last 100 returns reaches this."""
+    stop_at_threshold: bool = True
+    """Stop as soon as solved."""
+    extra: dict = field(default_factory=dict)
+    """Free-form notes carried into the result."""
+
+
+def clipped_surrogate(
+    new_log_probs: np.ndarray, old_log_probs: np.ndarray, advantages: np.ndarray, clip_coef: float
+) -> tuple[float, np.ndarray, float]:
+    """PPO's clipped loss ``-mean(min(rho A, clip(rho, 1-eps, 1+eps) A))`` with ``rho = pi/pi_old``.
+
+    Returns:
+        ``(loss, dloss/d new_log_probs, clip_fraction)``. The gradient is ``-A rho / B`` where the
+        unclipped term is the active one and 0 where clipping is active.
+
+    Example:
+        >>> lp_old = np.log(np.full(2, 0.5))
+        >>> lp_new = np.log(np.array([0.9, 0.9]))           # rho = 1.8 for both
+        >>> loss, g, frac = clipped_surrogate(lp_new, lp_old, np.array([1.0, -1.0]), 0.2)
+        >>> round(loss, 6), g.tolist(), frac   # A>0: clipped at 1.2 (no grad); A<0: rho counts
+        (0.3, [0.0, 0.9], 1.0)
+    """
+    ratio = np.exp(new_log_probs - old_log_probs)
+    clipped = np.clip(ratio, 1.0 - clip_coef, 1.0 + clip_coef)
+    un, cl = -advantages * ratio, -advantages * clipped
+    per = np.maximum(un, cl)
+    b = len(ratio)
+    grad = np.where(un >= cl, -advantages * ratio, 0.0) / b
+    return float(per.mean()), grad, float(np.mean(np.abs(ratio - 1.0) > clip_coef))
+
+
+class PPOAgent:
+    """Actor-critic networks, optimiser and the PPO update on a rollout."""
+
+    def __init__(self, cfg: PPOConfig, obs_dim: int, n_actions: int, rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        self.rng = rng
+        self.ac = ActorCritic(obs_dim, n_actions, cfg.hidden, rng=rng)
+        self.opt = Adam(self.ac.modules, lr=cfg.learning_rate, eps=1e-5)
+        self.updates = 0
+
+    # ALGO LOGIC: epochs of minibatch updates on one rollout ---------------------------------
+    def update(self, ro: Rollout, clip_coef: float) -> dict[str, float]:
+        """Run ``update_epochs`` passes of minibatch gradient steps; returns diagnostics."""
+        cfg = self.cfg
+        adv, ret = compute_gae(ro.rewards, ro.values, ro.next_values, ro.terminated, ro.dones,
+                               cfg.gamma, cfg.gae_lambda)
+        d = ro.obs.shape[-1]
+        obs = ro.obs.reshape(-1, d)
+        actions, old_logp = ro.actions.reshape(-1), ro.log_probs.reshape(-1)
+        adv, ret = adv.reshape(-1), ret.reshape(-1)
+        n = len(actions)
+        mb = n // cfg.num_minibatches
+        actor, critic = self.ac.actor, self.ac.critic
+        stats: dict[str, float] = {}
+        for _ in range(cfg.update_epochs):
+            perm = self.rng.permutation(n)
+            for start in range(0, n - mb + 1, mb):
+                idx = perm[start:start + mb]
+                a_mb = adv[idx]
+                if cfg.norm_adv:
+                    a_mb = (a_mb - a_mb.mean()) / (a_mb.std() + 1e-8)
+                self.opt.zero_grad()
+                dist = Categorical(actor.forward(obs[idx]))
+                new_logp = dist.log_prob(actions[idx])
+                pg_loss, g_logp, clipfrac = clipped_surrogate(new_logp, old_logp[idx], a_mb, clip_coef)
+                entropy = dist.entropy()
+                g_logits = dist.log_prob_grad(actions[idx], g_logp)
+                if cfg.ent_coef:
+                    g_logits += dist.entropy_grad(np.full(len(idx), -cfg.ent_coef / len(idx)))
+                actor.backward(g_logits)
+                v = critic.forward(obs[idx])[:, 0]
+                v_err = v - ret[idx]
+                v_loss = 0.5 * float(np.mean(v_err**2))
+                critic.backward((cfg.vf_coef * v_err / len(idx))[:, None])
+                clip_grad_norm(self.opt.grads, cfg.max_grad_norm)
+                self.opt.step()
+                self.updates += 1
+                log_ratio = new_logp - old_logp[idx]
+                stats = {
+                    "loss": pg_loss - cfg.ent_coef * float(entropy.mean()) + cfg.vf_coef * v_loss,
+                    "pg_loss": pg_loss, "v_loss": v_loss, "entropy": float(entropy.mean()),
+                    "approx_kl": float(np.mean(np.exp(log_ratio) - 1.0 - log_ratio)),  # Schulman's k3
+                    "clipfrac": clipfrac,
+                }
+        return stats
+
+
+def train_ppo(
+    cfg: PPOConfig | None = None,
+    *,
+    env_fn: Callable[[], Any] | None = None,
+    callback: Callback | None = None,
+    stop: StopFlag | None = None,
+) -> TrainResult:
+    """Train PPO and return a :class:`TrainResult` (``extra["stats"]`` has the last diagnostics).
+
+    Example:
+        >>> res = train_ppo(PPOConfig(total_steps=512, threshold=None))
+        >>> res.steps, res.updates
+        (512, 40)
+    """
+    cfg = cfg or PPOConfig()
+    rng = np.random.default_rng(cfg.seed)
+    pool = EnvPool(env_fn or make_env_fn(cfg.env_id), cfg.num_envs, seed=cfg.seed)
+    agent = PPOAgent(cfg, pool.obs_dim, pool.n_actions, rng)
+    result = TrainResult(agent="ppo", seed=cfg.seed)
+    mon = Monitor(result, total_steps=cfg.total_steps, threshold=cfg.threshold,
+                  stop_at_threshold=cfg.stop_at_threshold, callback=callback, stop=stop)
+    obs = pool.reset()
+    step = 0
+    while not mon.check(step):
+        frac = linear_schedule(1.0, 0.0, cfg.total_steps, step)
+        if cfg.anneal_lr:
+            agent.opt.lr = cfg.learning_rate * frac
+        clip = cfg.clip_coef * (frac if cfg.anneal_clip else 1.0)
+        ro, obs, step = collect_rollout(pool, obs, agent.ac.actor, agent.ac.critic, cfg.n_steps, rng,
+                                        mon, step, cfg.bootstrap_on_truncation)
+        stats = agent.update(ro, clip)
+        result.losses.append(stats["loss"])
+        result.extra["stats"] = stats
+    result.updates = agent.updates
+    result.model = agent
+    pool.close()
+    return mon.close(step)
