@@ -75,9 +75,9 @@ class RLHFConfig:
     """Full-batch Adam steps of reward-model training."""
     rm_lr: float = 0.05
     """Reward-model step size."""
-    beta: float = 1.0
+    beta: float = 2.0
     """KL coefficient of the policy-gradient objective."""
-    kl_bound: float = 1.0
+    kl_bound: float = 1.5
     """KL(pi || pi_ref) the penalised policy must stay below (reported per step)."""
     target_kl: float | None = None
     """If set, adapt beta toward this KL (Ziegler et al. 2019's proportional controller)."""
