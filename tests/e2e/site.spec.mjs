@@ -12,7 +12,8 @@ test("the front page lists every lesson and links into JupyterLite", async ({ pa
   const first = manifest.lessons[0];
   const link = page.locator(`li[data-lesson="${first.id}"] a`);
   await expect(link).toContainText(first.title);
-  expect(await link.getAttribute("href")).toBe(`./lite/notebooks/index.html?path=${encodeURIComponent(first.path)}`);
+  // the contents open each lesson in the course wrapper (lesson.html), which embeds the notebook view
+  expect(await link.getAttribute("href")).toBe(`./lesson.html?id=${encodeURIComponent(first.id)}`);
 });
 
 // Hosts whose appearance anywhere in the site means something would be fetched from outside.

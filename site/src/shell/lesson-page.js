@@ -1,0 +1,361 @@
+// The lesson view: JupyterLite's notebook app in an iframe (same origin, so its
+// window.jupyterapp is ours to drive), with previous / next / contents, a Stop control,
+// one-click submission download, progress capture and the "your copy vs the course" panel.
+import { findLesson, lessonFacts, lessonLabel, lessonPageUrl, lessonsOf, neighbours, notebookUrl, shippedNotebookUrl } from "./lessons.js";
+import { compareNotebooks, hashNotebook, lessonState, lineDiff, summarizeChanges } from "./notebook-diff.js";
+import { makeAvailableOffline, registerServiceWorker } from "./offline.js";
+import { PROGRESS_CHANNEL, eventsFromIopub } from "./progress-events.js";
+import { EVENT_SCHEMA } from "./progress-store.js";
+import { RESTART_MESSAGE, STOP_FILE, STOP_GRACE_MS, stopRequestText } from "./stop-protocol.js";
+import { deleteStoredFile, downloadText, getBase, getStudentId, readStoredFile, recordEvents, setBase, setStudentId } from "./storage.js";
+import { normalizeStudentId, submissionFileName, submissionNotebook } from "./submission.js";
+
+const $ = (id) => document.getElementById(id);
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+const page = {
+  lesson: null,
+  shipped: null, // the notebook the course ships now
+  shippedHash: null,
+  frame: $("lesson-frame"),
+  stopping: false,
+  connected: null, // the sessionContext whose iopub we listen to
+  lastStatus: "",
+  // exposed to the tests and to the lead's benchmarks (no global otherwise)
+  timings: { t0: performance.now() },
+};
+
+const app = () => page.frame.contentWindow && page.frame.contentWindow.jupyterapp;
+const panel = () => {
+  const a = app();
+  const w = a && a.shell && a.shell.currentWidget;
+  return w && w.sessionContext && w.context ? w : null;
+};
+const kernelStatus = () => {
+  const p = panel();
+  const k = p && p.sessionContext.session && p.sessionContext.session.kernel;
+  return k ? k.status : "starting";
+};
+
+function say(text) {
+  $("lesson-message").textContent = text;
+}
+
+function alertText(text) {
+  const el = $("lesson-alert");
+  el.textContent = text;
+  el.hidden = !text;
+}
+
+function setNav(el, lesson) {
+  if (!lesson) return;
+  el.hidden = false;
+  el.href = lessonPageUrl(lesson.id);
+  el.querySelector("span").textContent = `${el.id === "nav-prev" ? "Previous" : "Next"}: ${lessonLabel(lesson)}`;
+}
+
+// ── the student's copy vs the course ──────────────────────────────────────────
+async function liveNotebook() {
+  const p = panel();
+  if (p) {
+    await p.context.ready;
+    return p.context.model.toJSON();
+  }
+  const stored = await readStoredFile(page.lesson.path);
+  return stored && stored.content ? stored.content : page.shipped;
+}
+
+function showBadge(state) {
+  const badge = $("lesson-badge");
+  const panelEl = $("update-panel");
+  const text = {
+    modified: ["Edited", "You have edited this lesson. Your version is kept; you can compare it with the course's or reset it."],
+    "update-available": ["Update available", "The course has a newer version of this lesson, and you have edited yours. Your version is kept until you choose."],
+  }[state];
+  badge.hidden = !text;
+  panelEl.hidden = !text;
+  if (!text) return;
+  badge.textContent = text[0];
+  badge.dataset.state = state;
+  $("update-text").textContent = text[1];
+  $("update-keep").hidden = state !== "update-available";
+}
+
+async function checkCopy({ beforeOpen = false } = {}) {
+  const { lesson } = page;
+  let stored = null;
+  let storedHash = null;
+  if (beforeOpen) {
+    const file = await readStoredFile(lesson.path);
+    stored = file && file.content;
+  } else {
+    stored = await liveNotebook();
+  }
+  if (stored) storedHash = await hashNotebook(stored);
+  const base = getBase(lesson.id) || (stored && stored.metadata && stored.metadata.rlf && stored.metadata.rlf.content_hash) || null;
+  const state = lessonState({ shipped: page.shippedHash, stored: storedHash, base });
+  if (state === "pristine") setBase(lesson.id, page.shippedHash);
+  if (state === "stale-unedited" && beforeOpen) {
+    await deleteStoredFile(lesson.path); // never edited: take the course's new version
+    setBase(lesson.id, page.shippedHash);
+    say("This lesson was updated by the course since you last opened it.");
+  }
+  showBadge(state);
+  return state;
+}
+
+async function renderDiff() {
+  const box = $("diff");
+  const rows = compareNotebooks(page.shipped, await liveNotebook()).filter((r) => r.status !== "same");
+  box.replaceChildren();
+  const c = summarizeChanges(rows);
+  const head = document.createElement("p");
+  head.textContent = rows.length
+    ? `${c.modified} cell${c.modified === 1 ? "" : "s"} changed, ${c.added} added, ${c.removed} removed. Lines marked − are the course's, + are yours.`
+    : "No differences in the cells' text (only outputs differ).";
+  box.append(head);
+  for (const row of rows) {
+    const item = document.createElement("section");
+    item.className = `diff-cell diff-${row.status}`;
+    const h = document.createElement("h3");
+    const where = row.studentIndex !== null ? `Cell ${row.studentIndex + 1}` : `Course cell ${row.originalIndex + 1}`;
+    h.textContent = `${where} (${(row.student || row.original).cell_type}): ${{ modified: "changed", added: "added by you", removed: "removed by you" }[row.status]}`;
+    item.append(h);
+    const pre = document.createElement("pre");
+    const lines = lineDiff(row.original ? row.original.source : "", row.student ? row.student.source : "");
+    for (const l of lines) {
+      const span = document.createElement("span");
+      span.className = l.op === "+" ? "add" : l.op === "-" ? "del" : "ctx";
+      span.textContent = `${l.op === " " ? " " : l.op === "-" ? "−" : "+"} ${l.text}\n`;
+      pre.append(span);
+    }
+    item.append(pre);
+    if (row.status !== "added") {
+      const btn = document.createElement("button");
+      btn.type = "button";
+      btn.textContent = row.status === "removed" ? "Restore this cell" : "Reset this cell to the course's";
+      btn.addEventListener("click", () => resetCell(row));
+      item.append(btn);
+    }
+    box.append(item);
+  }
+}
+
+async function saveLive() {
+  const p = panel();
+  await p.context.save();
+}
+
+async function resetCell(row) {
+  const p = panel();
+  if (!p) return say("The notebook is still loading; try again in a moment.");
+  const model = p.content.model;
+  const source = [].concat(row.original.source).join("");
+  if (row.status === "removed") {
+    const cell = { cell_type: row.original.cell_type, source, metadata: row.original.metadata || {} };
+    if (row.original.cell_type === "code") Object.assign(cell, { outputs: [], execution_count: null });
+    model.sharedModel.insertCell(Math.min(row.originalIndex, model.cells.length), cell);
+  } else {
+    for (let i = 0; i < model.cells.length; i++) {
+      const cell = model.cells.get(i);
+      if (i === row.studentIndex) cell.sharedModel.setSource(source);
+    }
+  }
+  await saveLive();
+  say(row.status === "removed" ? "Cell restored." : "Cell reset to the course's version.");
+  await afterChange();
+}
+
+async function resetLesson() {
+  const p = panel();
+  if (!p) return say("The notebook is still loading; try again in a moment.");
+  p.context.model.fromJSON(page.shipped);
+  await saveLive();
+  setBase(page.lesson.id, page.shippedHash);
+  say("The lesson was reset to the course's version.");
+  await afterChange();
+}
+
+async function afterChange() {
+  const state = await checkCopy();
+  if (!$("diff").hidden && state !== "pristine") await renderDiff();
+  if (state === "pristine") {
+    $("diff").hidden = true;
+    $("update-diff").setAttribute("aria-expanded", "false");
+  }
+}
+
+// ── Stop ──────────────────────────────────────────────────────────────────────
+async function writeStopFlag(text) {
+  const a = app();
+  if (!a) return false;
+  await a.serviceManager.contents.save(STOP_FILE, { type: "file", format: "text", content: text });
+  return true;
+}
+
+async function stop() {
+  const p = panel();
+  if (!p || page.stopping) return;
+  if (kernelStatus() !== "busy") {
+    say("Nothing is running.");
+    return;
+  }
+  page.stopping = true;
+  alertText("");
+  const t0 = performance.now();
+  say("Stopping…");
+  try {
+    await writeStopFlag(stopRequestText(crypto.randomUUID()));
+    while (performance.now() - t0 < STOP_GRACE_MS && kernelStatus() === "busy") await sleep(50);
+    if (kernelStatus() !== "busy") {
+      page.timings.lastStop = { cooperative: true, ms: performance.now() - t0 };
+      say(`Stopped (${((performance.now() - t0) / 1000).toFixed(1)} s).`);
+    } else {
+      say("The cell did not stop by itself: restarting Python…");
+      await p.sessionContext.restartKernel();
+      page.timings.lastStop = { cooperative: false, ms: performance.now() - t0 };
+      alertText(RESTART_MESSAGE);
+    }
+  } finally {
+    await writeStopFlag("").catch(() => {});
+    page.stopping = false;
+  }
+}
+
+// ── submission ────────────────────────────────────────────────────────────────
+function askStudentId() {
+  const dialog = $("student-dialog");
+  const input = $("student-dialog-id");
+  input.value = getStudentId() || "";
+  return new Promise((resolve) => {
+    dialog.addEventListener("close", () => {
+      const id = dialog.returnValue === "ok" ? normalizeStudentId(input.value) : null;
+      if (id) setStudentId(id);
+      resolve(id);
+    }, { once: true });
+    dialog.showModal();
+  });
+}
+
+async function downloadSubmission() {
+  const p = panel();
+  if (!p) return say("The notebook is still loading; try again in a moment.");
+  const studentId = getStudentId() || (await askStudentId());
+  if (!studentId) return say("No submission without a student id.");
+  await p.context.ready;
+  await saveLive().catch(() => {});
+  const nb = submissionNotebook(p.context.model.toJSON(), { studentId, lessonId: page.lesson.id, contentHash: page.shippedHash });
+  const name = submissionFileName(page.lesson.id, studentId);
+  downloadText(name, JSON.stringify(nb, null, 1) + "\n", "application/x-ipynb+json");
+  say(`Downloaded ${name}: hand this file in.`);
+}
+
+// ── watching the notebook ─────────────────────────────────────────────────────
+const STATUS_TEXT = { idle: "Python: ready", busy: "Python: running…", starting: "Python: starting…",
+  restarting: "Python: restarting…", autorestarting: "Python: restarting…", dead: "Python: stopped", unknown: "Python: starting…" };
+
+function watch() {
+  const p = panel();
+  if (p && page.connected !== p.sessionContext) {
+    page.connected = p.sessionContext;
+    p.sessionContext.iopubMessage.connect((_, msg) => {
+      const events = eventsFromIopub(msg, page.lesson.id);
+      if (events.length) {
+        recordEvents(events);
+        say(`Recorded: ${events.map((e) => `${e.exercise} ${e.status}`).join(", ")}.`);
+      }
+    });
+    p.context.saveState.connect((_, s) => {
+      if (s === "completed") checkCopy().catch(() => {});
+    });
+    p.context.ready.then(() => writeStopFlag("")).catch(() => {});
+  }
+  const status = kernelStatus();
+  if (status !== page.lastStatus) {
+    if (status === "idle" && !page.timings.kernelIdle) {
+      page.timings.kernelIdle = performance.now() - page.timings.t0;
+      // the lesson is up: now keep the rest of the course for offline use
+      page.offline = makeAvailableOffline().catch((err) => ({ ok: false, error: String(err) }));
+    }
+    page.lastStatus = status;
+    $("kernel-status").textContent = STATUS_TEXT[status] || `Python: ${status}`;
+    $("kernel-status").dataset.status = status;
+  }
+}
+
+async function main() {
+  const id = new URLSearchParams(location.search).get("id") || "";
+  const swReady = registerServiceWorker();
+  let lessons;
+  try {
+    const res = await fetch("./lessons.json");
+    lessons = lessonsOf(await res.json());
+  } catch (err) {
+    $("lesson-title").textContent = "The course's lesson list could not be loaded";
+    say(err.message);
+    return;
+  }
+  const lesson = findLesson(lessons, id);
+  if (!lesson) {
+    $("lesson-title").textContent = "No such lesson";
+    say(`There is no lesson “${id}”. Choose one from the contents.`);
+    return;
+  }
+  page.lesson = lesson;
+  document.title = `${lessonLabel(lesson)} — RL Foundations`;
+  $("lesson-title").textContent = lessonLabel(lesson);
+  $("lesson-facts").textContent = lessonFacts(lesson);
+  page.frame.title = `Lesson notebook: ${lesson.title}`;
+  const { prev, next } = neighbours(lessons, id);
+  setNav($("nav-prev"), prev);
+  setNav($("nav-next"), next);
+  recordEvents([{ schema: EVENT_SCHEMA, type: "visit", lesson: lesson.id }]);
+
+  try {
+    const res = await fetch(shippedNotebookUrl(lesson), { cache: "no-cache" });
+    page.shipped = await res.json();
+    page.shippedHash = await hashNotebook(page.shipped);
+    await checkCopy({ beforeOpen: true });
+  } catch (err) {
+    say(`Could not compare with the course's version (${err.message}).`);
+  }
+  await swReady; // the lesson's pages must be controlled by our worker (offline, DriveFS)
+  page.frame.src = notebookUrl(lesson);
+  setInterval(watch, 250);
+
+  $("stop").addEventListener("click", stop);
+  $("download").addEventListener("click", downloadSubmission);
+  $("update-keep").addEventListener("click", () => {
+    setBase(lesson.id, page.shippedHash);
+    checkCopy().then(() => say("Keeping your version."));
+  });
+  $("update-diff").addEventListener("click", async () => {
+    const box = $("diff");
+    const open = box.hidden;
+    if (open) await renderDiff();
+    box.hidden = !open;
+    $("update-diff").setAttribute("aria-expanded", String(open));
+  });
+  const confirm = $("confirm-lesson-reset");
+  $("update-reset").addEventListener("click", () => confirm.showModal());
+  confirm.addEventListener("close", () => {
+    if (confirm.returnValue === "reset") resetLesson();
+  });
+  // progress from pages that are not notebooks (playgrounds) or from JavaScript outputs
+  if ("BroadcastChannel" in self) {
+    new BroadcastChannel(PROGRESS_CHANNEL).addEventListener("message", (e) => recordEvents([].concat(e.data)));
+  }
+  // keyboard: Alt+Shift+←/→ previous/next lesson (the links are in the tab order too)
+  addEventListener("keydown", (e) => {
+    if (!e.altKey || !e.shiftKey) return;
+    const link = e.key === "ArrowLeft" ? $("nav-prev") : e.key === "ArrowRight" ? $("nav-next") : null;
+    if (link && !link.hidden) location.href = link.href;
+  });
+}
+
+// Tests and benchmarks read timings here (performance marks would do too).
+export function lessonPageState() {
+  return { lesson: page.lesson && page.lesson.id, status: kernelStatus(), timings: page.timings };
+}
+
+if (typeof document !== "undefined") main();

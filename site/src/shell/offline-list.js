@@ -1,0 +1,43 @@
+// What to keep in the browser's cache so every lesson opens and runs offline. Pure.
+// The service worker (site/sw.js) caches every response it passes (network first), so what a
+// lesson loaded once is there; this list adds what the first visit may not have loaded yet:
+// every lesson notebook, the Pyodide runtime and every package in its lock, and the two pages.
+
+export const CACHE_NAME = "rlf-offline-v1";
+export const PRECACHE_SCHEMA = "rlf.precache/1";
+
+const PYODIDE = "lite/static/pyodide/";
+const PYODIDE_CORE = ["pyodide.js", "pyodide.asm.js", "pyodide.asm.wasm", "python_stdlib.zip", "pyodide-lock.json"];
+
+// Asset URLs a built page references (./assets/… scripts, styles, module preloads).
+export function assetsInHtml(html) {
+  const out = new Set();
+  for (const m of String(html).matchAll(/(?:src|href)="(\.\/assets\/[^"]+)"/g)) out.add(m[1]);
+  return [...out];
+}
+
+// All paths relative to the site root (no leading "./").
+export function precachePaths({ lessons = [], lock = null, assets = [], manifest = null }) {
+  const paths = new Set(["", "index.html", "lesson.html", "lessons.json",
+    "lite/notebooks/index.html", "lite/jupyter-lite.json", "lite/notebooks/jupyter-lite.json",
+    "lite/api/contents/all.json", "lite/api/contents/lessons/all.json"]);
+  for (const a of assets) paths.add(a.replace(/^\.\//, ""));
+  for (const l of lessons) paths.add(`lite/files/${l.path}`);
+  for (const f of PYODIDE_CORE) paths.add(PYODIDE + f);
+  if (lock && lock.packages) {
+    for (const p of Object.values(lock.packages)) if (p && p.file_name && !/^https?:/.test(p.file_name)) paths.add(PYODIDE + p.file_name);
+  }
+  // When the build writes precache.json ({"schema":"rlf.precache/1","files":[{"path"}]}),
+  // it is the complete list (every file of the notebooks app included).
+  if (manifest && manifest.schema === PRECACHE_SCHEMA && Array.isArray(manifest.files)) {
+    for (const f of manifest.files) if (f && typeof f.path === "string") paths.add(f.path.replace(/^\.?\//, ""));
+  }
+  return [...paths];
+}
+
+// An identifier of the deployed version: changes whenever lessons.json or the lock changes.
+export function deployVersion(lessonsText, lockText) {
+  let h = 2166136261;
+  for (const ch of `${lessonsText}\u0000${lockText}`) h = Math.imul(h ^ ch.codePointAt(0), 16777619) >>> 0;
+  return h.toString(16);
+}

@@ -1,0 +1,106 @@
+// Register the course's service worker (site/sw.js) and keep the course available offline.
+// Thin browser glue; the list of files is computed in offline-list.js.
+import { CACHE_NAME, assetsInHtml, deployVersion, precachePaths } from "./offline-list.js";
+import { readJson, writeJson } from "./storage.js";
+
+const OFFLINE_KEY = "rlf.offline/1";
+
+// JupyterLite (0.6.4) unregisters *every* service worker of the origin when the one that
+// controls its page has no "<scriptURL>-version" entry in localStorage equal to its
+// appVersion. Our worker controls its pages, so we write that entry before it loads.
+async function markForJupyterLite(scriptUrl) {
+  let version = "0.6.4";
+  try {
+    const res = await fetch("./lite/jupyter-lite.json");
+    version = (await res.json())["jupyter-config-data"].appVersion || version;
+  } catch {
+    // offline and not cached yet: keep the known version
+  }
+  localStorage.setItem(`${scriptUrl}-version`, version);
+}
+
+// Resolves once the service worker controls this page (or null when there is none: then the
+// lesson still works online, JupyterLite registers its own worker for lite/).
+export async function registerServiceWorker() {
+  if (!("serviceWorker" in navigator)) return null;
+  const scriptUrl = new URL("./sw.js", location.href).href;
+  await markForJupyterLite(scriptUrl);
+  try {
+    // JupyterLite's own worker (scope lite/) would take the lite pages from ours.
+    for (const reg of await navigator.serviceWorker.getRegistrations()) {
+      if (reg.scope.endsWith("/lite/")) await reg.unregister();
+    }
+    const reg = await navigator.serviceWorker.register(scriptUrl, { scope: "./" });
+    if (!navigator.serviceWorker.controller) {
+      await new Promise((resolve) => {
+        const done = () => resolve();
+        navigator.serviceWorker.addEventListener("controllerchange", done, { once: true });
+        setTimeout(done, 5000);
+      });
+    }
+    return reg;
+  } catch (err) {
+    console.warn("rlf: service worker registration failed", err);
+    return null;
+  }
+}
+
+export function offlineStatus() {
+  return readJson(OFFLINE_KEY, null);
+}
+
+async function text(url) {
+  const res = await fetch(url, { cache: "no-cache" });
+  if (!res.ok) throw new Error(`${url}: HTTP ${res.status}`);
+  return res.text();
+}
+
+// Put every file a lesson needs into the cache; `onProgress(done, total)`. Skips the work
+// when this deployed version was cached completely already.
+export async function makeAvailableOffline({ onProgress = () => {}, force = false } = {}) {
+  if (!("caches" in self)) return { ok: false, reason: "no Cache API" };
+  const lessonsText = await text("./lessons.json");
+  const lockText = await text("./lite/static/pyodide/pyodide-lock.json");
+  const version = deployVersion(lessonsText, lockText);
+  const status = offlineStatus();
+  if (!force && status && status.version === version && status.complete) return { ok: true, version, cached: true };
+  const lessons = JSON.parse(lessonsText).lessons || [];
+  let manifest = null;
+  try {
+    const res = await fetch("./precache.json");
+    if (res.ok) manifest = await res.json();
+  } catch {
+    // the build does not write one yet
+  }
+  const assets = new Set();
+  for (const page of ["./index.html", "./lesson.html"]) {
+    try {
+      for (const a of assetsInHtml(await text(page))) assets.add(a);
+    } catch {
+      // a page that is not there (yet) is not needed offline
+    }
+  }
+  const paths = precachePaths({ lessons, lock: JSON.parse(lockText), assets: [...assets], manifest });
+  const cache = await caches.open(CACHE_NAME);
+  let done = 0;
+  const failed = [];
+  const queue = [...paths];
+  const worker = async () => {
+    while (queue.length) {
+      const p = queue.shift();
+      const url = new URL(`./${p}`, location.href).href;
+      try {
+        const res = await fetch(url, { cache: "no-cache" });
+        if (res.ok) await cache.put(url, res);
+        else if (res.status !== 404) failed.push(p);
+      } catch {
+        failed.push(p);
+      }
+      onProgress(++done, paths.length);
+    }
+  };
+  await Promise.all([worker(), worker(), worker()]);
+  const result = { version, complete: failed.length === 0, files: paths.length, failed, at: new Date().toISOString() };
+  writeJson(OFFLINE_KEY, result);
+  return { ok: result.complete, ...result };
+}

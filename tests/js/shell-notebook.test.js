@@ -1,0 +1,90 @@
+import { describe, expect, test } from "vitest";
+import { canonicalCells, compareNotebooks, hashNotebook, lessonState, lineDiff, normalizeSource, summarizeChanges } from "../../site/src/shell/notebook-diff.js";
+import { assetsInHtml, deployVersion, precachePaths } from "../../site/src/shell/offline-list.js";
+import { parseStopText, stopRequestText } from "../../site/src/shell/stop-protocol.js";
+import { normalizeStudentId, submissionFileName, submissionNotebook } from "../../site/src/shell/submission.js";
+
+const cell = (id, source, type = "code", extra = {}) => ({ id, cell_type: type, source, metadata: {}, ...extra });
+const nb = (...cells) => ({ nbformat: 4, nbformat_minor: 5, metadata: { rlf: { title: "t" } }, cells });
+
+describe("content hash", () => {
+  test("outputs, counts, metadata and trailing whitespace do not change it; a source edit does", async () => {
+    const a = nb(cell("c1", ["x = 1\n", "print(x)  \n"]), cell("m1", "# Title", "markdown"));
+    const b = nb(cell("c1", "x = 1\r\nprint(x)\n\n", "code", { outputs: [{ output_type: "stream", text: "1" }], execution_count: 3 }),
+      cell("m1", "# Title\n", "markdown"));
+    b.metadata.kernelspec = { name: "python" };
+    expect(await hashNotebook(a)).toBe(await hashNotebook(b));
+    expect(await hashNotebook(a)).toMatch(/^[0-9a-f]{64}$/);
+    const c = nb(cell("c1", "x = 2\nprint(x)"), cell("m1", "# Title", "markdown"));
+    expect(await hashNotebook(c)).not.toBe(await hashNotebook(a));
+    expect(canonicalCells(a)).toBe('[["code","x = 1\\nprint(x)"],["markdown","# Title"]]');
+    expect(normalizeSource(["a \n", "b\t\n\n"])).toBe("a\nb");
+  });
+});
+
+describe("comparing the student's copy with the course's", () => {
+  const original = nb(cell("a", "one"), cell("b", "two"), cell("c", "three"), cell("d", "four"));
+  test("cells pair by id: modified, added, removed are placed where they were", () => {
+    const student = nb(cell("a", "one"), cell("new", "mine"), cell("b", "TWO"), cell("d", "four"));
+    const rows = compareNotebooks(original, student);
+    expect(rows.map((r) => [r.status, r.original?.id ?? null, r.student?.id ?? null])).toEqual([
+      ["same", "a", "a"], ["added", null, "new"], ["modified", "b", "b"], ["removed", "c", null], ["same", "d", "d"],
+    ]);
+    expect(summarizeChanges(rows)).toEqual({ modified: 1, added: 1, removed: 1 });
+  });
+  test("without ids, identical cells still pair (LCS)", () => {
+    const o = nb(cell(undefined, "one"), cell(undefined, "two"));
+    const s = nb(cell(undefined, "zero"), cell(undefined, "one"), cell(undefined, "two"));
+    expect(compareNotebooks(o, s).map((r) => r.status)).toEqual(["added", "same", "same"]);
+  });
+  test("line diff marks the course's lines - and the student's +", () => {
+    expect(lineDiff("a\nb\nc", "a\nB\nc\nd")).toEqual([
+      { op: " ", text: "a" }, { op: "-", text: "b" }, { op: "+", text: "B" }, { op: " ", text: "c" }, { op: "+", text: "d" },
+    ]);
+  });
+  test("the three-way state: pristine, edited, course updated (edited or not)", () => {
+    expect(lessonState({ shipped: "v1", stored: null, base: null })).toBe("pristine");
+    expect(lessonState({ shipped: "v1", stored: "v1", base: "v0" })).toBe("pristine");
+    expect(lessonState({ shipped: "v1", stored: "mine", base: "v1" })).toBe("modified");
+    expect(lessonState({ shipped: "v2", stored: "v1", base: "v1" })).toBe("stale-unedited");
+    expect(lessonState({ shipped: "v2", stored: "mine", base: "v1" })).toBe("update-available");
+    expect(lessonState({ shipped: "v2", stored: "mine", base: null })).toBe("update-available");
+  });
+});
+
+describe("submission", () => {
+  test("the student id goes into metadata.rlf.student_id; the original is not changed", () => {
+    const original = nb(cell("a", "x"));
+    const sub = submissionNotebook(original, { studentId: "s1234567", lessonId: "06a-q", contentHash: "abc", now: "T" });
+    expect(sub.metadata.rlf).toEqual({ title: "t", student_id: "s1234567", lesson_id: "06a-q", submitted_at: "T", content_hash: "abc" });
+    expect(original.metadata.rlf.student_id).toBeUndefined();
+    expect(submissionFileName("06a-q", "a b/c")).toBe("06a-q-a_b_c.ipynb");
+  });
+  test("student ids: trimmed; spaces, slashes and empty ids refused", () => {
+    expect(normalizeStudentId("  s123 ")).toBe("s123");
+    expect(normalizeStudentId("a.b@uni-x")).toBe("a.b@uni-x");
+    expect(normalizeStudentId("a b")).toBeNull();
+    expect(normalizeStudentId("")).toBeNull();
+    expect(normalizeStudentId("../x")).toBeNull();
+  });
+});
+
+describe("offline list and stop flag", () => {
+  test("every lesson, the Pyodide core and every locked package, the pages and their assets", () => {
+    const paths = precachePaths({
+      lessons: [{ path: "lessons/a.ipynb" }],
+      lock: { packages: { numpy: { file_name: "numpy-2.0.2-cp312.whl" }, far: { file_name: "https://x/y.whl" } } },
+      assets: assetsInHtml('<script type="module" src="./assets/index-abc.js"></script><link rel="stylesheet" href="./assets/s-1.css"><a href="https://x">'),
+    });
+    for (const p of ["index.html", "lesson.html", "lessons.json", "lite/files/lessons/a.ipynb", "lite/static/pyodide/pyodide.asm.wasm",
+      "lite/static/pyodide/numpy-2.0.2-cp312.whl", "assets/index-abc.js", "assets/s-1.css", "lite/notebooks/index.html"]) expect(paths).toContain(p);
+    expect(paths.some((p) => p.includes("https"))).toBe(false);
+    expect(precachePaths({ manifest: { schema: "rlf.precache/1", files: [{ path: "lite/build/1.js" }] } })).toContain("lite/build/1.js");
+    expect(deployVersion("a", "b")).not.toBe(deployVersion("a", "c"));
+  });
+  test("stop flag text round-trips; empty or foreign text is no request", () => {
+    expect(parseStopText(stopRequestText("tok", 5))).toEqual({ schema: "rlf.stop/1", token: "tok", requested: 5 });
+    expect(parseStopText("")).toBeNull();
+    expect(parseStopText('{"token":"x"}')).toBeNull();
+  });
+});
