@@ -25,6 +25,13 @@ export default defineConfig({
       input: {
         index: resolve(import.meta.dirname, "site", "index.html"),
         lesson: resolve(import.meta.dirname, "site", "lesson.html"),
+        gallery: resolve(import.meta.dirname, "site", "src", "viz", "gallery.html"),
+        // The visualisers for notebook outputs, at a stable URL (see py/rlf/viz/display.py).
+        viz: resolve(import.meta.dirname, "site", "src", "viz", "notebook.js"),
+      },
+      preserveEntrySignatures: "exports-only",
+      output: {
+        entryFileNames: (chunk) => (chunk.name === "viz" ? "viz/rlf-viz.js" : "assets/[name]-[hash].js"),
       },
     },
   },

@@ -130,7 +130,7 @@ export async function uploadNotebook(page, path, notebook) {
  * `lesson` is {name, path} for a built lesson or {name, notebook} for an uploaded one.
  */
 export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 300_000, kernelTimeoutMs = 120_000,
-  onConsole } = {}) {
+  onConsole, inspect, beforeRun } = {}) {
   const context = await browser.newContext();
   const external = await guardNetwork(context, baseUrl);
   const page = await context.newPage();
@@ -159,6 +159,7 @@ export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 30
     await waitForKernel(page, kernelTimeoutMs);
     report.kernelIdleSeconds = (Date.now() - t0) / 1000;
     report.bytesToKernelIdle = transfer.bytes - before;
+    if (beforeRun) await beforeRun(page);
     const t1 = Date.now();
     const { cells, timedOut } = await runCells(page, cellTimeoutMs);
     report.runAllSeconds = (Date.now() - t1) / 1000;
@@ -168,6 +169,14 @@ export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 30
     if (failed) report.error = { cell: failed.index, ...failed.error };
     report.timedOut = timedOut;
     report.ok = !failed && !timedOut;
+    if (inspect) {
+      try {
+        report.inspected = await inspect(page, report);
+      } catch (err) {
+        report.ok = false;
+        report.error = { cell: null, ename: "InspectError", evalue: err.message.split("\n")[0], traceback: err.stack || "" };
+      }
+    }
   } catch (err) {
     report.error = { cell: null, ename: "RunnerError", evalue: err.message.split("\n")[0], traceback: err.stack || "" };
   } finally {

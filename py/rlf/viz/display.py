@@ -8,13 +8,21 @@ IPython is imported lazily: this module imports fine without it.
 >>> b = mime_bundle({"schema": "rlf.viz.learning-curve-delta/1", "window": 5,
 ...                  "streams": {"return": {"x": [3], "y": [1.0], "running_mean": [0.5]}}})
 >>> sorted(b), b["text/plain"]
-(['application/vnd.rlf.viz+json', 'text/plain'], 'learning-curve update: return +1')
+(['application/vnd.rlf.viz+json', 'text/html', 'text/plain'], 'learning-curve update: return +1')
+
+In JupyterLab/JupyterLite the ``text/html`` member draws the visual: a trusted output (one
+produced by running the cell) runs its module script, which imports the course's visualisers
+from the site itself (``<site>/viz/rlf-viz.js``, never a CDN) and mounts the payload. Untrusted
+or static views (a reopened notebook, nbconvert) show the text or PNG fallback instead.
 """
 
 from __future__ import annotations
 
 import base64
+import html
 import itertools
+import json
+import uuid
 from typing import Callable
 
 from ._common import MIME_TYPE, schema_kind
@@ -25,18 +33,47 @@ from .q_table import q_table_payload
 _ids = itertools.count(1)
 
 
-def mime_bundle(payload: dict, png: bool = True) -> dict:
-    """The display bundle for a payload: {MIME_TYPE: payload, "text/plain": ..., "image/png": ...}.
+# Where the notebook page finds the visualisers: the notebook app lives at <site>/lite/<app>/.
+_LOADER = """<script type="module">
+const el = document.getElementById("{uid}");
+const data = JSON.parse(document.getElementById("{uid}-data").textContent);
+const root = location.href.split("/lite/")[0] + "/";
+import(root + "viz/rlf-viz.js")
+  .then((viz) => viz.mount(el, data, {{ displayId: {display_id} }}))
+  .catch((err) => {{ el.dataset.error = String(err); }});
+</script>"""
+
+
+def html_output(payload: dict, text: str, png_b64: str | None = None,
+                display_id: str | None = None) -> str:
+    """The ``text/html`` member: a fallback (PNG or text) replaced by the live visual."""
+    uid = f"rlf-viz-{uuid.uuid4().hex[:12]}"
+    label = html.escape(text.splitlines()[0] if text else "visual", quote=True)
+    if png_b64:
+        fallback = f'<img alt="{label}" src="data:image/png;base64,{png_b64}">'
+    else:
+        fallback = f"<pre>{html.escape(text)}</pre>"
+    data = json.dumps(payload, separators=(",", ":")).replace("</", "<\\/")
+    return (f'<div class="rlf-viz" id="{uid}" data-schema="{html.escape(payload["schema"])}">{fallback}</div>'
+            f'<script type="application/json" id="{uid}-data">{data}</script>'
+            + _LOADER.format(uid=uid, display_id=json.dumps(display_id)))
+
+
+def mime_bundle(payload: dict, png: bool = True, display_id: str | None = None) -> dict:
+    """The display bundle for a payload: {MIME_TYPE: payload, "text/plain": ..., "text/html": ...,
+    "image/png": ...}.
 
     Deltas (streaming updates) never carry a PNG.
     """
     kind = schema_kind(payload)
-    bundle = {MIME_TYPE: payload, "text/plain": to_text(payload)}
+    text = to_text(payload)
+    bundle = {MIME_TYPE: payload, "text/plain": text}
     if png and kind != "learning-curve-delta":
         try:
             bundle["image/png"] = base64.b64encode(to_png(payload)).decode("ascii")
         except ImportError:  # no matplotlib: text fallback only
             pass
+    bundle["text/html"] = html_output(payload, text, bundle.get("image/png"), display_id)
     return bundle
 
 
@@ -58,7 +95,7 @@ def show(payload: dict, png: bool = True, display_id: str | None = None, update:
         kwargs["transient"] = {"display_id": display_id}
         if update:
             kwargs["update"] = True
-    publish(mime_bundle(payload, png=png), metadata={MIME_TYPE: {"schema": payload["schema"]}},
+    publish(mime_bundle(payload, png=png, display_id=display_id), metadata={MIME_TYPE: {"schema": payload["schema"]}},
             **kwargs)
     return display_id
 

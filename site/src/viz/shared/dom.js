@@ -34,7 +34,7 @@ export function srSummary({ testid, summary, caption, header = [], rows = [] }) 
 // pure spec modules never pull it in.
 export async function loadPlotly(options = {}) {
   if (options.plotly) return options.plotly;
-  const mod = await import("plotly.js-dist-min");
+  const mod = await import("plotly.js-basic-dist-min");
   return mod.default ?? mod;
 }
 
