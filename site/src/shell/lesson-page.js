@@ -285,6 +285,10 @@ function watch() {
 
 async function main() {
   const id = new URLSearchParams(location.search).get("id") || "";
+  // progress from pages that are not notebooks (playgrounds) or from JavaScript outputs
+  if ("BroadcastChannel" in self) {
+    new BroadcastChannel(PROGRESS_CHANNEL).addEventListener("message", (e) => recordEvents([].concat(e.data)));
+  }
   const swReady = registerServiceWorker();
   let lessons;
   try {
@@ -341,10 +345,6 @@ async function main() {
   confirm.addEventListener("close", () => {
     if (confirm.returnValue === "reset") resetLesson();
   });
-  // progress from pages that are not notebooks (playgrounds) or from JavaScript outputs
-  if ("BroadcastChannel" in self) {
-    new BroadcastChannel(PROGRESS_CHANNEL).addEventListener("message", (e) => recordEvents([].concat(e.data)));
-  }
   // keyboard: Alt+Shift+←/→ previous/next lesson (the links are in the tab order too)
   addEventListener("keydown", (e) => {
     if (!e.altKey || !e.shiftKey) return;
