@@ -2,7 +2,10 @@
 import { defineConfig } from "@playwright/test";
 import { CHROMIUM_ARGS, findBrowser } from "../../tools/browser.mjs";
 
-const port = Number(process.env.E2E_PORT || 48123);
+// Each run gets its own port and artifact folder, so parallel runs (CI shards, several
+// developers on one machine) never share a server or clobber each other's traces.
+process.env.RLF_E2E_RUN ??= `${process.pid}`;
+const port = Number(process.env.E2E_PORT || 48000 + (Number(process.env.RLF_E2E_RUN) % 1000));
 
 export default defineConfig({
   testDir: ".",
@@ -10,7 +13,7 @@ export default defineConfig({
   timeout: 10 * 60_000,
   workers: Number(process.env.E2E_WORKERS || 2),
   reporter: [["list"], ["json", { outputFile: "../../reports/e2e.json" }]],
-  outputDir: "../../reports/e2e-artifacts",
+  outputDir: `../../reports/e2e-artifacts/${process.env.RLF_E2E_RUN}`,
   use: {
     baseURL: `http://127.0.0.1:${port}/`,
     browserName: "chromium",
