@@ -65,3 +65,31 @@ export async function seriousA11yViolations(page) {
   });
   return violations.filter((v) => v.impact === "serious" || v.impact === "critical");
 }
+
+// Wait until the lesson's notebook is open in the iframe (the kernel may still be starting).
+export async function waitForNotebook(page, timeout = 120_000) {
+  await expect.poll(async () => {
+    const f = notebookFrame(page);
+    if (!f) return false;
+    return f.evaluate(() => {
+      const w = window.jupyterapp && window.jupyterapp.shell && window.jupyterapp.shell.currentWidget;
+      return Boolean(w && w.context && w.context.isReady && w.content.model.cells.length);
+    }).catch(() => false);
+  }, { timeout, intervals: [250] }).toBe(true);
+}
+
+export async function cellSources(page) {
+  return notebookFrame(page).evaluate(() => {
+    const cells = window.jupyterapp.shell.currentWidget.content.model.cells;
+    return Array.from({ length: cells.length }, (_, i) => cells.get(i).sharedModel.getSource());
+  });
+}
+
+// Edit cell `index` of the open notebook as a student would, and save it.
+export async function editAndSave(page, index, source) {
+  await notebookFrame(page).evaluate(async ({ index, source }) => {
+    const panel = window.jupyterapp.shell.currentWidget;
+    panel.content.model.cells.get(index).sharedModel.setSource(source);
+    await panel.context.save();
+  }, { index, source });
+}
