@@ -1,6 +1,6 @@
 import { describe, expect, test } from "vitest";
 import { canonicalCells, compareNotebooks, hashNotebook, lessonState, lineDiff, normalizeSource, summarizeChanges } from "../../site/src/shell/notebook-diff.js";
-import { assetsInHtml, deployVersion, precachePaths } from "../../site/src/shell/offline-list.js";
+import { assetsInHtml, deployVersion, importsInJs, precachePaths } from "../../site/src/shell/offline-list.js";
 import { parseStopText, stopRequestText } from "../../site/src/shell/stop-protocol.js";
 import { normalizeStudentId, submissionFileName, submissionNotebook } from "../../site/src/shell/submission.js";
 
@@ -81,6 +81,11 @@ describe("offline list and stop flag", () => {
     expect(paths.some((p) => p.includes("https"))).toBe(false);
     expect(precachePaths({ manifest: { schema: "rlf.precache/1", files: [{ path: "lite/build/1.js" }] } })).toContain("lite/build/1.js");
     expect(deployVersion("a", "b")).not.toBe(deployVersion("a", "c"));
+  });
+  test("a script's imports resolve against its own path and stay in the site", () => {
+    const js = 'import{n}from"../assets/viz-CHF.js";const p=()=>import("./plotly-basic.min-DQ.js");fetch("https://x/y.js")';
+    expect(importsInJs(js, "viz/rlf-viz.js")).toEqual(["assets/viz-CHF.js", "viz/plotly-basic.min-DQ.js"]);
+    expect(importsInJs('import("./plotly-basic.min-DQ.js")', "assets/viz-CHF.js")).toEqual(["assets/plotly-basic.min-DQ.js"]);
   });
   test("stop flag text round-trips; empty or foreign text is no request", () => {
     expect(parseStopText(stopRequestText("tok", 5))).toEqual({ schema: "rlf.stop/1", token: "tok", requested: 5 });

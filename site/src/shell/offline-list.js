@@ -16,6 +16,22 @@ export function assetsInHtml(html) {
   return [...out];
 }
 
+// Module files a built script imports (static or dynamic), resolved against its own path,
+// e.g. viz/rlf-viz.js -> "../assets/viz-x.js" -> assets/viz-x.js (only .js/.css in the site).
+export function importsInJs(text, fromPath) {
+  const out = new Set();
+  const base = new URL(fromPath, "https://site.invalid/");
+  for (const m of String(text).matchAll(/["'`](\.{1,2}\/[^"'`\s]+\.(?:js|css))["'`]/g)) {
+    const u = new URL(m[1], base);
+    if (u.origin === base.origin) out.add(u.pathname.slice(1));
+  }
+  return [...out];
+}
+
+// Entry scripts that are not referenced by a page (the notebook visualisers, loaded by
+// outputs inside the lesson): precached with everything they import.
+export const EXTRA_ENTRIES = ["viz/rlf-viz.js"];
+
 // All paths relative to the site root (no leading "./").
 export function precachePaths({ lessons = [], lock = null, assets = [], manifest = null }) {
   const paths = new Set(["", "index.html", "lesson.html", "lessons.json",

@@ -1,6 +1,6 @@
 // Register the course's service worker (site/sw.js) and keep the course available offline.
 // Thin browser glue; the list of files is computed in offline-list.js.
-import { CACHE_NAME, assetsInHtml, deployVersion, precachePaths } from "./offline-list.js";
+import { CACHE_NAME, EXTRA_ENTRIES, assetsInHtml, deployVersion, importsInJs, precachePaths } from "./offline-list.js";
 import { readJson, writeJson } from "./storage.js";
 
 const OFFLINE_KEY = "rlf.offline/1";
@@ -79,6 +79,23 @@ export async function makeAvailableOffline({ onProgress = () => {}, force = fals
     } catch {
       // a page that is not there (yet) is not needed offline
     }
+  }
+  // scripts and what they import, transitively (a few levels: Vite's chunks are shallow)
+  let frontier = [...[...assets].map((a) => a.replace(/^\.\//, "")).filter((a) => a.endsWith(".js")), ...EXTRA_ENTRIES];
+  const seen = new Set(frontier);
+  for (let depth = 0; depth < 4 && frontier.length; depth++) {
+    const next = [];
+    for (const path of frontier) {
+      let js = "";
+      try {
+        js = await text(`./${path}`);
+      } catch {
+        continue; // not built (yet): not needed
+      }
+      assets.add(path);
+      for (const dep of importsInJs(js, path)) if (!seen.has(dep)) { seen.add(dep); next.push(dep); }
+    }
+    frontier = next;
   }
   const paths = precachePaths({ lessons, lock: JSON.parse(lockText), assets: [...assets], manifest });
   const cache = await caches.open(CACHE_NAME);
