@@ -22,6 +22,29 @@ unless a test points :data:`STOP_PATH` somewhere else.
 
 >>> clear_stop(); stop_requested()
 False
+
+With a flag file (what the Stop button writes):
+
+>>> import json, os, tempfile, rlf.runtime as rt
+>>> rt.STOP_PATH = os.path.join(tempfile.mkdtemp(), ".rlf-stop")
+>>> _ = open(rt.STOP_PATH, "w").write(json.dumps({"schema": "rlf.stop/1", "token": "t1"}))
+>>> rt._state["checked"] = float("-inf"); rt.stop_requested()
+True
+>>> rt.clear_stop(); rt.stop_requested()   # acknowledged
+False
+>>> _ = open(rt.STOP_PATH, "w").write(json.dumps({"schema": "rlf.stop/1", "token": "t2"}))
+>>> rt.stop_requested()                    # within 0.25 s of the last read: answered from memory
+False
+>>> rt._state["checked"] -= rt.CHECK_INTERVAL; rt.stop_requested()
+True
+>>> try:
+...     rt.raise_if_stopped()
+... except rt.StopRequested as e:  # a KeyboardInterrupt: ends a cell like Ctrl+C would
+...     print(e)
+stopped by the Stop button
+>>> rt.stop_requested()
+False
+>>> rt.STOP_PATH = "/drive/.rlf-stop"
 """
 
 from __future__ import annotations
