@@ -4,6 +4,8 @@ Steps, in order (each one's output is the next one's input):
   1. the rlf wheel from py/                         -> build/wheels/
   2. the trimmed, hash-checked Pyodide distribution -> build/lite/static/pyodide/
   3. lesson sources lessons/*.md -> notebooks       -> build/lite/files/lessons/  (+ manifest)
+     through the assign pipeline: student versions into the site; instructor versions into
+     build/instructor/ and the grader's master files into build/grader/ (never in the site)
   4. `jupyter lite build`                            -> dist/lite/
 """
 
@@ -19,7 +21,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from build_wheel import build_wheel  # noqa: E402
-from lessons import build_lessons  # noqa: E402
+from lessons import LessonError, build_lessons  # noqa: E402
+from rlf.grading.metadata import MetadataError  # noqa: E402  (tools/lessons.py puts py/ on the path)
 from pyodide_dist import BuildError, assemble  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -64,7 +67,11 @@ def main() -> int:
               + ", ".join(summary["packages"]), flush=True)
 
         step("lessons: lessons/*.md -> notebooks")
-        manifest = build_lessons(ROOT / "lessons", LITE_SRC / "files" / "lessons")
+        for d in (BUILD / "instructor", BUILD / "grader"):
+            if d.exists():
+                shutil.rmtree(d)
+        manifest = build_lessons(ROOT / "lessons", LITE_SRC / "files" / "lessons",
+                                 BUILD / "instructor", BUILD / "grader")
         print(f"[build]   {len(manifest['lessons'])} lessons", flush=True)
 
         step("jupyter lite build -> dist/lite")
@@ -83,7 +90,7 @@ def main() -> int:
             sys.stderr.write(r.stdout[-4000:] + r.stderr[-4000:])
             raise BuildError("jupyter lite build failed (output above)")
         (DIST / "lessons.json").write_text(json.dumps(manifest, indent=1) + "\n")
-    except BuildError as e:
+    except (BuildError, LessonError, MetadataError) as e:
         print(f"\n[build] ERROR: {e}\n", file=sys.stderr, flush=True)
         return 1
     print(f"[build] lite site done in {time.perf_counter() - t0:.1f} s", flush=True)

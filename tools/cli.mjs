@@ -104,13 +104,22 @@ const BUILD_INPUTS = ["py", "lessons", "site", "tools", "pyproject.toml", "packa
 function withBuildLock(fn) {
   const lock = join(ROOT, ".build-lock");
   const deadline = Date.now() + 10 * 60_000;
+  const holderAlive = () => {
+    try {
+      process.kill(Number(readFileSync(join(lock, "pid"), "utf8")), 0);
+      return true;
+    } catch (err) {
+      return err.code === "EPERM"; // exists but not ours; no pid file or no such process: stale
+    }
+  };
   for (;;) {
     try {
       mkdirSync(lock);
+      writeFileSync(join(lock, "pid"), String(process.pid));
       break;
     } catch {
-      const age = Date.now() - statSync(lock).mtimeMs;
-      if (age > 15 * 60_000) rmSync(lock, { recursive: true, force: true }); // a crashed build
+      const young = Date.now() - statSync(lock, { throwIfNoEntry: false })?.mtimeMs < 2000;
+      if (!young && !holderAlive()) rmSync(lock, { recursive: true, force: true }); // a killed build
       else if (Date.now() > deadline) die("another build has held .build-lock for 10 minutes");
       else spawnSync("sleep", ["1"]);
     }
@@ -188,6 +197,13 @@ async function lessons(args) {
   process.exit(await runLessonsCli(args));
 }
 
+async function grade(args) {
+  setup();
+  build();
+  const { runGradeCli } = await import("./grade.mjs");
+  process.exit(await runGradeCli(args));
+}
+
 async function bench(args) {
   setup();
   build();
@@ -199,6 +215,7 @@ const commands = {
   start,
   test,
   lessons,
+  grade,
   bench,
   build: () => {
     setup();

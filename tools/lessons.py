@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 from pathlib import Path
 
 import jupytext
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
 
 ID = re.compile(r"^\d{2}[a-z]?-[a-z0-9-]+$")
 KERNELSPEC = {"name": "python", "display_name": "Python (Pyodide)", "language": "python"}
@@ -38,14 +41,41 @@ def load_lesson(path: Path) -> dict:
     return json.loads(jupytext.writes(nb, fmt="ipynb"))
 
 
-def build_lessons(src: Path, out: Path) -> dict:
-    out.mkdir(parents=True, exist_ok=True)
+def is_graded(nb: dict) -> bool:
+    return any((c.get("metadata") or {}).get("nbgrader") for c in nb["cells"])
+
+
+def _write(path: Path, nb: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
+
+
+def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path) -> dict:
+    """Student notebooks into `out` (the site); instructor notebooks and the grader's master
+    files (hidden tests, answer keys) into their own folders, which are never part of the site.
+
+    Lessons with exercise cells go through the assign pipeline (rlf.grading.assign): solutions
+    stripped, hidden tests and keys removed, locked cells locked. Others are copied as they are.
+    """
+    from rlf.grading.assign import assign_all  # the course package, from py/
+
     lessons = []
     for path in sorted(src.glob("*.md")):
         if path.name.upper() == "README.MD":
             continue
         nb = load_lesson(path)
-        (out / f"{path.stem}.ipynb").write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
-        meta = nb["metadata"]["rlf"]
-        lessons.append({"id": path.stem, "path": f"lessons/{path.stem}.ipynb", **meta})
+        nb["metadata"]["rlf"]["id"] = path.stem
+        graded = is_graded(nb)
+        if graded:
+            result = assign_all(nb, name=path.name)
+            student, instructor = result.student, result.instructor
+            master = dict(result.master, lesson_file=path.stem)
+            grader_dir.mkdir(parents=True, exist_ok=True)
+            (grader_dir / f"{path.stem}.master.json").write_text(json.dumps(master, indent=1) + "\n")
+        else:
+            student = instructor = nb
+        _write(out / f"{path.stem}.ipynb", student)
+        _write(instructor_dir / f"{path.stem}.ipynb", instructor)
+        meta = {k: v for k, v in nb["metadata"]["rlf"].items() if k in ("title", "section", "minutes", "bloom")}
+        lessons.append({"id": path.stem, "path": f"lessons/{path.stem}.ipynb", "graded": graded, **meta})
     return {"schema": "rlf.lessons/1", "lessons": lessons}

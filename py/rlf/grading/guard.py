@@ -111,9 +111,19 @@ def snapshot_json() -> str:
     return json.dumps(snapshot(), sort_keys=True)
 
 
+# Entries the Jupyter kernels themselves replace on every execute request: the Pyodide kernel
+# (JupyterLite) installs a fresh ``input`` bound to the request's parent header, and IPython
+# sets ``sys.excepthook`` while a cell runs. Changes there are not the student's doing.
+KERNEL_VOLATILE = frozenset({"builtins.input", "builtins.raw_input", "builtins.getpass", "sys.excepthook"})
+
+
 def diff(before: dict, after: dict) -> list[str]:
-    """Keys whose object changed or disappeared (new keys are ignored: lazy imports)."""
-    return sorted(k for k, v in before.items() if after.get(k) != v)
+    """Keys whose object changed or disappeared (new keys are ignored: lazy imports).
+
+    >>> diff({"builtins.abs": 1, "builtins.input": 2, "np.mean": 3}, {"builtins.abs": 9, "builtins.input": 5})
+    ['builtins.abs', 'np.mean']
+    """
+    return sorted(k for k, v in before.items() if after.get(k) != v and k not in KERNEL_VOLATILE)
 
 
 # ------------------------------------------------------------------------------ static scan

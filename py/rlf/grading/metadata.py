@@ -76,7 +76,9 @@ RLF_KEYS = {
     "hidden-tests": _COMMON,
     "key": _COMMON,
 }
-NOTEBOOK_RLF_KEYS = {"lesson", "title", "schema", "mode", "release", "source", "student"}
+# Lesson headers also carry section, minutes and bloom (lessons/README.md).
+NOTEBOOK_RLF_KEYS = {"lesson", "title", "schema", "mode", "release", "source", "student",
+                     "section", "minutes", "bloom", "id"}
 
 __all__ = [
     "Problem", "MetadataError", "validate_notebook", "check_notebook", "cell_info",
