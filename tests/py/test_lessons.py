@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
-from lessons import LessonError, load_lesson  # noqa: E402
+from lessons import LessonError, is_graded, load_lesson  # noqa: E402
 
 LESSONS = sorted(p for p in (ROOT / "lessons").glob("*.md") if p.name.upper() != "README.MD")
 
@@ -49,6 +49,10 @@ def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path):
     matplotlib.use("Agg")
     monkeypatch.chdir(tmp_path)
     nb = load_lesson(path)
+    if is_graded(nb):  # run what the instructor build holds: solutions in, keys regenerated
+        from rlf.grading.assign import assign_all
+
+        nb = assign_all(nb, name=path.name).instructor
     namespace = {"__name__": "__main__"}
     for index, cell in enumerate(nb["cells"]):
         if cell["cell_type"] != "code":
