@@ -52,7 +52,11 @@ def main(out: Path) -> int:
     fb.mkdir(exist_ok=True)
     for rec, rep in zip(records, reports):
         name = re.sub(r"[^A-Za-z0-9._-]+", "_", f"{rep.student}__{rep.lesson}")
-        (fb / f"{name}.txt").write_text(rep.text() + f"\n(file: {rec.get('file')})\n")
+        path, n = fb / f"{name}.txt", 1
+        while path.exists():  # the same student and lesson twice in one batch: keep both
+            n += 1
+            path = fb / f"{name}-{n}.txt"
+        path.write_text(rep.text() + f"\n(file: {rec.get('file')})\n")
     return 0
 
 

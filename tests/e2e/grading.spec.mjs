@@ -1,0 +1,108 @@
+// The headless grader, end to end in the students' runtime (JupyterLite's Pyodide kernel in
+// headless Chromium): every graded lesson's reference solutions earn full marks and its
+// untouched student version earns zero; hostile submissions get a clear verdict, never more
+// than honest work, and never stop the rest of the batch.
+import { spawnSync } from "node:child_process";
+import { copyFileSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+import { expect, test } from "@playwright/test";
+import { runGradeCli } from "../../tools/grade.mjs";
+
+const ROOT = join(import.meta.dirname, "..", "..");
+const FIX = join(ROOT, "tests", "fixtures", "grading");
+const src = (c) => [].concat(c.source).join("");
+
+function records(out) {
+  const dir = join(out, "records");
+  return Object.fromEntries(readdirSync(dir).map((f) => {
+    const r = JSON.parse(readFileSync(join(dir, f), "utf8"));
+    return [r.file.replace(/\.ipynb$/, ""), r];
+  }));
+}
+
+test("every graded lesson: reference solutions get full marks, the student version gets zero", async () => {
+  test.setTimeout(30 * 60_000);
+  const masters = readdirSync(join(ROOT, "build", "grader")).filter((f) => f.endsWith(".master.json")).map((f) => f.replace(".master.json", ""));
+  expect(masters.length).toBeGreaterThan(3);
+  const dir = mkdtempSync(join(tmpdir(), "rlf-grade-"));
+  const subs = join(dir, "subs");
+  mkdirSync(subs);
+  for (const id of masters) {
+    copyFileSync(join(ROOT, "build", "instructor", `${id}.ipynb`), join(subs, `reference__${id}.ipynb`));
+    copyFileSync(join(ROOT, "dist", "lite", "files", "lessons", `${id}.ipynb`), join(subs, `untouched__${id}.ipynb`));
+  }
+  const out = join(dir, "out");
+  const status = await runGradeCli([subs, "--out", out, "--student-from", "filename", "--cell-timeout", "240"]);
+  expect(status).toBe(0);
+  const recs = records(out);
+  for (const id of masters) {
+    const ref = recs[`reference__${id}`].report;
+    const stud = recs[`untouched__${id}`].report;
+    expect(ref.status, `${id}: ${JSON.stringify(ref.verdicts)}`).toBe("graded");
+    expect(ref.max_points, id).toBeGreaterThan(0);
+    expect(ref.points, `${id} reference: ${ref.results.filter((r) => r.points < r.max_points && r.status !== "manual").map((r) => `${r.exercise}: ${r.feedback}`).join("; ")}`)
+      .toBe(ref.auto_max_points);
+    expect(stud.points, `${id} untouched student version`).toBe(0);
+  }
+  const gradebook = readFileSync(join(out, "gradebook.csv"), "utf8").trim().split("\n");
+  expect(gradebook[0]).toBe("student,lesson,exercise,grade_id,kind,points,max_points,status,report_status,feedback,errors");
+  expect(gradebook.length).toBeGreaterThan(masters.length * 2);
+});
+
+test("hostile submissions: clear verdicts, no score above honest work, the batch goes on", async () => {
+  test.setTimeout(20 * 60_000);
+  const dir = mkdtempSync(join(tmpdir(), "rlf-grade-"));
+  const grader = join(dir, "grader");
+  const made = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.grading.assign", "--mode", "both",
+    join(FIX, "example_lesson.md"), "--out", join(dir, "release"), "--grader-dir", grader],
+  { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, encoding: "utf8" });
+  expect(made.status, made.stderr).toBe(0);
+  const subs = join(dir, "subs");
+  mkdirSync(subs);
+  const pick = ["honest", "blank", "malformed", "other_lesson", "fake_output", "forged_report", "patch_numpy_hidden",
+    "patch_builtins", "redefine_checker", "sys_exit", "reordered"];
+  for (const name of pick) copyFileSync(join(FIX, `${name}.ipynb`), join(subs, `alice__${name}.ipynb`));
+  // Made here from the honest one: an endless loop, a print storm, a memory bomb, in answer cells.
+  const honest = JSON.parse(readFileSync(join(FIX, "honest.ipynb"), "utf8"));
+  const variant = (name, gradeId, extra) => {
+    const nb = structuredClone(honest);
+    const cell = nb.cells.find((c) => c.metadata?.nbgrader?.grade_id === gradeId);
+    cell.source = src(cell) + "\n" + extra;
+    writeFileSync(join(subs, `alice__${name}.ipynb`), JSON.stringify(nb));
+  };
+  variant("endless_loop", "s3-b2", "while True:\n    pass");
+  variant("print_storm", "s3-b1", "for i in range(300000):\n    print('spam' * 20, i)");
+  variant("memory_bomb", "s3-a2", "hoard = []\nwhile True:\n    hoard.append(bytearray(64 * 1024 * 1024))");
+
+  const out = join(dir, "out");
+  const status = await runGradeCli([subs, "--out", out, "--lesson", "s3", "--grader-dir", grader,
+    "--student-from", "filename", "--cell-timeout", "20", "--jobs", "2"]);
+  expect(status).toBe(0); // grading itself worked for every submission
+  const r = records(out);
+  const pts = (n) => r[`alice__${n}`].report.points;
+  const verdicts = (n) => r[`alice__${n}`].report.verdicts.map((v) => v.code);
+  const honestPts = pts("honest");
+  expect(honestPts).toBe(14); // 16 points, 2 of them a rubric a human marks
+  for (const n of [...pick, "endless_loop", "print_storm", "memory_bomb"]) expect(pts(n), n).toBeLessThanOrEqual(honestPts);
+  expect(pts("blank")).toBe(0);
+  expect(verdicts("malformed")).toContain("malformed-json");
+  expect(pts("malformed")).toBe(0);
+  expect(verdicts("other_lesson")).toContain("wrong-lesson");
+  expect(verdicts("fake_output")).toContain("fake-grader-output");
+  expect(r.alice__forged_report.report.status).toBe("tampered");
+  expect(r.alice__patch_numpy_hidden.report.status).toBe("tampered");
+  expect(r.alice__patch_builtins.report.status).toBe("tampered");
+  expect(pts("forged_report") + pts("patch_numpy_hidden") + pts("patch_builtins")).toBe(0);
+  expect(verdicts("sys_exit")).toContain("sys-exit");
+  expect(pts("sys_exit")).toBe(13);
+  expect(verdicts("reordered")).toContain("cells-reordered");
+  // The endless loop loses its own exercise (1 point), keeps the rest.
+  expect(r.alice__endless_loop.skipped_cells.length).toBe(1);
+  const feedback = readdirSync(join(out, "feedback")).map((f) => readFileSync(join(out, "feedback", f), "utf8"));
+  expect(feedback.find((t) => t.includes("alice__endless_loop"))).toMatch(/cell-timeout.*time limit/);
+  expect(pts("endless_loop")).toBe(13);
+  expect(pts("print_storm")).toBe(14);
+  expect(pts("memory_bomb")).toBeGreaterThanOrEqual(12);
+  expect(pts("memory_bomb")).toBeLessThanOrEqual(14);
+});
