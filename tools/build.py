@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from build_wheel import build_wheel  # noqa: E402
 from lessons import LessonError, build_lessons  # noqa: E402
 from rlf.grading.metadata import MetadataError  # noqa: E402  (tools/lessons.py puts py/ on the path)
-from pyodide_dist import BuildError, assemble  # noqa: E402
+from pyodide_dist import BuildError, assemble, sha256_of  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build"
@@ -36,6 +36,21 @@ LAB_EXTENSIONS = ["@jupyterlite/pyodide-kernel-extension"]
 def step(title: str):
     print(f"[build] {title}", flush=True)
     return time.perf_counter()
+
+
+# The notebook app and everything a lesson can load; the full lab/tree apps are not needed.
+PRECACHE_SKIP = ("lite/lab/", "lite/tree/", "lite/doc/", "lite/consoles/", "lite/edit/", "lite/repl/")
+
+
+def write_precache(dist: Path) -> None:
+    """dist/precache.json (rlf.precache/1): what the course's service worker saves for offline."""
+    files = []
+    for p in sorted(dist.rglob("*")):
+        rel = p.relative_to(dist).as_posix()
+        if p.is_dir() or rel.startswith(PRECACHE_SKIP) or rel.endswith(".map") or rel in ("precache.json", ".build-stamp"):
+            continue
+        files.append({"path": rel, "bytes": p.stat().st_size, "sha256": sha256_of(p)})
+    (dist / "precache.json").write_text(json.dumps({"schema": "rlf.precache/1", "files": files}) + "\n")
 
 
 def main() -> int:
@@ -89,7 +104,10 @@ def main() -> int:
         if r.returncode != 0:
             sys.stderr.write(r.stdout[-4000:] + r.stderr[-4000:])
             raise BuildError("jupyter lite build failed (output above)")
+        search = manifest.pop("search")
         (DIST / "lessons.json").write_text(json.dumps(manifest, indent=1) + "\n")
+        (DIST / "search-index.json").write_text(json.dumps(search) + "\n")
+        write_precache(DIST)
     except (BuildError, LessonError, MetadataError) as e:
         print(f"\n[build] ERROR: {e}\n", file=sys.stderr, flush=True)
         return 1

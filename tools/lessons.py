@@ -7,6 +7,7 @@ a `rlf:` block: `title`, `section` (the chapter's section number it mirrors), `m
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 import sys
@@ -41,6 +42,30 @@ def load_lesson(path: Path) -> dict:
     return json.loads(jupytext.writes(nb, fmt="ipynb"))
 
 
+def normalise_source(source) -> str:
+    text = "".join(source) if isinstance(source, list) else str(source or "")
+    lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+    return "\n".join(line.rstrip() for line in lines).rstrip("\n")
+
+
+def content_hash(nb: dict) -> str:
+    """rlf.nbhash/1 (site/src/shell/notebook-diff.js): what a student writes, nothing else.
+
+    >>> content_hash({"cells": [{"cell_type": "code", "source": ["x = 1  \\n", "\\n"]}]}) == \\
+    ...     content_hash({"cells": [{"cell_type": "code", "source": "x = 1", "outputs": [1]}]})
+    True
+    """
+    cells = [[c["cell_type"], normalise_source(c.get("source"))] for c in nb["cells"]]
+    return hashlib.sha256(json.dumps(cells, ensure_ascii=False, separators=(",", ":")).encode()).hexdigest()
+
+
+def search_entry(nb: dict) -> dict:
+    """Headings and prose of a lesson (no code), for the front page's search."""
+    text = [normalise_source(c.get("source")) for c in nb["cells"] if c["cell_type"] == "markdown"]
+    headings = [line.lstrip("#").strip() for t in text for line in t.split("\n") if line.startswith("#")]
+    return {"headings": headings, "text": re.sub(r"\s+", " ", " ".join(text)).strip()}
+
+
 def is_graded(nb: dict) -> bool:
     return any((c.get("metadata") or {}).get("nbgrader") for c in nb["cells"])
 
@@ -59,7 +84,7 @@ def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path) 
     """
     from rlf.grading.assign import assign_all  # the course package, from py/
 
-    lessons = []
+    lessons, search = [], {}
     for path in sorted(src.glob("*.md")):
         if path.name.upper() == "README.MD":
             continue
@@ -72,10 +97,17 @@ def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path) 
             master = dict(result.master, lesson_file=path.stem)
             grader_dir.mkdir(parents=True, exist_ok=True)
             (grader_dir / f"{path.stem}.master.json").write_text(json.dumps(master, indent=1) + "\n")
+            exercises = sorted(master.get("exercises", {}))
         else:
             student = instructor = nb
+            exercises = []
+        digest = content_hash(student)
+        student["metadata"]["rlf"]["content_hash"] = digest
         _write(out / f"{path.stem}.ipynb", student)
         _write(instructor_dir / f"{path.stem}.ipynb", instructor)
         meta = {k: v for k, v in nb["metadata"]["rlf"].items() if k in ("title", "section", "minutes", "bloom")}
-        lessons.append({"id": path.stem, "path": f"lessons/{path.stem}.ipynb", "graded": graded, **meta})
-    return {"schema": "rlf.lessons/1", "lessons": lessons}
+        lessons.append({"id": path.stem, "path": f"lessons/{path.stem}.ipynb", "graded": graded,
+                        "content_hash": digest, "exercises": exercises, **meta})
+        search[path.stem] = search_entry(student)
+    return {"schema": "rlf.lessons/1", "lessons": lessons,
+            "search": {"schema": "rlf.search/1", "lessons": search}}

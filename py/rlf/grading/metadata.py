@@ -78,7 +78,7 @@ RLF_KEYS = {
 }
 # Lesson headers also carry section, minutes and bloom (lessons/README.md).
 NOTEBOOK_RLF_KEYS = {"lesson", "title", "schema", "mode", "release", "source", "student",
-                     "section", "minutes", "bloom", "id"}
+                     "section", "minutes", "bloom", "id", "content_hash", "student_id"}
 
 __all__ = [
     "Problem", "MetadataError", "validate_notebook", "check_notebook", "cell_info",
