@@ -28,6 +28,10 @@ export default defineConfig({
         gallery: resolve(import.meta.dirname, "site", "src", "viz", "gallery.html"),
         // The visualisers for notebook outputs, at a stable URL (see py/rlf/viz/display.py).
         viz: resolve(import.meta.dirname, "site", "src", "viz", "notebook.js"),
+        // The playgrounds (issue 5): dist/playgrounds/{gridworld,bandit,backup}.html.
+        playgroundGridworld: resolve(import.meta.dirname, "site", "playgrounds", "gridworld.html"),
+        playgroundBandit: resolve(import.meta.dirname, "site", "playgrounds", "bandit.html"),
+        playgroundBackup: resolve(import.meta.dirname, "site", "playgrounds", "backup.html"),
       },
       preserveEntrySignatures: "exports-only",
       output: {

@@ -82,6 +82,7 @@ __all__ = [
     "bandit_compare_run",
     "bandit_hand_new",
     "bandit_hand_pull",
+    "bandit_hand_view",
     "bandit_strategies",
     "call",
     "grid_learn",
@@ -463,6 +464,21 @@ def _hand_view(reward: float | None = None) -> dict:
         title=f"{agent.name} on a {tb.k}-armed {h['kind']} bandit")
     return {"payload": payload, "reward": reward, "arm": h["last"], "t": int(agent.t),
             "true_means": nums(tb.means[0]) if h["reveal"] else None}
+
+
+def bandit_hand_view(reveal: bool | None = None) -> dict:
+    """The by-hand session as it is (optionally revealing or hiding the true means).
+
+    >>> _ = bandit_hand_new("ucb", "gaussian", k=2, seed=0)
+    >>> bandit_hand_view(reveal=True)["true_means"] is not None
+    True
+    """
+    h = _SESSION.get("hand")
+    if h is None:
+        raise ValueError("call bandit_hand_new first")
+    if reveal is not None:
+        h["reveal"] = bool(reveal)
+    return _hand_view()
 
 
 def bandit_hand_pull(arm: int | None = None, reveal: bool | None = None) -> dict:
