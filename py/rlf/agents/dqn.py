@@ -56,6 +56,8 @@ class DQNConfig:
     """Decay the step size linearly to ``lr_end_fraction * learning_rate`` over the budget."""
     lr_end_fraction: float = 0.1
     """Final step size as a fraction of the initial one."""
+    lr_anneal_steps: int | None = None
+    """Steps over which the step size decays (None: the whole budget); constant after that."""
     buffer_size: int = 50_000
     """Replay capacity (transitions)."""
     gamma: float = 0.99
@@ -187,6 +189,52 @@ def td_targets(
     return rewards + gamma * (1.0 - terminated) * next_v
 
 
+def _modules(module: Module) -> list[Module]:
+    out = [module]
+    for _, child in module.children():
+        out += _modules(child)
+    return out
+
+
+def _flatten_parameters(module: Module) -> tuple[np.ndarray, np.ndarray]:
+    """Re-home every parameter and gradient of ``module`` as a view into one flat vector.
+
+    Values are unchanged; layers keep updating their (view) arrays in place, so the flat
+    vectors always hold the current parameters and accumulated gradients. Returns
+    ``(theta, grad)`` and remembers them on the module (see :func:`_flat_views`).
+    """
+    mods = _modules(module)
+    arrays = [p for m in mods for p in m.params.values()]
+    dtype = np.result_type(*arrays)
+    theta = np.empty(sum(p.size for p in arrays), dtype)
+    grad = np.zeros_like(theta)
+    off = 0
+    for m in mods:
+        for k, p in list(m.params.items()):
+            n = p.size
+            theta[off:off + n] = p.ravel()
+            m.params[k] = theta[off:off + n].reshape(p.shape)
+            grad[off:off + n] = m.grads[k].ravel()
+            m.grads[k] = grad[off:off + n].reshape(p.shape)
+            off += n
+    module._flat = (theta, grad)
+    return theta, grad
+
+
+def _flat_views(module: Module) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """``(theta, grad)`` of a flattened module, or ``(None, None)``."""
+    return getattr(module, "_flat", (None, None))
+
+
+class _FlatParams(Module):
+    """A parameter-less view of a flattened net as one ``theta`` tensor, for the optimiser."""
+
+    def __init__(self, theta: np.ndarray, grad: np.ndarray) -> None:
+        super().__init__()
+        self.params = {"theta": theta}
+        self.grads = {"theta": grad}
+
+
 class DQNAgent:
     """Online and target Q-networks, the replay buffer and the DQN update rule.
 
@@ -204,8 +252,12 @@ class DQNAgent:
         self.bugs = cfg.bugs()
         self.q = self._make_net(obs_dim, n_actions)
         self.q_target = self._make_net(obs_dim, n_actions)
-        hard_update(self.q_target, self.q)
-        self.opt = Adam(self.q, lr=cfg.learning_rate)
+        # One contiguous parameter (and gradient) vector per net: Adam, the target copy and
+        # the Polyak step are then a handful of numpy calls instead of a handful per tensor.
+        self._theta, _ = _flatten_parameters(self.q)
+        self._theta_target, _ = _flatten_parameters(self.q_target)
+        self._theta_target[...] = self._theta
+        self.opt = Adam(_FlatParams(*_flat_views(self.q)), lr=cfg.learning_rate)
         if cfg.prioritized:
             self.buffer: ReplayBuffer = PrioritizedReplayBuffer(cfg.buffer_size, obs_dim, alpha=cfg.per_alpha)
         else:
@@ -219,9 +271,12 @@ class DQNAgent:
 
     def act(self, obs: np.ndarray, epsilon: float) -> np.ndarray:
         """Epsilon-greedy actions for a batch of observations ``(n, obs_dim)``."""
-        greedy = self.q.forward(obs).argmax(axis=1)
         explore = self.rng.random(len(obs)) < epsilon
-        return np.where(explore, self.rng.integers(0, self.n_actions, len(obs)), greedy)
+        random_actions = self.rng.integers(0, self.n_actions, len(obs))
+        if explore.all():  # same random draws as always; the forward pass is skipped
+            return random_actions
+        greedy = self.q.forward(obs).argmax(axis=1)
+        return np.where(explore, random_actions, greedy)
 
     # ALGO LOGIC: the TD target -------------------------------------------------------------
     def targets(self, batch: Batch) -> np.ndarray:
@@ -278,10 +333,17 @@ class DQNAgent:
 
     def update_target(self) -> None:
         """Hard copy (tau = 1) or Polyak step of the target network."""
-        if self.cfg.tau >= 1.0:
-            hard_update(self.q_target, self.q)
+        theta, target = _flat_views(self.q)[0], _flat_views(self.q_target)[0]
+        if theta is None or target is None:  # nets replaced after construction (tests)
+            if self.cfg.tau >= 1.0:
+                hard_update(self.q_target, self.q)
+            else:
+                polyak_update(self.q_target, self.q, self.cfg.tau)
+        elif self.cfg.tau >= 1.0:
+            target[...] = theta
         else:
-            polyak_update(self.q_target, self.q, self.cfg.tau)
+            target *= 1.0 - self.cfg.tau
+            target += self.cfg.tau * theta
 
 
 def train_dqn(
@@ -307,6 +369,7 @@ def train_dqn(
     result = TrainResult(agent=name, seed=cfg.seed)
     mon = Monitor(result, total_steps=cfg.total_steps, threshold=cfg.threshold,
                   stop_at_threshold=cfg.stop_at_threshold, callback=callback, stop=stop)
+    anneal_steps = cfg.lr_anneal_steps or cfg.total_steps
     obs = pool.reset()
     step = 0
     while not mon.check(step):
@@ -321,7 +384,7 @@ def train_dqn(
 
         if step > cfg.learning_starts and step % cfg.train_every == 0:
             if cfg.anneal_lr:
-                agent.opt.lr = cfg.learning_rate * linear_schedule(1.0, cfg.lr_end_fraction, cfg.total_steps, step)
+                agent.opt.lr = cfg.learning_rate * linear_schedule(1.0, cfg.lr_end_fraction, anneal_steps, step)
             for _ in range(cfg.gradient_steps):
                 if cfg.prioritized:
                     beta = linear_schedule(cfg.per_beta0, 1.0, cfg.total_steps, step)
