@@ -45,6 +45,7 @@ describe("message framing", () => {
     const err = { type: "ValueError", message: 'Traceback (most recent call last):\n  File "x", line 1\nValueError: gamma must be in [0, 1]\n' };
     expect(errorInfo(err)).toEqual({ name: "ValueError", message: "ValueError: gamma must be in [0, 1]" });
     expect(errorInfo("plain")).toEqual({ name: "Error", message: "plain" });
+    expect(errorInfo(new Error("No known package with name 'rlf'\nSee https://pyodide.org/..."))).toEqual({ name: "Error", message: "No known package with name 'rlf'" });
   });
 });
 
@@ -74,7 +75,7 @@ describe("createClient", () => {
     const w = fakeWorker();
     const client = createClient(w);
     const bad = client.call("grid_plan", { method: "nope" });
-    w.reply(errorMessage(1, { type: "ValueError", message: "Traceback\nValueError: method must be ..." }, 1));
+    w.reply(errorMessage(1, { type: "ValueError", message: "Traceback (most recent call last):\nValueError: method must be ..." }, 1));
     await expect(bad).rejects.toMatchObject({ name: "ValueError", fn: "grid_plan", message: "ValueError: method must be ..." });
     const waiting = client.call("grid_presets");
     w.reply(fatalMessage(new Error("pyodide.asm.wasm: 404")));

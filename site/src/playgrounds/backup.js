@@ -50,7 +50,7 @@ function drawPicker() {
     return {
       text: `s${s}`,
       sub: terminal ? `${info.labels[s] || "end"}` : `${info.labels[s] && info.labels[s] !== "." ? `${info.labels[s]} ` : ""}${fmt(v[s], 2)}`,
-      label: `State s${s}${label}, row ${r + 1}, column ${c + 1}${terminal ? ", terminal" : ""}: V = ${fmt(v[s], 4)}`,
+      sr: `, state s${s}${label}, row ${r + 1}, column ${c + 1}${terminal ? ", terminal" : ""}: V = ${fmt(v[s], 4)}`,
       fill,
       selected: s === state,
       data: { value: String(v[s]) },

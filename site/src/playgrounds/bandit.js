@@ -188,13 +188,22 @@ async function newHand() {
   }
 }
 
+// The bandit visual redraws its pull buttons after every update: keep keyboard focus on
+// the button the student used.
+function refocus(testid) {
+  if (!testid || document.activeElement?.getAttribute("data-testid") === testid) return;
+  $("hand-viz").querySelector(`[data-testid="${testid}"]`)?.focus();
+}
+
 async function pull(arm, times = 1) {
+  const focused = document.activeElement?.getAttribute("data-testid");
   try {
     let out;
     for (let i = 0; i < times; i++) {
       out = await exclusive(() => py.call("bandit_hand_pull", { arm, reveal: $("hand-reveal").checked }));
     }
     await showHand(out, `${arm === null ? "The agent pulled" : "You pulled"} ${out.payload.arm_names[out.arm]}: reward ${fmt(out.reward)}. It has been pulled ${out.payload.counts[out.arm]} times.`);
+    refocus(focused);
   } catch (err) {
     report(err);
   }

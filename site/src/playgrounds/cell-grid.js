@@ -4,7 +4,7 @@
 import { moveFocus } from "./grid-edit.js";
 import { textColorOn } from "../viz/shared/palette.js";
 
-// cell(r, c) -> { text, sub, label, fill, selected, testid }
+// cell(r, c) -> { text, sub, label | sr, fill, selected, data }
 export function createCellGrid(container, { label, testid = "cell", onActivate }) {
   const grid = document.createElement("div");
   grid.setAttribute("role", "grid");
@@ -54,7 +54,9 @@ export function createCellGrid(container, { label, testid = "cell", onActivate }
         const b = document.createElement("button");
         b.type = "button";
         b.setAttribute("tabindex", r === focus[0] && c === focus[1] ? "0" : "-1");
-        b.setAttribute("aria-label", spec.label);
+        // Either a full aria-label, or the visible text plus screen-reader-only words (so the
+        // accessible name always contains what is visible: WCAG 2.5.3 label in name).
+        if (spec.label) b.setAttribute("aria-label", spec.label);
         b.setAttribute("data-testid", `${testid}-${r * cols + c}`);
         b.setAttribute("data-row", String(r));
         b.setAttribute("data-col", String(c));
@@ -66,9 +68,15 @@ export function createCellGrid(container, { label, testid = "cell", onActivate }
         b.textContent = spec.text ?? "";
         if (spec.sub) {
           const small = document.createElement("small");
-          small.setAttribute("aria-hidden", "true");
-          small.textContent = spec.sub;
+          small.textContent = ` ${spec.sub}`;
+          if (spec.label) small.setAttribute("aria-hidden", "true");
           b.appendChild(small);
+        }
+        if (spec.sr) {
+          const sr = document.createElement("span");
+          sr.className = "sr-only";
+          sr.textContent = spec.sr;
+          b.appendChild(sr);
         }
         b.addEventListener("click", () => {
           setFocus(r, c, false);

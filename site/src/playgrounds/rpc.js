@@ -42,12 +42,14 @@ export function fatalMessage(err) {
   return { rpc: RPC, type: "fatal", error: errorInfo(err) };
 }
 
-// Python errors arrive as a long traceback: keep the last line ("ValueError: ...") as message.
+// Python errors arrive as a long traceback: keep its last line ("ValueError: ...") as the
+// message. Other errors (e.g. Pyodide failing to load a package) keep their first line.
 export function errorInfo(err) {
   const name = err?.type || err?.name || "Error";
   const text = String(err?.message ?? err ?? "unknown error").trim();
   const lines = text.split("\n").map((l) => l.trim()).filter(Boolean);
-  return { name, message: lines.length ? lines[lines.length - 1] : text };
+  if (!lines.length) return { name, message: text };
+  return { name, message: text.startsWith("Traceback") ? lines[lines.length - 1] : lines[0] };
 }
 
 // Validate an incoming message; returns it, or null for messages that are not ours.
