@@ -27,6 +27,10 @@ except ImportError:  # running from a checkout without installing the package
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
 
 from rlf.agents import ALGORITHMS, train  # noqa: E402
+from rlf.agents.dqn import DQN_CARTPOLE  # noqa: E402
+
+PRESETS = {"dqn": DQN_CARTPOLE}
+"""Configs that solve CartPole-v1 where the class defaults are not tuned for it."""
 
 DEFAULT_AGENTS = ["ppo", "a2c", "reinforce", "dqn"]
 
@@ -52,7 +56,7 @@ def run_benchmarks(
     for name in agents or DEFAULT_AGENTS:
         cfg_cls, _ = ALGORITHMS[name]
         for seed in seeds if seeds is not None else [0, 1, 2]:
-            cfg = replace(cfg_cls(), seed=seed)
+            cfg = replace(PRESETS.get(name) or cfg_cls(), seed=seed)
             if budget is not None:
                 cfg = replace(cfg, total_steps=budget)
             res = train(name, cfg)

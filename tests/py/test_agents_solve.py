@@ -4,14 +4,15 @@ Budgets are the configs' ``total_steps``. Measured on CPython 3.11, one core (se
 in the commit history / bench/deep_bench.py for steps and seconds per seed).
 """
 
+from dataclasses import replace
+
 import pytest
 
 from rlf.agents import A2CConfig, DQNConfig, PPOConfig, ReinforceConfig, train_a2c, train_dqn, train_ppo, train_reinforce
+from rlf.agents.dqn import DQN_CARTPOLE
 
 SEEDS = [0, 1, 2]
 
-# DQN settings used by the solve and the find-the-bug tests (see DQN_NOTE in the report)
-DQN_CFG = DQNConfig()
 
 
 def _solved(res):
@@ -45,17 +46,10 @@ def test_reinforce_with_value_baseline_solves_cartpole():
     assert _solved(res), (res.steps, res.mean_last())
 
 
-DQN_NOTE = (
-    "measured (CPython, seeds 0-2, 100k-150k steps): numpy DQN peaks at mean100 200-440 then "
-    "oscillates; no DQN setting tried reached 475 on 3/3 seeds within the budget"
-)
-
-
 @pytest.mark.slow
-@pytest.mark.xfail(reason=DQN_NOTE, strict=False)
 @pytest.mark.parametrize("seed", SEEDS)
 def test_dqn_solves_cartpole(seed):
-    res = train_dqn(DQNConfig(seed=seed, total_steps=150_000))
+    res = train_dqn(replace(DQN_CARTPOLE, seed=seed))  # budget 300k steps; solved at ~180-200k
     assert _solved(res), (res.steps, res.mean_last())
 
 

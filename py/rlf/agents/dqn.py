@@ -26,7 +26,7 @@ from ..nn.layers import ReLU, Sequential
 from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
 from .replay import Batch, PrioritizedReplayBuffer, ReplayBuffer
 
-__all__ = ["DQNConfig", "DuelingQNet", "DQNAgent", "td_targets", "train_dqn", "BUGS"]
+__all__ = ["DQNConfig", "DQN_CARTPOLE", "DuelingQNet", "DQNAgent", "td_targets", "train_dqn", "BUGS"]
 
 BUGS = {
     "online_target": "next-state values come from the online net instead of the target net",
@@ -114,6 +114,49 @@ class DQNConfig:
         if unknown:
             raise ValueError(f"unknown bug(s) {sorted(unknown)}; choose from {sorted(BUGS)}")
         return keys
+
+
+DQN_CARTPOLE = DQNConfig(
+    total_steps=300_000,
+    double=True,
+    loss="mse",
+    max_grad_norm=None,
+    learning_rate=5e-4,
+    lr_end_fraction=0.1,
+    lr_anneal_steps=200_000,
+    buffer_size=10_000,
+    batch_size=128,
+    train_every=8,
+    target_update_every=500,
+    learning_starts=5_000,
+    start_epsilon=1.0,
+    end_epsilon=0.02,
+    exploration_steps=60_000,
+    hidden=(64, 64),
+)
+"""DQN settings that solve CartPole-v1 (mean of the last 100 *training* returns >= 475) on
+seeds 0, 1 and 2 within 300k steps. Use a copy: ``dataclasses.replace(DQN_CARTPOLE, seed=1)``.
+
+The recipe is CleanRL's ``dqn.py`` (small 10k replay buffer, batch 128, a gradient step every
+few env steps, hard target copy every 500 steps, MSE loss without gradient clipping, long
+epsilon decay) made about 1.5x faster in steps and much cheaper per step:
+
+* Double DQN; 2x64 ReLU net (a 128-wide layer costs 5-7x more per matmul in Pyodide);
+* Adam 5e-4 decayed linearly to 5e-5 over 200k steps, constant after: the mean return sits at
+  ~250-350 after exploration ends and climbs to 475 only as the step size shrinks;
+* epsilon 1 -> 0.02 over 60k steps (the *training* returns must reach 475, so the final
+  epsilon must be small, and a long decay keeps the replay data diverse);
+* one update every 8 steps (16 replayed samples per env step, CleanRL: 12.8): ~24k updates;
+* bootstrapping through the 500-step time limit (only ``terminated`` stops the target).
+
+Measured (CPython 3.11, numpy 2.0.2, one core, machine shared), steps to 475:
+seed 0: 195,081; seed 1: 200,305; seed 2: 226,475 (~24-28k updates, 50-90 s on a loaded
+machine). What did not work (seed 0-2, 100-200k steps):
+Huber loss with Adam 1e-3 and gradient clipping (with or without Double DQN, hard or
+Polyak targets, 1 or 1/4 updates per step) peaks at mean100 150-280 and falls back; RL Zoo's
+128 gradient steps every 256 env steps with a 2x64 net stays below 300; the same recipe as here
+annealed over 120k steps reaches only 367.
+"""
 
 
 class DuelingQNet(Module):
