@@ -240,13 +240,19 @@ export async function runGradeCli(argv) {
           rec = errorRecord(sub, "cannot tell which lesson this is (no metadata.rlf.id and no lesson id in the file name)",
             "unknown-lesson");
         } else {
-          try {
-            rec = await gradeOne(host, sub, masters, opts, snippets);
-          } catch (err) {
-            failures += 1;
-            rec = errorRecord(sub, err.message.split("\n")[0]);
-            await host.close().catch(() => {}); // a crashed page: start over with a fresh one
-            host = await openKernelHost(browser, url);
+          // A failure of the grader itself (a crashed page, a site rebuilt under it) gets one
+          // more try on a fresh page before it is recorded; a student's code cannot cause one.
+          for (let attempt = 1; attempt <= 2 && !rec; attempt++) {
+            try {
+              rec = await gradeOne(host, sub, masters, opts, snippets);
+            } catch (err) {
+              if (attempt === 2) {
+                failures += 1;
+                rec = errorRecord(sub, err.message.split("\n")[0]);
+              }
+              await host.close().catch(() => {});
+              host = await openKernelHost(browser, url);
+            }
           }
         }
         reports.push(rec);
