@@ -106,6 +106,26 @@ print(json.dumps({"v": ref.v.tolist(), "sweeps": ref.sweeps, "terminal": tabular
   const after = await page.getByTestId("learn-info").getAttribute("data-episodes");
   await page.waitForTimeout(500);
   await expect(page.getByTestId("learn-info")).toHaveAttribute("data-episodes", after); // really paused
+
+  // slippery FrozenLake preset: many sweeps; throughput at the fastest speed
+  const fl = cpython(`
+import json
+from rlf import playground as pg
+from rlf.envs import tabular_model
+from rlf.tabular import value_iteration
+spec = next(p["spec"] for p in pg.grid_presets() if p["id"] == "frozen_lake")
+ref = value_iteration(tabular_model(pg._make_grid(spec)), spec["gamma"])
+print(json.dumps({"v0": ref.v[0], "sweeps": ref.sweeps}))`);
+  await page.getByTestId("preset").selectOption("frozen_lake");
+  await page.getByTestId("load-preset").click();
+  await expect(page.getByTestId("pg-live")).toContainText("Loaded FrozenLake");
+  const t1 = Date.now();
+  await page.getByTestId("vi-run").click();
+  await expect(info).toHaveAttribute("data-converged", "true", { timeout: 60_000 });
+  const flSweeps = Number(await info.getAttribute("data-sweeps"));
+  console.log(`[playgrounds] gridworld: FrozenLake value iteration ${flSweeps} sweeps to convergence in ${Date.now() - t1} ms in the page`);
+  expect(flSweeps).toBe(fl.sweeps);
+  expect(JSON.parse(await info.getAttribute("data-v"))[0]).toBeCloseTo(fl.v0, 12);
   expect(errors).toEqual([]);
 });
 

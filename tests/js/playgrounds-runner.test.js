@@ -67,6 +67,21 @@ describe("createRunner", () => {
     expect(r.running).toBe(false);
   });
 
+  it("sizes auto chunks by the compute time the step reports, not the drawing time", async () => {
+    const sizes = [];
+    let t = 0;
+    const r = createRunner({
+      step: async (n) => {
+        sizes.push(n);
+        t += 100; // 100 ms per call in total (mostly drawing) ...
+        return { done: sizes.length === 5, ms: n * 2 }; // ... but only 2 ms of Python per unit
+      },
+      getSpeed: () => SPEEDS[3], sleep, now: () => t,
+    });
+    await r.start();
+    expect(sizes).toEqual([1, 2, 4, 8, 16]);
+  });
+
   it("start while running returns the same loop", async () => {
     const r = createRunner({ step: async () => ({ done: true }), getSpeed: () => fast, sleep });
     const a = r.start();

@@ -90,7 +90,7 @@ function readSpec() {
 }
 
 function fillParams(spec) {
-  for (const p of PARAMS) $(p).value = String(Math.round(Number(spec[p]) * 1e6) / 1e6);
+  for (const p of PARAMS) $(p).value = String(spec[p]); // exact: the page must build the preset itself
 }
 
 // ── views ──
@@ -139,7 +139,7 @@ function planStep(method) {
   return (n) => exclusive(async () => {
     const view = await py.call("grid_plan", { method, sweeps: n });
     await showPlan(view);
-    return { done: view.converged };
+    return { done: view.converged, ms: py.stats.calls.grid_plan?.lastMs };
   });
 }
 
@@ -147,7 +147,7 @@ async function learnChunk(n) {
   return exclusive(async () => {
     const view = await py.call("grid_learn", { episodes: n, alpha: numberFrom("alpha", 0.5), epsilon: numberFrom("epsilon", 0.2), seed: numberFrom("seed", 0) });
     await showLearn(view);
-    return { done: false };
+    return { done: false, ms: py.stats.calls.grid_learn?.lastMs };
   });
 }
 

@@ -15,7 +15,8 @@ export function nextChunk(prev, ms, { targetMs = 40, min = 1, max = 2000 } = {})
   return Math.min(max, Math.max(min, Math.min(ideal, prev * 2)));
 }
 
-// step(n) -> Promise<{done: boolean}>; onState({running, reason}) after every change.
+// step(n) -> Promise<{done: boolean, ms?: compute time}>; onState({running, reason}) after
+// every change (reasons: start, pause, stopped, done, error).
 export function createRunner({ step, getSpeed, onState = () => {}, onError = () => {}, sleep, now = () => Date.now(), maxChunk = 2000 }) {
   const wait = sleep ?? ((ms) => new Promise((r) => setTimeout(r, ms)));
   let running = false;
@@ -41,7 +42,10 @@ export function createRunner({ step, getSpeed, onState = () => {}, onError = () 
       stats.calls += 1;
       stats.units += n;
       stats.ms += ms;
-      if (speed.chunk === "auto") auto = nextChunk(auto, ms, { max: maxChunk });
+      // Size chunks by the compute time the step reports (Python's), when it does: drawing
+      // the result is a fixed cost per call that a bigger chunk does not increase.
+      const cost = Number.isFinite(res?.ms) ? res.ms : ms;
+      if (speed.chunk === "auto") auto = nextChunk(auto, cost, { max: maxChunk });
       if (res?.done) {
         running = false;
         onState({ running, reason: "done" });
