@@ -309,7 +309,7 @@ def _lander_namespace() -> dict:
     from gymnasium import spaces
 
     ns = {"np": np, "gym": gym, "spaces": spaces}
-    exec(_cell_source("11-lab-lander", "class MiniLander"), ns)
+    exec(_cell_source("11-lab-lander", "class MiniLander").replace("import matplotlib.pyplot as plt", ""), ns)
     src = _cell_source("11-lab-lander", "def heuristic")
     exec(src.split("check_env(MiniLander())")[0], ns)           # heuristic(), without the checker
     exec("def evaluate" + src.split("def evaluate", 1)[1].split("baselines = ")[0], ns)
@@ -380,3 +380,14 @@ def test_lab_builds_and_grades_as_manual_only(tmp_path, monkeypatch) -> None:
     res = assign_all(nb, name="11-lab-lander.md")
     rep = grade_submission(res.master, res.instructor, "demo-student")
     assert rep.results and all(r.status == "manual" for r in rep.results)
+
+
+@pytest.mark.parametrize("stem", ["11-lab-lander", "12-exercises"])
+def test_grading_cells_do_not_need_matplotlib(stem: str) -> None:
+    # The browser grader's kernel has no matplotlib: locked setup cells and any cell whose names
+    # answer or test cells need must not import it (plotting cells may; their errors are ignored).
+    for c in _lesson(stem)["cells"]:
+        meta = c["metadata"].get("nbgrader") or {}
+        if c["cell_type"] == "code" and meta.get("locked") or (c["metadata"].get("rlf") or {}).get("kind") in (
+                "tests", "hidden-tests"):
+            assert "matplotlib" not in "".join(c["source"]), meta.get("grade_id")
