@@ -92,6 +92,14 @@ export function identify(file, text, masters, studentFrom) {
 
 const pyString = (s) => JSON.stringify(s); // a JSON string literal is a valid Python literal
 
+function cellSources(text) {
+  try {
+    return (JSON.parse(text).cells || []).filter((c) => c.cell_type === "code").map((c) => [].concat(c.source).join(""));
+  } catch {
+    return [];
+  }
+}
+
 function fill(snippet, values) {
   let out = snippet;
   for (const [k, v] of Object.entries(values)) out = out.split(k).join(v);
@@ -111,6 +119,12 @@ async function gradeOne(host, sub, masters, opts, snippets) {
     try {
       const values = { MASTER_PUBLIC_JSON: pyString(JSON.stringify(pub)), SUBMISSION_TEXT: pyString(sub.text),
         STUDENT_ID: pyString(sub.student), SKIP_LIST: JSON.stringify(skip) };
+      // Student cells run through the session (exec), which the kernel's import scanner never
+      // sees: load the packages that the lesson and the submission import before anything runs.
+      const sources = [...pub.cells.map((c) => c.source || ""), ...cellSources(sub.text)].join("\n");
+      const preload = await execute(host, id, `import pyodide_js as _pj\nawait _pj.loadPackagesFromImports(${pyString(sources)})\ndel _pj`,
+        { timeoutMs: 300_000 });
+      if (preload.status !== "ok") logs.push(`package preload: ${preload.error ? preload.error.evalue : preload.status}`);
       const before = await execute(host, id, snippets.snapshot, { timeoutMs: 60_000 });
       const start = await execute(host, id, fill(snippets.start, values), { timeoutMs: 120_000 });
       if (start.status !== "ok") throw new Error(`session start failed: ${start.error ? start.error.evalue : start.status}`);

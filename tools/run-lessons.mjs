@@ -26,8 +26,11 @@ export async function launchBrowser() {
 export function readNotebook(file) {
   if (extname(file) === ".ipynb") return JSON.parse(readFileSync(file, "utf8"));
   const py = join(ROOT, ".venv", "bin", "python");
-  const r = spawnSync(py, ["-c", "import sys, json; sys.path.insert(0, 'tools'); from lessons import load_lesson; "
-    + "from pathlib import Path; print(json.dumps(load_lesson(Path(sys.argv[1]))))", file], { cwd: ROOT, encoding: "utf8" });
+  // A graded lesson runs in its instructor version (reference solutions in), as the build makes it.
+  const r = spawnSync(py, ["-c", "import sys, json; sys.path.insert(0, 'tools'); from lessons import load_lesson, is_graded; "
+    + "from pathlib import Path; p = Path(sys.argv[1]); nb = load_lesson(p)\n"
+    + "if is_graded(nb):\n    from rlf.grading.assign import assign_all; nb = assign_all(nb, name=p.name).instructor\n"
+    + "print(json.dumps(nb))", file], { cwd: ROOT, encoding: "utf8" });
   if (r.status !== 0) throw new Error(`could not convert ${file}: ${r.stderr.trim().split("\n").pop()}`);
   return JSON.parse(r.stdout);
 }
@@ -203,9 +206,13 @@ export function outputText(outputs = []) {
   }).join("");
 }
 
+// Every built lesson. Graded ones run in their instructor version (build/instructor/), uploaded
+// into the page: the student version stops, by design, at the first exercise left blank.
 export function builtLessons() {
   const manifest = JSON.parse(readFileSync(join(DIST, "lessons.json"), "utf8"));
-  return manifest.lessons.map((l) => ({ name: l.id, path: l.path }));
+  return manifest.lessons.map((l) => (l.graded
+    ? { name: l.id, notebook: JSON.parse(readFileSync(join(ROOT, "build", "instructor", `${l.id}.ipynb`), "utf8")) }
+    : { name: l.id, path: l.path }));
 }
 
 export function formatFailure(r) {
