@@ -132,7 +132,7 @@ export async function uploadNotebook(page, path, notebook) {
  * Run one notebook in a fresh browser context (fresh storage, fresh kernel).
  * `lesson` is {name, path} for a built lesson or {name, notebook} for an uploaded one.
  */
-export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 300_000, kernelTimeoutMs = 120_000,
+export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 300_000, kernelTimeoutMs = 240_000,
   onConsole, inspect, beforeRun } = {}) {
   const context = await browser.newContext();
   const external = await guardNetwork(context, baseUrl);
