@@ -221,7 +221,7 @@ export function formatFailure(r) {
 }
 
 export async function runLessonsCli(argv) {
-  const opts = { out: join(ROOT, "reports", "lessons.json"), files: [], cellTimeout: 300, kernelTimeout: 120 };
+  const opts = { out: join(ROOT, "reports", "lessons.json"), files: [], cellTimeout: 300, kernelTimeout: 240 };
   for (let i = 0; i < argv.length; i++) {
     const a = argv[i];
     if (a === "--out") opts.out = resolve(argv[++i]);
