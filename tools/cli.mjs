@@ -177,7 +177,9 @@ async function test() {
     const status = run(cmd, args, { env: { ...process.env, ...env } });
     if (status !== 0) failures.push(name);
   };
-  stage("Python unit tests (pytest, CPython)", PY, ["-m", "pytest", "-q"]);
+  // One BLAS thread: on 2 shared cores, threaded OpenBLAS made small matmuls ~60x slower.
+  const oneThread = { OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1", MKL_NUM_THREADS: "1" };
+  stage("Python unit tests (pytest, CPython)", PY, ["-m", "pytest", "-q"], oneThread);
   stage("JavaScript unit tests (vitest)", join(ROOT, "node_modules", ".bin", "vitest"), ["run"]);
   const { findBrowser } = await import("./browser.mjs");
   findBrowser({ required: true }); // clear message and exit 1 when no Chromium is found
