@@ -4,7 +4,7 @@
 import { renderBackupDiagram, renderValueIterationSweep } from "../viz/index.js";
 import { cividis, ROLE_COLORS } from "../viz/shared/palette.js";
 import { createCellGrid } from "./cell-grid.js";
-import { announcer, fmt, numberFrom, startPython } from "./common.js";
+import { announcer, fmt, numberFrom, reporter, serialiser, startPython } from "./common.js";
 
 const py = startPython();
 const say = announcer();
@@ -16,17 +16,9 @@ let state = 0;
 let mode = "expectation";
 let diagram = null;
 let sweepHandle = null;
-let busy = Promise.resolve();
 
-function exclusive(fn) {
-  const next = busy.then(fn, fn);
-  busy = next.catch(() => {});
-  return next;
-}
-function report(err) {
-  say(`Error: ${err.message}`);
-  console.error(err);
-}
+const exclusive = serialiser();
+const report = reporter(say);
 
 const picker = createCellGrid($("picker"), {
   label: "States. Arrow keys move, Enter or Space shows the backup of that state.",

@@ -3,7 +3,7 @@
 // Numbers: rlf.playground -> rlf.bandits (Python worker). Visuals: rlf.viz payloads.
 import { renderBanditArms, renderLearningCurve } from "../viz/index.js";
 import { DASHES } from "../viz/shared/palette.js";
-import { announcer, fmt, numberFrom, startPython } from "./common.js";
+import { announcer, fmt, numberFrom, reporter, serialiser, startPython } from "./common.js";
 import PlotlyModule from "plotly.js-basic-dist-min";
 
 const Plotly = PlotlyModule.default ?? PlotlyModule;
@@ -16,18 +16,10 @@ let curve = null;
 let hand = null;
 let comparing = false;
 let stopRequested = false;
-let busy = Promise.resolve();
 
-function exclusive(fn) {
-  const next = busy.then(fn, fn);
-  busy = next.catch(() => {});
-  return next;
-}
+const exclusive = serialiser();
 
-function report(err) {
-  say(`Error: ${err.message}`);
-  console.error(err);
-}
+const report = reporter(say);
 
 function drawStrategyControls() {
   const box = $("cmp-strategies");

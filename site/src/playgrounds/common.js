@@ -64,3 +64,22 @@ export function fmt(x, digits = 3) {
   const s = x.toFixed(digits).replace(/\.?0+$/, "");
   return s === "-0" || s === "" ? "0" : s;
 }
+
+// Serialise every call that changes a page's Python session (runs, edits, resets): each waits for
+// the one before, and a failure does not block the next.
+export function serialiser() {
+  let busy = Promise.resolve();
+  return (fn) => {
+    const next = busy.then(fn, fn);
+    busy = next.catch(() => {});
+    return next;
+  };
+}
+
+// Errors go to the page's live region (announced) and the console.
+export function reporter(say) {
+  return (err) => {
+    say(`Error: ${err.message}`);
+    console.error(err);
+  };
+}

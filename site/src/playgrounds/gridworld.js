@@ -4,7 +4,7 @@
 import { renderLearningCurve, renderQTable } from "../viz/index.js";
 import { ROLE_COLORS } from "../viz/shared/palette.js";
 import { createCellGrid } from "./cell-grid.js";
-import { announcer, bindRunButton, fmt, numberFrom, startPython } from "./common.js";
+import { announcer, bindRunButton, fmt, numberFrom, reporter, serialiser, startPython } from "./common.js";
 import { applyTool, CELL_KINDS, cellLabel, gridSpec, resizeLayout, TOOLS, validateLayout } from "./grid-edit.js";
 import { createRunner, SPEEDS } from "./runner.js";
 
@@ -23,19 +23,10 @@ let tool = "wall";
 let planHandle = null;
 let learnHandle = null;
 let curveHandle = null;
-let busy = Promise.resolve();
 
-// Serialise every call that changes the session (runs, edits, resets).
-function exclusive(fn) {
-  const next = busy.then(fn, fn);
-  busy = next.catch(() => {});
-  return next;
-}
+const exclusive = serialiser();
 
-function report(err) {
-  say(`Error: ${err.message}`);
-  console.error(err);
-}
+const report = reporter(say);
 
 // ── editor ──
 const editor = createCellGrid($("editor"), {
