@@ -41,9 +41,21 @@ def test_bad_sources_are_rejected_with_the_file_named(tmp_path):
         load_lesson(misnamed)
 
 
+@pytest.fixture
+def no_leftover_shell():
+    """Lesson code that displays things creates IPython's InteractiveShell singleton as a side
+    effect; drop it afterwards so later tests (doctests of text output) see plain CPython."""
+    yield
+    try:
+        from IPython.core.interactiveshell import InteractiveShell
+    except ImportError:
+        return
+    InteractiveShell.clear_instance()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
-def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path):
+def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path, no_leftover_shell):
     import matplotlib
 
     matplotlib.use("Agg")
