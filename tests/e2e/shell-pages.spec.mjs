@@ -22,8 +22,9 @@ test("the contents list every lesson in order with time and Bloom level, each op
     if (l.minutes) await expect(li.locator(".facts")).toContainText(`${l.minutes} min`);
     if (l.bloom) await expect(li.locator(".facts")).toContainText(l.bloom);
   }
-  // no playground is built yet: its slots stay hidden rather than linking to nothing
-  await expect(page.locator("#playgrounds")).toBeHidden();
+  // the built playgrounds are linked (a slot whose page is missing stays hidden instead)
+  await expect(page.locator("#playgrounds")).toBeVisible();
+  await expect(page.locator("#playgrounds a")).toHaveCount(3);
 });
 
 test("search narrows the contents by title and section", async ({ page }) => {
@@ -82,7 +83,10 @@ test("progress reported by a lesson persists across reloads, exports, resets wit
   await expect(row).toHaveText("— 1 of 2 passed, 1 tried");
   await page.reload();
   await expect(row).toHaveText("— 1 of 2 passed, 1 tried");
-  await expect(page.locator("#progress-summary")).toContainText("1 exercise passed of 2");
+  // overall: every exercise the course lists, plus the one tried here that no lesson lists
+  const listed = new Set(lessons.flatMap((x) => (x.exercises || []).map((e) => `${x.id}/${e}`)));
+  const total = new Set([...listed, `${l.id}/s1-a1`, `${l.id}/s1-a2`]).size;
+  await expect(page.locator("#progress-summary")).toContainText(`1 exercise passed of ${total}`);
 
   const download = page.waitForEvent("download");
   await page.getByRole("button", { name: "Export progress" }).click();
@@ -97,9 +101,11 @@ test("progress reported by a lesson persists across reloads, exports, resets wit
   await expect(row).toHaveText("— 1 of 2 passed, 1 tried");
   await page.getByRole("button", { name: "Reset progress…" }).click();
   await page.locator("#confirm-reset-yes").click();
-  await expect(row).toHaveText("");
+  // after a reset only what the course lists is left, none of it passed
+  const fresh = (l.exercises || []).length ? `— 0 of ${l.exercises.length} passed` : "";
+  await expect(row).toHaveText(fresh);
   await page.reload();
-  await expect(row).toHaveText("");
+  await expect(row).toHaveText(fresh);
 
   await page.locator("#progress-import").setInputFiles(file);
   await expect(page.locator("#progress-message")).toContainText("Imported 2 exercise records");
