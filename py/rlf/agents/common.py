@@ -151,38 +151,42 @@ class EnvPool:
         space = self.envs[0].observation_space
         self.obs_dim = int(np.prod(space.shape))
         self.n_actions = int(self.envs[0].action_space.n)
-        self.ep_returns = np.zeros(num_envs)
-        self.ep_lengths = np.zeros(num_envs, dtype=np.int64)
+        # Python lists, not numpy arrays: per-step bookkeeping of one env is a few scalar
+        # updates, and a numpy scalar update costs ~4 us in Pyodide against ~0.1 us for a float.
+        self.ep_returns = [0.0] * num_envs
+        self.ep_lengths = [0] * num_envs
+        self.finished: list[tuple[int, float, int]] = []
 
     def reset(self) -> np.ndarray:
         """Reset all envs with their seeds; returns stacked observations ``(n, obs_dim)``."""
         obs = [env.reset(seed=self.seed + i)[0] for i, env in enumerate(self.envs)]
-        self.ep_returns[:] = 0.0
-        self.ep_lengths[:] = 0
+        self.ep_returns = [0.0] * self.num_envs
+        self.ep_lengths = [0] * self.num_envs
         return np.asarray(obs, dtype=np.float64).reshape(self.num_envs, -1)
 
     def step(self, actions: Sequence[int] | np.ndarray):
         """Step every env; finished envs are reset immediately (see class doc)."""
-        n = self.num_envs
-        obs = np.empty((n, self.obs_dim))
-        final = np.empty((n, self.obs_dim))
-        rew = np.empty(n)
-        term = np.zeros(n, dtype=bool)
-        trunc = np.zeros(n, dtype=bool)
-        self.finished: list[tuple[int, float, int]] = []
-        for i, (env, a) in enumerate(zip(self.envs, actions)):
+        obs, final, rew, term, trunc = [], [], [], [], []
+        self.finished = []
+        returns, lengths = self.ep_returns, self.ep_lengths
+        for i, (env, a) in enumerate(zip(self.envs, actions.tolist() if isinstance(actions, np.ndarray) else actions)):
             o, r, te, tr, _ = env.step(int(a))
-            rew[i], term[i], trunc[i] = r, te, tr
-            final[i] = o
-            self.ep_returns[i] += r
-            self.ep_lengths[i] += 1
+            rew.append(r)
+            term.append(te)
+            trunc.append(tr)
+            final.append(o)
+            returns[i] += r
+            lengths[i] += 1
             if te or tr:
-                self.finished.append((i, float(self.ep_returns[i]), int(self.ep_lengths[i])))
-                self.ep_returns[i] = 0.0
-                self.ep_lengths[i] = 0
+                self.finished.append((i, float(returns[i]), lengths[i]))
+                returns[i] = 0.0
+                lengths[i] = 0
                 o, _ = env.reset()
-            obs[i] = o
-        return obs, rew, term, trunc, final
+            obs.append(o)
+        n = self.num_envs
+        return (np.asarray(obs, dtype=np.float64).reshape(n, -1), np.asarray(rew, dtype=np.float64),
+                np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool),
+                np.asarray(final, dtype=np.float64).reshape(n, -1))
 
     def close(self) -> None:
         """Close all envs."""

@@ -174,10 +174,10 @@ class DuelingQNet(Module):
 
     def __init__(
         self, obs_dim: int, n_actions: int, hidden: tuple[int, ...], *,
-        rng: np.random.Generator, dtype: type = np.float64,
+        rng: np.random.Generator, dtype: type = np.float64, input_grad: bool = True,
     ) -> None:
         super().__init__()
-        self.trunk = mlp([obs_dim, *hidden], rng=rng, dtype=dtype)
+        self.trunk = mlp([obs_dim, *hidden], rng=rng, dtype=dtype, input_grad=input_grad)
         self.trunk.layers.append(ReLU())
         self.value = Linear(hidden[-1], 1, rng=rng, dtype=dtype)
         self.advantage = Linear(hidden[-1], n_actions, rng=rng, dtype=dtype)
@@ -309,8 +309,8 @@ class DQNAgent:
 
     def _make_net(self, obs_dim: int, n_actions: int) -> Module:
         if self.cfg.dueling:
-            return DuelingQNet(obs_dim, n_actions, self.cfg.hidden, rng=self.rng)
-        return mlp([obs_dim, *self.cfg.hidden, n_actions], rng=self.rng)
+            return DuelingQNet(obs_dim, n_actions, self.cfg.hidden, rng=self.rng, input_grad=False)
+        return mlp([obs_dim, *self.cfg.hidden, n_actions], rng=self.rng, input_grad=False)
 
     def act(self, obs: np.ndarray, epsilon: float) -> np.ndarray:
         """Epsilon-greedy actions for a batch of observations ``(n, obs_dim)``."""

@@ -82,9 +82,11 @@ class ReinforceAgent:
     def __init__(self, cfg: ReinforceConfig, obs_dim: int, n_actions: int, rng: np.random.Generator) -> None:
         self.cfg = cfg
         self.rng = rng
-        self.policy = mlp([obs_dim, *cfg.hidden, n_actions], rng=rng, init="orthogonal", out_gain=0.01)
+        self.policy = mlp([obs_dim, *cfg.hidden, n_actions], rng=rng, init="orthogonal", out_gain=0.01,
+                          input_grad=False)
         self.opt = Adam(self.policy, lr=cfg.learning_rate)
-        self.value = mlp([obs_dim, *cfg.hidden, 1], rng=rng, init="orthogonal") if cfg.baseline else None
+        self.value = mlp([obs_dim, *cfg.hidden, 1], rng=rng, init="orthogonal",
+                         input_grad=False) if cfg.baseline else None
         self.value_opt = Adam(self.value, lr=cfg.critic_learning_rate) if cfg.baseline else None
         self.updates = 0
 

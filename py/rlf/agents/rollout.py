@@ -107,9 +107,9 @@ class ActorCritic:
         from ..nn import mlp
 
         self.actor = mlp([obs_dim, *hidden, n_actions], rng=rng, activation=activation,
-                         init="orthogonal", out_gain=0.01)
+                         init="orthogonal", out_gain=0.01, input_grad=False)
         self.critic = mlp([obs_dim, *hidden, 1], rng=rng, activation=activation,
-                          init="orthogonal", out_gain=1.0)
+                          init="orthogonal", out_gain=1.0, input_grad=False)
 
     @property
     def modules(self) -> list[Module]:

@@ -8,6 +8,10 @@ what lets :mod:`rlf.agents.dqn` reproduce the "forgot ``zero_grad``" bug faithfu
 All work is batched: inputs are ``(batch, features)`` arrays, so one forward/backward is a few
 matrix products and no per-sample Python loop (important in Pyodide, where every Python-level
 operation costs about twice as much as in CPython and matmul has no optimised BLAS).
+
+The three products of a linear layer go through :func:`rlf.nn.kernels.affine`,
+:func:`~rlf.nn.kernels.grad_weight` and :func:`~rlf.nn.kernels.grad_input`, which pick the
+fastest numpy formulation for the runtime (BLAS ``@`` in CPython, ``einsum`` in Pyodide).
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 
+from . import kernels
 from .functional import log_softmax, softmax
 
 __all__ = ["Module", "Linear", "ReLU", "Tanh", "Softmax", "LogSoftmax", "Sequential", "mlp"]
@@ -82,6 +87,9 @@ class Linear(Module):
             CleanRL's PPO, after Engstrom et al. 2020, "Implementation Matters").
         gain: scale of the orthogonal init.
         dtype: parameter dtype.
+        input_grad: if False, :meth:`backward` only accumulates parameter gradients and returns
+            None (the first layer of a network never needs ``dL/dx``; skipping it saves a
+            matrix product per update).
 
     Example:
         >>> lin = Linear(3, 2, rng=np.random.default_rng(0))
@@ -100,8 +108,10 @@ class Linear(Module):
         init: str = "uniform",
         gain: float = 1.0,
         dtype: type = np.float64,
+        input_grad: bool = True,
     ) -> None:
         super().__init__()
+        self.input_grad = input_grad
         if init == "uniform":
             bound = 1.0 / np.sqrt(in_features)
             w = rng.uniform(-bound, bound, size=(in_features, out_features))
@@ -120,12 +130,12 @@ class Linear(Module):
 
     def forward(self, x: np.ndarray) -> np.ndarray:
         self._x = x
-        return x @ self.params["W"] + self.params["b"]
+        return kernels.affine(x, self.params["W"], self.params["b"])
 
-    def backward(self, grad_out: np.ndarray) -> np.ndarray:
-        self.grads["W"] += self._x.T @ grad_out
+    def backward(self, grad_out: np.ndarray) -> np.ndarray | None:
+        self.grads["W"] += kernels.grad_weight(self._x, grad_out)
         self.grads["b"] += grad_out.sum(axis=0)
-        return grad_out @ self.params["W"].T
+        return kernels.grad_input(grad_out, self.params["W"]) if self.input_grad else None
 
 
 class ReLU(Module):
@@ -153,7 +163,7 @@ class Tanh(Module):
     """
 
     def forward(self, x: np.ndarray) -> np.ndarray:
-        self._y = np.tanh(x)
+        self._y = kernels.tanh(x)
         return self._y
 
     def backward(self, grad_out: np.ndarray) -> np.ndarray:
@@ -219,9 +229,11 @@ class Sequential(Module):
             x = layer.forward(x)
         return x
 
-    def backward(self, grad_out: np.ndarray) -> np.ndarray:
+    def backward(self, grad_out: np.ndarray) -> np.ndarray | None:
         for layer in reversed(self.layers):
             grad_out = layer.backward(grad_out)
+            if grad_out is None:  # a layer with input_grad=False: nothing flows further back
+                break
         return grad_out
 
 
@@ -237,6 +249,7 @@ def mlp(
     hidden_gain: float = float(np.sqrt(2.0)),
     out_gain: float = 1.0,
     dtype: type = np.float64,
+    input_grad: bool = True,
 ) -> Sequential:
     """Multi-layer perceptron ``sizes[0] -> ... -> sizes[-1]``, no activation on the output.
 
@@ -249,6 +262,8 @@ def mlp(
         out_gain: orthogonal gain of the last layer (CleanRL: 0.01 for a policy head, 1 for a
             value head, so the initial policy is near uniform).
         dtype: parameter dtype.
+        input_grad: False makes ``backward`` return None instead of ``dL/dx`` (agents never
+            need the gradient with respect to the observations).
 
     Example:
         >>> net = mlp([4, 8, 2], rng=np.random.default_rng(0))
@@ -259,7 +274,8 @@ def mlp(
     for i, (n_in, n_out) in enumerate(zip(sizes[:-1], sizes[1:])):
         last = i == len(sizes) - 2
         gain = out_gain if last else hidden_gain
-        layers.append(Linear(n_in, n_out, rng=rng, init=init, gain=gain, dtype=dtype))
+        layers.append(Linear(n_in, n_out, rng=rng, init=init, gain=gain, dtype=dtype,
+                             input_grad=input_grad or i > 0))
         if not last:
             layers.append(_ACTIVATIONS[activation]())
     return Sequential(layers)
