@@ -28,11 +28,27 @@ except ImportError:  # running from a checkout without installing the package
 
 from rlf.agents import ALGORITHMS, train  # noqa: E402
 from rlf.agents.dqn import DQN_CARTPOLE  # noqa: E402
+from rlf.agents.ppo import PPO_CARTPOLE, PPOConfig  # noqa: E402
 
-PRESETS = {"dqn": DQN_CARTPOLE}
-"""Configs that solve CartPole-v1 where the class defaults are not tuned for it."""
+PRESETS = {"dqn": ("dqn", DQN_CARTPOLE), "ppo": ("ppo", PPO_CARTPOLE), "ppo-zoo": ("ppo", PPOConfig())}
+"""Bench names -> (algorithm, config) where the class defaults are not what is measured:
+the CartPole presets, and ``ppo-zoo`` = the Zoo's settings unchanged (two hidden layers)."""
 
 DEFAULT_AGENTS = ["ppo", "a2c", "reinforce", "dqn"]
+
+
+def _best_mean100(returns: list[float]) -> float | None:
+    """Highest mean of 100 consecutive training returns (how close an unsolved run came).
+
+    >>> _best_mean100([400.0] * 100 + [500.0] * 100)
+    500.0
+    """
+    if len(returns) < 100:
+        return None
+    c = [0.0]
+    for r in returns:
+        c.append(c[-1] + r)
+    return round(max(c[i + 100] - c[i] for i in range(len(returns) - 99)) / 100, 1)
 
 
 def run_benchmarks(
@@ -44,7 +60,7 @@ def run_benchmarks(
     """Train each agent on each seed until mean100 >= 475 or its step budget.
 
     Args:
-        agents: names from ``rlf.agents.ALGORITHMS`` (default: all four).
+        agents: names from ``rlf.agents.ALGORITHMS`` or :data:`PRESETS` (default: all four).
         seeds: seeds to run (default ``[0, 1, 2]``).
         budget: override every agent's ``total_steps`` (default: the config's own budget).
         verbose: print each row as a JSON line as soon as it is measured.
@@ -54,12 +70,14 @@ def run_benchmarks(
     """
     rows = []
     for name in agents or DEFAULT_AGENTS:
-        cfg_cls, _ = ALGORITHMS[name]
+        algo, preset = PRESETS.get(name, (name, None))
+        if algo not in ALGORITHMS:
+            raise ValueError(f"unknown agent {name!r}: one of {sorted(set(ALGORITHMS) | set(PRESETS))}")
         for seed in seeds if seeds is not None else [0, 1, 2]:
-            cfg = replace(PRESETS.get(name) or cfg_cls(), seed=seed)
+            cfg = replace(preset or ALGORITHMS[algo][0](), seed=seed)
             if budget is not None:
                 cfg = replace(cfg, total_steps=budget)
-            res = train(name, cfg)
+            res = train(algo, cfg)
             row = {
                 "agent": name,
                 "seed": seed,
@@ -67,6 +85,7 @@ def run_benchmarks(
                 "seconds_to_475": None if res.seconds_to_threshold is None else round(res.seconds_to_threshold, 2),
                 "total_steps": res.steps,
                 "seconds": round(res.wall_time, 2),
+                "best_mean100": _best_mean100(res.episode_returns),
             }
             rows.append(row)
             if verbose:

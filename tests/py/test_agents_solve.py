@@ -10,6 +10,7 @@ import pytest
 
 from rlf.agents import A2CConfig, DQNConfig, PPOConfig, ReinforceConfig, train_a2c, train_dqn, train_ppo, train_reinforce
 from rlf.agents.dqn import DQN_CARTPOLE
+from rlf.agents.ppo import PPO_CARTPOLE
 
 SEEDS = [0, 1, 2]
 
@@ -24,6 +25,14 @@ def _solved(res):
 def test_ppo_solves_cartpole(seed):
     res = train_ppo(PPOConfig(seed=seed))  # budget 150k steps
     assert _solved(res), (res.steps, res.mean_last())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", SEEDS)
+def test_ppo_browser_preset_solves_cartpole(seed):
+    res = train_ppo(replace(PPO_CARTPOLE, seed=seed))  # one hidden layer; solved at ~78-108k
+    assert _solved(res), (res.steps, res.mean_last())
+    assert res.steps_to_threshold <= 110_000  # lessons/04f-ppo-rlhf.md states this bound
 
 
 @pytest.mark.slow
@@ -49,7 +58,7 @@ def test_reinforce_with_value_baseline_solves_cartpole():
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_dqn_solves_cartpole(seed):
-    res = train_dqn(replace(DQN_CARTPOLE, seed=seed))  # budget 300k steps; solved at ~180-200k
+    res = train_dqn(replace(DQN_CARTPOLE, seed=seed))  # budget 400k steps; solved at 108k, 190k, 195k
     assert _solved(res), (res.steps, res.mean_last())
 
 

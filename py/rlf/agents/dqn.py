@@ -117,7 +117,7 @@ class DQNConfig:
 
 
 DQN_CARTPOLE = DQNConfig(
-    total_steps=300_000,
+    total_steps=400_000,
     double=True,
     loss="mse",
     max_grad_norm=None,
@@ -132,30 +132,33 @@ DQN_CARTPOLE = DQNConfig(
     start_epsilon=1.0,
     end_epsilon=0.02,
     exploration_steps=60_000,
-    hidden=(64, 64),
+    hidden=(128,),
 )
 """DQN settings that solve CartPole-v1 (mean of the last 100 *training* returns >= 475) on
-seeds 0, 1 and 2 within 300k steps. Use a copy: ``dataclasses.replace(DQN_CARTPOLE, seed=1)``.
+seeds 0, 1 and 2 within 400k steps. Use a copy: ``dataclasses.replace(DQN_CARTPOLE, seed=1)``.
 
 The recipe is CleanRL's ``dqn.py`` (small 10k replay buffer, batch 128, a gradient step every
 few env steps, hard target copy every 500 steps, MSE loss without gradient clipping, long
-epsilon decay) made about 1.5x faster in steps and much cheaper per step:
+epsilon decay), fewer steps to solve and much cheaper per step in the browser:
 
-* Double DQN; 2x64 ReLU net (a 128-wide layer costs 5-7x more per matmul in Pyodide);
+* Double DQN; one hidden layer of 128 ReLU units (CleanRL: 120 and 84). Without BLAS (Pyodide)
+  the arithmetic is what an update costs: 768 multiply-adds per sample and forward pass, against
+  4,480 for two layers of 64, so a step costs about 60% as much with Double DQN on;
 * Adam 5e-4 decayed linearly to 5e-5 over 200k steps, constant after: the mean return sits at
   ~250-350 after exploration ends and climbs to 475 only as the step size shrinks;
 * epsilon 1 -> 0.02 over 60k steps (the *training* returns must reach 475, so the final
   epsilon must be small, and a long decay keeps the replay data diverse);
-* one update every 8 steps (16 replayed samples per env step, CleanRL: 12.8): ~24k updates;
+* one update every 8 steps (16 replayed samples per env step, CleanRL: 12.8);
 * bootstrapping through the 500-step time limit (only ``terminated`` stops the target).
 
-Measured (CPython 3.11, numpy 2.0.2, one core, machine shared), steps to 475:
-seed 0: 195,081; seed 1: 200,305; seed 2: 226,475 (~24-28k updates, 50-90 s on a loaded
-machine). What did not work (seed 0-2, 100-200k steps):
-Huber loss with Adam 1e-3 and gradient clipping (with or without Double DQN, hard or
-Polyak targets, 1 or 1/4 updates per step) peaks at mean100 150-280 and falls back; RL Zoo's
-128 gradient steps every 256 env steps with a 2x64 net stays below 300; the same recipe as here
-annealed over 120k steps reaches only 367.
+Measured in CPython (numpy 2, one core), steps to 475: seeds 0-5: 107,652; 190,171; 195,325;
+278,506; 281,433; 293,827 (CleanRL's dqn.py: 254k-327k on seeds 0-2). DQN on CartPole is
+high-variance: Pyodide's float rounding differs in the last bits, so its runs follow other
+trajectories from the same seeds (``npm run bench`` reports them). What did not work (seeds
+0-2, within 300k steps): two layers of 32 (seed 1 peaks at 430), one layer of 64 with Adam 1e-3
+(seed 1: 346), no Double DQN with 128 units (seed 0: 400), an update every 16 steps (seed 0:
+315), a 50k replay buffer (seeds 0/1: 354/383), Huber loss with Adam 1e-3 and gradient clipping
+(peaks at 150-280), RL Zoo's 128 gradient steps every 256 env steps (below 300).
 """
 
 
@@ -314,8 +317,11 @@ class DQNAgent:
 
     def act(self, obs: np.ndarray, epsilon: float) -> np.ndarray:
         """Epsilon-greedy actions for a batch of observations ``(n, obs_dim)``."""
-        explore = self.rng.random(len(obs)) < epsilon
-        random_actions = self.rng.integers(0, self.n_actions, len(obs))
+        # One uniform draw per env decides "explore?", a second picks the random action (one
+        # generator call instead of two: rng.integers alone costs ~25 us in Pyodide).
+        u = self.rng.random((2, len(obs)))
+        explore = u[0] < epsilon
+        random_actions = (u[1] * self.n_actions).astype(np.int64)
         if explore.all():  # same random draws as always; the forward pass is skipped
             return random_actions
         greedy = self.q.forward(obs).argmax(axis=1)

@@ -20,7 +20,7 @@ from .advantages import compute_gae
 from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
 from .rollout import ActorCritic, Rollout, collect_rollout
 
-__all__ = ["PPOConfig", "PPOAgent", "clipped_surrogate", "train_ppo"]
+__all__ = ["PPOConfig", "PPO_CARTPOLE", "PPOAgent", "clipped_surrogate", "train_ppo"]
 
 
 @dataclass
@@ -71,6 +71,16 @@ class PPOConfig:
     """Stop as soon as solved."""
     extra: dict = field(default_factory=dict)
     """Free-form notes carried into the result."""
+
+
+PPO_CARTPOLE = PPOConfig(hidden=(64,))
+"""The Zoo's CartPole-v1 settings with one hidden layer of 64 units instead of two.
+
+Sized for the browser: without BLAS, the 64 x 64 layer is about 90% of the arithmetic of each of
+the 20 epochs per rollout, so dropping it makes a step ~2.5x cheaper in Pyodide, while CartPole
+still gets solved (CPython, seeds 0/1/2: mean100 >= 475 after 108k/78k/88k steps, against
+66k/80k/86k with two layers; ``bench/deep_bench.py`` measures both runtimes).
+"""
 
 
 def clipped_surrogate(

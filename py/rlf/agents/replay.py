@@ -1,7 +1,9 @@
 """Experience replay: a numpy ring buffer and proportional prioritized replay.
 
-Transitions are stored column-wise in preallocated arrays, so sampling a mini-batch is a
-handful of fancy-indexing operations instead of a Python loop over tuples.
+Transitions are rows of one preallocated table ``[s | s' | a | r | terminated]``, so sampling a
+mini-batch is a single fancy-indexing operation (each costs several microseconds in Pyodide)
+instead of one per field, let alone a Python loop over tuples. ``obs``, ``next_obs``,
+``actions``, ``rewards`` and ``terminated`` are views of the table's columns.
 """
 
 from __future__ import annotations
@@ -45,11 +47,11 @@ class ReplayBuffer:
 
     def __init__(self, capacity: int, obs_dim: int, dtype: type = np.float64) -> None:
         self.capacity = capacity
-        self.obs = np.zeros((capacity, obs_dim), dtype)
-        self.next_obs = np.zeros((capacity, obs_dim), dtype)
-        self.actions = np.zeros(capacity, np.int64)
-        self.rewards = np.zeros(capacity, dtype)
-        self.terminated = np.zeros(capacity, dtype)
+        self.obs_dim = d = obs_dim
+        # actions are small integers: exact in the float table, converted back when sampled
+        self.table = np.zeros((capacity, 2 * d + 3), dtype)
+        self.obs, self.next_obs = self.table[:, :d], self.table[:, d:2 * d]
+        self.actions, self.rewards, self.terminated = (self.table[:, 2 * d + k] for k in range(3))
         self.pos = 0
         self.size = 0
 
@@ -69,9 +71,10 @@ class ReplayBuffer:
         return i
 
     def _gather(self, idx: np.ndarray, weights: np.ndarray | None = None) -> Batch:
+        rows, d = self.table[idx], self.obs_dim
         return Batch(
-            self.obs[idx], self.actions[idx], self.rewards[idx], self.next_obs[idx],
-            self.terminated[idx], idx, weights,
+            rows[:, :d], rows[:, 2 * d].astype(np.int64), rows[:, 2 * d + 1], rows[:, d:2 * d],
+            rows[:, 2 * d + 2], idx, weights,
         )
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:

@@ -147,11 +147,13 @@ class ReLU(Module):
     """
 
     def forward(self, x: np.ndarray) -> np.ndarray:
-        self._mask = x > 0
-        return np.maximum(x, 0.0)
+        # The mask y > 0 (same as x > 0) is made in backward: most forward passes of an agent
+        # (acting, target values) never go backward, and each numpy call counts in Pyodide.
+        self._y = np.maximum(x, 0.0)
+        return self._y
 
     def backward(self, grad_out: np.ndarray) -> np.ndarray:
-        return grad_out * self._mask
+        return grad_out * (self._y > 0)
 
 
 class Tanh(Module):
