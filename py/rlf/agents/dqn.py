@@ -319,6 +319,10 @@ class DQNAgent:
         """Epsilon-greedy actions for a batch of observations ``(n, obs_dim)``."""
         # One uniform draw per env decides "explore?", a second picks the random action (one
         # generator call instead of two: rng.integers alone costs ~25 us in Pyodide).
+        if len(obs) == 1:  # one env (train_dqn): the same draws, as Python scalars
+            u0, u1 = self.rng.random(2).tolist()
+            a = int(u1 * self.n_actions) if u0 < epsilon else int(self.q.forward(obs)[0].argmax())
+            return np.array([a])
         u = self.rng.random((2, len(obs)))
         explore = u[0] < epsilon
         random_actions = (u[1] * self.n_actions).astype(np.int64)
