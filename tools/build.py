@@ -80,6 +80,7 @@ def main() -> int:
         summary = assemble(LITE_SRC / "static" / "pyodide", wheel)
         print(f"[build]   {len(summary['packages'])} packages, {summary['bytes'] / 1e6:.1f} MB: "
               + ", ".join(summary["packages"]), flush=True)
+        print(f"[build]   byte-compiled: {summary['pyc']}", flush=True)
 
         step("lessons: lessons/*.md -> notebooks")
         for d in (BUILD / "instructor", BUILD / "grader"):

@@ -1,7 +1,9 @@
 """The Pyodide assembly refuses bad bytes, names the file, and ships exactly its lock."""
 
 import hashlib
+import io
 import json
+import subprocess
 import sys
 import zipfile
 from pathlib import Path
@@ -19,15 +21,32 @@ def _entry(name, file_name, data, depends=()):
             "imports": [name], "depends": list(depends), "unvendored_tests": False}
 
 
+def _zip(files: dict) -> bytes:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as z:
+        for name, text in files.items():
+            z.writestr(zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0)), text)
+    return buf.getvalue()
+
+
+def _wheel(pkg: str) -> bytes:
+    """A small real wheel: a module whose function raises, data next to it, a RECORD."""
+    return _zip({f"{pkg}/__init__.py": f"def boom():\n    raise ValueError('{pkg} boom')\n",
+                 f"{pkg}/data.txt": "not python\n",
+                 f"{pkg}-1.0.dist-info/METADATA": f"Name: {pkg}\n",
+                 f"{pkg}-1.0.dist-info/RECORD": ""})
+
+
 @pytest.fixture
 def fake_world(tmp_path, monkeypatch):
     """A tiny official lock + carrier + npm core, wired into pyodide_dist."""
     npm = tmp_path / "npm"
     npm.mkdir()
     for f in pyodide_dist.CORE_FILES:
-        (npm / f).write_bytes(b"core " + f.encode())
-    files = {"numpy-2.0.2-x.whl": b"numpy bytes", "matplotlib-3.8.4-x.whl": b"mpl bytes",
-             "scipy-1.14.1-x.whl": b"scipy bytes"}
+        (npm / f).write_bytes(_zip({"json/__init__.py": "def loads(s):\n    raise ValueError(s)\n"})
+                              if f == "python_stdlib.zip" else b"core " + f.encode())
+    files = {"numpy-2.0.2-x.whl": _wheel("numpy"), "matplotlib-3.8.4-x.whl": _wheel("matplotlib"),
+             "scipy-1.14.1-x.whl": _wheel("scipy")}
     lock = {"info": {"version": "0.27.7"}, "packages": {
         "numpy": _entry("numpy", "numpy-2.0.2-x.whl", files["numpy-2.0.2-x.whl"]),
         "matplotlib": _entry("matplotlib", "matplotlib-3.8.4-x.whl", files["matplotlib-3.8.4-x.whl"], ["numpy"]),
@@ -45,7 +64,7 @@ def fake_world(tmp_path, monkeypatch):
         return path
 
     rlf = tmp_path / "rlf-0.1.0-py3-none-any.whl"
-    rlf.write_bytes(b"rlf wheel")
+    rlf.write_bytes(_wheel("rlf"))
     monkeypatch.setattr(pyodide_dist, "PYODIDE_NPM", npm)
     monkeypatch.setattr(pyodide_dist, "ROOTS", ["matplotlib", "rlf"])
     monkeypatch.setattr(pyodide_dist, "read_wheel_pins", lambda path: [])
@@ -55,7 +74,7 @@ def fake_world(tmp_path, monkeypatch):
 def test_assemble_ships_exactly_the_closure_and_a_trimmed_lock(fake_world, monkeypatch):
     make_carrier, rlf, out = fake_world
     monkeypatch.setattr(pyodide_dist, "carrier_wheel", lambda: make_carrier())
-    summary = pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"])
+    summary = pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"], pyc_mode="off")
     assert summary["packages"] == ["matplotlib", "numpy", "rlf"]
     lock = json.loads((out / "pyodide-lock.json").read_text())
     assert sorted(lock["packages"]) == ["matplotlib", "numpy", "rlf"]
@@ -89,7 +108,7 @@ def test_closure_names_the_missing_dependency_and_who_needs_it():
 def test_verify_rejects_unlisted_files_and_changed_bytes(fake_world, monkeypatch):
     make_carrier, rlf, out = fake_world
     monkeypatch.setattr(pyodide_dist, "carrier_wheel", lambda: make_carrier())
-    pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"])
+    pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"], pyc_mode="off")
     (out / "stray.whl").write_bytes(b"x")
     with pytest.raises(BuildError, match="shipped but not listed in the lock: stray.whl"):
         pyodide_dist.verify(out)
@@ -107,3 +126,99 @@ def test_the_real_pins_file_parses_and_pins_every_wheel_by_sha256():
         assert len(p.sha256) == 64 and int(p.sha256, 16) >= 0
     gym = next(p for p in pins if p.lock_name == "gymnasium")
     assert gym.file_name == "gymnasium-1.3.0-py3-none-any.whl"
+
+
+# ── byte-compilation (tools/compile_pyc.py under a CPython 3.12) ───────────────────────────
+PY312 = pyodide_dist.find_python312()
+needs_py312 = pytest.mark.skipif(PY312 is None, reason="no CPython 3.12 here (set RLF_PYTHON312)")
+
+
+def _shipped_lock_matches_shipped_files(out):
+    lock = json.loads((out / "pyodide-lock.json").read_text())
+    for name, entry in lock["packages"].items():
+        assert hashlib.sha256((out / entry["file_name"]).read_bytes()).hexdigest() == entry["sha256"], name
+    return lock
+
+
+@needs_py312
+def test_sourceless_build_ships_pyc_only_with_the_lock_rewritten_and_is_deterministic(fake_world, monkeypatch, tmp_path):
+    make_carrier, rlf, out = fake_world
+    monkeypatch.setattr(pyodide_dist, "carrier_wheel", lambda: make_carrier())
+    summary = pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"], pyc_mode="sourceless")
+    assert summary["pyc"]["mode"] == "sourceless" and summary["pyc"]["modules"] == 4  # 3 wheels + stdlib
+    lock = _shipped_lock_matches_shipped_files(out)
+    official = json.loads((pyodide_dist.PYODIDE_NPM / "pyodide-lock.json").read_text())["packages"]
+    assert lock["packages"]["numpy"]["sha256"] != official["numpy"]["sha256"]  # the compiled bytes
+    with zipfile.ZipFile(out / "numpy-2.0.2-x.whl") as z:
+        names = z.namelist()
+        assert "numpy/__init__.pyc" in names and "numpy/__init__.py" not in names
+        assert "numpy/data.txt" in names  # data files untouched
+        record = z.read("numpy-1.0.dist-info/RECORD").decode()
+        assert "numpy/__init__.pyc,sha256=" in record and "numpy/__init__.py," not in record
+    with zipfile.ZipFile(out / "python_stdlib.zip") as z:
+        assert z.namelist() == ["json/__init__.pyc"]
+    # the same inputs give the same bytes (a rebuild does not change what browsers cached)
+    again = tmp_path / "again"
+    pyodide_dist.assemble(again, rlf, rlf_depends=["numpy"], pyc_mode="sourceless")
+    for p in out.iterdir():
+        assert p.read_bytes() == (again / p.name).read_bytes(), p.name
+
+
+@needs_py312
+def test_compiled_modules_import_and_their_tracebacks_name_the_file_inside_pyodide(fake_world, monkeypatch, tmp_path):
+    make_carrier, rlf, out = fake_world
+    monkeypatch.setattr(pyodide_dist, "carrier_wheel", lambda: make_carrier())
+    pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"], pyc_mode="sourceless")
+    site = tmp_path / "site"
+    with zipfile.ZipFile(out / "numpy-2.0.2-x.whl") as z:
+        z.extractall(site)  # what Pyodide does with a wheel
+    probe = ("import sys, traceback\n"
+             f"sys.path[:0] = [{str(site)!r}, {str(out / 'python_stdlib.zip')!r}]\n"
+             "import numpy, json\n"
+             "for f in (numpy.boom, lambda: json.loads('x')):\n"
+             "    try: f()\n"
+             "    except ValueError: print(traceback.format_exc())\n")
+    r = subprocess.run([PY312, "-I", "-c", probe], capture_output=True, text=True, check=True)
+    assert 'File "/lib/python3.12/site-packages/numpy/__init__.py", line 2, in boom' in r.stdout
+    assert 'File "/lib/python312.zip/json/__init__.py", line 2, in loads' in r.stdout
+
+
+@needs_py312
+def test_pycache_mode_keeps_the_sources(fake_world, monkeypatch):
+    make_carrier, rlf, out = fake_world
+    monkeypatch.setattr(pyodide_dist, "carrier_wheel", lambda: make_carrier())
+    pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"], pyc_mode="pycache")
+    _shipped_lock_matches_shipped_files(out)
+    with zipfile.ZipFile(out / "numpy-2.0.2-x.whl") as z:
+        assert {"numpy/__init__.py", "numpy/__pycache__/__init__.cpython-312.pyc"} <= set(z.namelist())
+    with zipfile.ZipFile(out / "python_stdlib.zip") as z:  # zipimport wants x.pyc next to x.py
+        assert z.namelist() == ["json/__init__.py", "json/__init__.pyc"]
+
+
+def test_without_cpython_312_the_build_warns_and_ships_the_official_files(fake_world, monkeypatch, capsys):
+    make_carrier, rlf, out = fake_world
+    monkeypatch.setattr(pyodide_dist, "carrier_wheel", lambda: make_carrier())
+    monkeypatch.setattr(pyodide_dist, "find_python312", lambda: None)
+    summary = pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"], pyc_mode="sourceless")
+    assert summary["pyc"]["mode"].startswith("off")
+    assert "WARNING: no CPython 3.12" in capsys.readouterr().out
+    lock = _shipped_lock_matches_shipped_files(out)
+    official = json.loads((pyodide_dist.PYODIDE_NPM / "pyodide-lock.json").read_text())["packages"]
+    assert lock["packages"]["numpy"]["sha256"] == official["numpy"]["sha256"]
+
+
+def test_an_unknown_pyc_mode_is_refused(fake_world, monkeypatch):
+    make_carrier, rlf, out = fake_world
+    monkeypatch.setattr(pyodide_dist, "carrier_wheel", lambda: make_carrier())
+    with pytest.raises(BuildError, match="RLF_PYC_MODE='fast'"):
+        pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"], pyc_mode="fast")
+
+
+DIST_PYODIDE = pyodide_dist.ROOT / "dist" / "lite" / "static" / "pyodide"
+
+
+@pytest.mark.skipif(not (DIST_PYODIDE / "pyodide-lock.json").exists(), reason="site not built")
+def test_the_built_site_lock_matches_its_files():
+    """The shipped lock is what Pyodide checks every download against."""
+    pyodide_dist.verify(DIST_PYODIDE)
+    _shipped_lock_matches_shipped_files(DIST_PYODIDE)
