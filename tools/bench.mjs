@@ -3,12 +3,12 @@
 // inside Pyodide in headless Chromium (the site's own self-hosted Pyodide), side by side in one
 // run, plus the start-up of a lesson in the real JupyterLite UI. Results: reports/bench.json.
 import { spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, readFileSync, readdirSync, statSync, writeFileSync } from "node:fs";
 import { cpus, totalmem } from "node:os";
 import { basename, dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
-import { builtLessons, launchBrowser, runNotebook } from "./run-lessons.mjs";
-import { serve } from "./serve.mjs";
+import { builtLessons, guardNetwork, launchBrowser, waitForKernel } from "./run-lessons.mjs";
+import { resolvePath, serve } from "./serve.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 const PY = join(ROOT, ".venv", "bin", "python");
@@ -43,13 +43,109 @@ async function pyodideRun(browser, baseUrl, file, kwargs, packages) {
   }
 }
 
-async function lessonStartup(browser, baseUrl, repeats) {
+// The server's own log of what it sent: the ground truth for bytes on the wire and the timeline
+// of a start-up (it also sees the kernel worker's and the service worker's requests).
+function recordServer(server, root) {
+  const log = [];
+  server.on("request", (req, res) => {
+    const t = Date.now();
+    const file = resolvePath(root, req.url || "/");
+    res.on("finish", () => log.push({ t, end: Date.now(), path: (req.url || "").split("?")[0], status: res.statusCode,
+      bytes: res.statusCode === 200 && req.method !== "HEAD" && file ? statSync(file).size : 0 }));
+  });
+  return log;
+}
+
+const PYODIDE_JS = /\/static\/pyodide\/pyodide\.m?js$/;
+const PYODIDE_PACKAGE = /\/static\/pyodide\/(?!python_stdlib)[^/]+\.(whl|zip)$/;
+const KERNEL_PYPI = /\/pyodide-kernel-extension\/static\/pypi\//;
+
+// Where the start-up time went, from the server's log (null where a phase made no request,
+// e.g. on a warm visit answered from the caches):
+//   app_js          navigation -> the kernel worker asks for pyodide.mjs (page, notebook app, worker)
+//   pyodide_boot    -> the first package file (wasm compiled, stdlib mounted, lock read)
+//   start_packages  -> the first request of the kernel's own wheels (loadPyodideOptions.packages)
+//   kernel_start    -> kernel idle (piplite installs ipykernel/pyodide_kernel, imports IPython)
+//   numpy_import    kernel idle -> `import numpy` done (numpy's wheel is loaded on demand)
+export function startupPhases(log, t0, tIdle, tReady) {
+  const first = (re) => log.filter((r) => r.t >= t0 && re.test(r.path)).reduce((m, r) => Math.min(m, r.t), Infinity);
+  const marks = [t0, first(PYODIDE_JS), first(PYODIDE_PACKAGE), first(KERNEL_PYPI), tIdle];
+  const names = ["app_js", "pyodide_boot", "start_packages", "kernel_start"];
+  const phases = {};
+  let last = t0;
+  names.forEach((name, i) => {
+    const end = marks[i + 1];
+    phases[name] = Number.isFinite(end) && end >= last ? +((end - last) / 1000).toFixed(3) : null;
+    if (Number.isFinite(end)) last = end;
+  });
+  phases.numpy_import = +((tReady - tIdle) / 1000).toFixed(3);
+  return phases;
+}
+
+// Open a lesson as a student does (lesson.html: the course's page, its service worker, the
+// notebook app in an iframe) and wait until it is interactive: kernel idle and numpy imported.
+async function openLesson(page, baseUrl, id, log, timeoutMs = 240_000) {
+  const from = log.length;
+  const t0 = Date.now();
+  await page.goto(`${baseUrl}lesson.html?id=${encodeURIComponent(id)}`);
+  let frame;
+  for (const deadline = Date.now() + timeoutMs; !frame; await new Promise((r) => setTimeout(r, 50))) {
+    frame = page.frames().find((f) => f.url().includes("/lite/notebooks/"));
+    if (Date.now() > deadline) throw new Error("the lesson page never opened the notebook");
+  }
+  await waitForKernel(frame, timeoutMs);
+  const tIdle = Date.now();
+  const reply = await frame.evaluate(async () => {
+    const kernel = window.jupyterapp.shell.currentWidget.sessionContext.session.kernel;
+    const future = kernel.requestExecute({ code: "import numpy", store_history: false });
+    return (await future.done).content.status;
+  });
+  if (reply !== "ok") throw new Error(`import numpy: ${reply}`);
+  const tReady = Date.now();
+  await new Promise((r) => setTimeout(r, 200)); // let the last responses finish into the log
+  const sent = log.slice(from).filter((r) => r.t <= tReady);
+  return { interactive_seconds: (tReady - t0) / 1000, kernel_idle_seconds: (tIdle - t0) / 1000,
+    mb_transferred: +(sent.reduce((s, r) => s + r.bytes, 0) / 1e6).toFixed(2), requests: sent.length,
+    phases: startupPhases(log.slice(from), t0, tIdle, tReady),
+    // every request the server answered: [start s, duration s, path, bytes]
+    timeline: sent.map((r) => [+((r.t - t0) / 1000).toFixed(3), +((r.end - r.t) / 1000).toFixed(3), r.path, r.bytes]) };
+}
+
+const median = (xs) => {
+  const s = xs.filter((x) => typeof x === "number").sort((a, b) => a - b);
+  return s.length ? (s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2) : null;
+};
+
+// Cold: a fresh browser context (empty HTTP cache, no service worker). Warm: the same context
+// navigates to the lesson again once the first visit has saved the course for offline use.
+async function lessonStartup(browser, baseUrl, log, repeats) {
   const lesson = builtLessons()[0];
   const rows = [];
   for (let i = 0; i < repeats; i++) {
-    const r = await runNotebook(browser, baseUrl, lesson);
-    rows.push({ name: "lesson-start", lesson: lesson.name, runtime: "jupyterlite", repeat: i,
-      kernel_idle_seconds: r.kernelIdleSeconds, run_all_seconds: r.runAllSeconds, ok: r.ok });
+    const context = await browser.newContext();
+    await guardNetwork(context, baseUrl);
+    const page = await context.newPage();
+    try {
+      for (const visit of ["cold", "warm"]) {
+        const r = await openLesson(page, baseUrl, lesson.name, log);
+        rows.push({ name: "lesson-start", lesson: lesson.name, runtime: "jupyterlite", visit, repeat: i, ...r, ok: true });
+        console.log(`[bench]   ${visit}: interactive ${r.interactive_seconds.toFixed(1)} s, ${r.mb_transferred} MB`);
+        if (visit === "cold") {
+          await page.waitForFunction(() => JSON.parse(localStorage.getItem("rlf.offline/1") || "null")?.complete,
+            null, { timeout: 180_000, polling: 250 });
+        }
+      }
+    } finally {
+      await context.close();
+    }
+  }
+  for (const visit of ["cold", "warm"]) {
+    const mine = rows.filter((r) => r.visit === visit);
+    const phases = Object.fromEntries(Object.keys(mine[0].phases).map((k) => [k, median(mine.map((r) => r.phases[k]))]));
+    rows.push({ name: "lesson-start-median", lesson: lesson.name, runtime: "jupyterlite", visit, repeats: mine.length,
+      interactive_seconds: median(mine.map((r) => r.interactive_seconds)),
+      kernel_idle_seconds: median(mine.map((r) => r.kernel_idle_seconds)),
+      mb_transferred: median(mine.map((r) => r.mb_transferred)), phases });
   }
   return rows;
 }
@@ -67,6 +163,7 @@ export async function runBenchCli(argv) {
     .filter((f) => !opts.only || f.includes(opts.only)).map((f) => join(dir, f));
   const results = [];
   const { server, url } = await serve({ root: join(ROOT, "dist"), port: 0 });
+  const log = recordServer(server, join(ROOT, "dist"));
   const browser = opts.pyodide ? await launchBrowser() : null;
   try {
     for (const file of files) {
@@ -83,7 +180,7 @@ export async function runBenchCli(argv) {
     }
     if (browser && (!opts.only || opts.only === "lesson-start")) {
       console.log("[bench] lesson start-up in JupyterLite");
-      results.push(...(await lessonStartup(browser, url, opts.repeats)));
+      results.push(...(await lessonStartup(browser, url, log, opts.repeats)));
     }
   } finally {
     if (browser) await browser.close();

@@ -49,7 +49,7 @@ export async function guardNetwork(context, baseUrl) {
 }
 
 // In-page helpers, evaluated inside the JupyterLite page (window.jupyterapp is exposed).
-async function waitForKernel(page, timeoutMs) {
+export async function waitForKernel(page, timeoutMs) {
   await page.waitForFunction(() => window.jupyterapp && window.jupyterapp.shell && window.jupyterapp.shell.currentWidget
     && window.jupyterapp.shell.currentWidget.sessionContext, null, { timeout: timeoutMs, polling: 100 });
   await page.evaluate(async (timeoutMs) => {
