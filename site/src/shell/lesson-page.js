@@ -274,13 +274,24 @@ function watch() {
   if (status !== page.lastStatus) {
     if (status === "idle" && !page.timings.kernelIdle) {
       page.timings.kernelIdle = performance.now() - page.timings.t0;
-      // the lesson is up: now keep the rest of the course for offline use
-      page.offline = makeAvailableOffline().catch((err) => ({ ok: false, error: String(err) }));
+      // the lesson is up: keep the rest of the course (~35 MB) for offline use, but not while
+      // the student's first cell (usually `import numpy`) needs the network and the CPU
+      page.offlineTimer = setTimeout(startOfflineCopy, OFFLINE_DELAY_MS);
+    } else if (status === "idle" && page.lastStatus === "busy") {
+      startOfflineCopy(); // the first execution is done
     }
     page.lastStatus = status;
     $("kernel-status").textContent = STATUS_TEXT[status] || `Python: ${status}`;
     $("kernel-status").dataset.status = status;
   }
+}
+
+// After the kernel is first idle, the offline copy waits for the first execution or this long.
+const OFFLINE_DELAY_MS = 8000;
+
+function startOfflineCopy() {
+  clearTimeout(page.offlineTimer);
+  if (!page.offline) page.offline = makeAvailableOffline().catch((err) => ({ ok: false, error: String(err) }));
 }
 
 async function main() {
