@@ -3,12 +3,12 @@
 // inside Pyodide in headless Chromium (the site's own self-hosted Pyodide), side by side in one
 // run, plus the start-up of a lesson in the real JupyterLite UI. Results: reports/bench.json.
 import { spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, readFileSync, readdirSync, statSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from "node:fs";
 import { cpus, totalmem } from "node:os";
 import { basename, dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
-import { builtLessons, guardNetwork, launchBrowser, waitForKernel } from "./run-lessons.mjs";
-import { resolvePath, serve } from "./serve.mjs";
+import { builtLessons, launchBrowser, waitForKernel } from "./run-lessons.mjs";
+import { precompress, serve } from "./serve.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 const PY = join(ROOT, ".venv", "bin", "python");
@@ -45,13 +45,13 @@ async function pyodideRun(browser, baseUrl, file, kwargs, packages) {
 
 // The server's own log of what it sent: the ground truth for bytes on the wire and the timeline
 // of a start-up (it also sees the kernel worker's and the service worker's requests).
-function recordServer(server, root) {
+function recordServer(server) {
   const log = [];
   server.on("request", (req, res) => {
     const t = Date.now();
-    const file = resolvePath(root, req.url || "/");
+    // the body as sent: gzip-encoded where the server compressed it, nothing for a 304
     res.on("finish", () => log.push({ t, end: Date.now(), path: (req.url || "").split("?")[0], status: res.statusCode,
-      bytes: res.statusCode === 200 && req.method !== "HEAD" && file ? statSync(file).size : 0 }));
+      bytes: res.statusCode === 200 && req.method !== "HEAD" ? Number(res.getHeader("content-length") || 0) : 0 }));
   });
   return log;
 }
@@ -111,6 +111,16 @@ async function openLesson(page, baseUrl, id, log, timeoutMs = 240_000) {
     timeline: sent.map((r) => [+((r.t - t0) / 1000).toFixed(3), +((r.end - r.t) / 1000).toFixed(3), r.path, r.bytes]) };
 }
 
+function watchExternal(context, baseUrl) {
+  const external = [];
+  const origin = new URL(baseUrl).origin;
+  context.on("request", (req) => {
+    const url = req.url();
+    if (!(url.startsWith(origin) || url.startsWith("data:") || url.startsWith("blob:"))) external.push(url);
+  });
+  return external;
+}
+
 const median = (xs) => {
   const s = xs.filter((x) => typeof x === "number").sort((a, b) => a - b);
   return s.length ? (s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2) : null;
@@ -123,11 +133,15 @@ async function lessonStartup(browser, baseUrl, log, repeats) {
   const rows = [];
   for (let i = 0; i < repeats; i++) {
     const context = await browser.newContext();
-    await guardNetwork(context, baseUrl);
+    // Watched, not routed: Playwright's routing turns the HTTP cache off, and a warm visit is
+    // about that cache (the service worker revalidates: 304s). Any request off the site fails
+    // the run (the build is self-hosted; this network reaches nothing outside anyway).
+    const external = watchExternal(context, baseUrl);
     const page = await context.newPage();
     try {
       for (const visit of ["cold", "warm"]) {
         const r = await openLesson(page, baseUrl, lesson.name, log);
+        if (external.length) throw new Error(`requests off the site: ${external.slice(0, 5).join(", ")}`);
         rows.push({ name: "lesson-start", lesson: lesson.name, runtime: "jupyterlite", visit, repeat: i, ...r, ok: true });
         console.log(`[bench]   ${visit}: interactive ${r.interactive_seconds.toFixed(1)} s, ${r.mb_transferred} MB`);
         if (visit === "cold") {
@@ -163,7 +177,8 @@ export async function runBenchCli(argv) {
     .filter((f) => !opts.only || f.includes(opts.only)).map((f) => join(dir, f));
   const results = [];
   const { server, url } = await serve({ root: join(ROOT, "dist"), port: 0 });
-  const log = recordServer(server, join(ROOT, "dist"));
+  const log = recordServer(server);
+  await precompress(join(ROOT, "dist")); // the server's gzip and ETags are made before any visit
   const browser = opts.pyodide ? await launchBrowser() : null;
   try {
     for (const file of files) {
