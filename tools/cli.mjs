@@ -99,6 +99,9 @@ export function setup() {
 
 // ── build ──────────────────────────────────────────────────────────────────────
 const BUILD_INPUTS = ["py", "lessons", "site", "tools", "pyproject.toml", "package-lock.json", "vite.config.js"];
+// The build's knobs are inputs too: changing one rebuilds (see README, "How the site is built").
+const BUILD_ENV = ["RLF_PYC_MODE", "RLF_PYTHON312"];
+const buildKey = () => sha(treeHash(BUILD_INPUTS), ...BUILD_ENV.map((k) => `\0${k}=${process.env[k] ?? ""}`));
 
 // One build at a time (a lock directory), into dist.next/, then swapped in for dist/.
 function withBuildLock(fn) {
@@ -133,14 +136,14 @@ function withBuildLock(fn) {
 
 export function build({ force = false } = {}) {
   const stampFile = join(DIST, ".build-stamp");
-  const upToDate = () => existsSync(stampFile) && readFileSync(stampFile, "utf8") === treeHash(BUILD_INPUTS);
+  const upToDate = () => existsSync(stampFile) && readFileSync(stampFile, "utf8") === buildKey();
   if (!force && upToDate()) {
     log("site is up to date (dist/)");
     return;
   }
   withBuildLock(() => {
     if (!force && upToDate()) return log("site is up to date (dist/, built by another run)");
-    const want = treeHash(BUILD_INPUTS);
+    const want = buildKey();
     const next = join(ROOT, "dist.next");
     rmSync(next, { recursive: true, force: true });
     const env = { ...process.env, RLF_DIST_OUT: next };
