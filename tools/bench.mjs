@@ -225,6 +225,8 @@ export async function runBenchCli(argv) {
     else if (argv[i] === "--skip-pyodide") opts.pyodide = false;
     else if (argv[i] === "--repeats") opts.repeats = Number(argv[++i]);
     else if (argv[i] === "--peers") opts.peers = true;
+    else if (argv[i] === "--peer") opts.peer = argv[++i]; // only peer files whose name contains this
+    else if (argv[i] === "--peer-agents") opts.peerAgents = argv[++i].split(","); // e.g. ppo
   }
   const dir = join(ROOT, "bench");
   const files = (existsSync(dir) ? readdirSync(dir) : []).filter((f) => f.endsWith(".py") && !f.startsWith("_"))
@@ -252,14 +254,16 @@ export async function runBenchCli(argv) {
       }
     }
     const python = opts.peers ? ensurePeersVenv() : null;
-    const peerFiles = python ? readdirSync(PEERS_DIR).filter((f) => f.endsWith(".py") && !f.startsWith("_")).sort() : [];
+    const peerFiles = python ? readdirSync(PEERS_DIR).filter((f) => f.endsWith(".py") && !f.startsWith("_")
+      && (!opts.peer || f.includes(opts.peer))).sort() : [];
     for (const name of peerFiles) {
       const file = join(PEERS_DIR, name);
       const specFile = file.replace(/\.py$/, ".json");
       const spec = existsSync(specFile) ? JSON.parse(readFileSync(specFile, "utf8")) : {};
       console.log(`[bench] peers/${name}: CPython + PyTorch (.venv-peers, native)`);
       try {
-        for (const row of peerRun(python, file, spec.kwargs || {})) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
+        const kwargs = { ...(spec.kwargs || {}), ...(opts.peerAgents ? { agents: opts.peerAgents } : {}) };
+        for (const row of peerRun(python, file, kwargs)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
       } catch (err) {
         console.error(`[bench] ${err.message}`);
         peerErrors.push({ file: `peers/${name}`, error: err.message });

@@ -73,13 +73,17 @@ class PPOConfig:
     """Free-form notes carried into the result."""
 
 
-PPO_CARTPOLE = PPOConfig(hidden=(64,))
-"""The Zoo's CartPole-v1 settings with one hidden layer of 64 units instead of two.
+PPO_CARTPOLE = PPOConfig(hidden=(64,), update_epochs=10, learning_rate=2e-3, total_steps=200_000)
+"""The Zoo's CartPole-v1 settings sized for the browser: one hidden layer of 64 units instead
+of two, 10 epochs per rollout instead of 20 at twice the step size, a 200k-step budget.
 
-Sized for the browser: without BLAS, the 64 x 64 layer is about 90% of the arithmetic of each of
-the 20 epochs per rollout, so dropping it makes a step ~2.5x cheaper in Pyodide, while CartPole
-still gets solved (CPython, seeds 0/1/2: mean100 >= 475 after 108k/78k/88k steps, against
-66k/80k/86k with two layers; ``bench/deep_bench.py`` measures both runtimes).
+Without BLAS (Pyodide) the arithmetic is the cost: the 64 x 64 layer is about 90% of the
+multiply-adds of an epoch, and the epochs are most of a step. Measured in Pyodide 0.27.7 (Node),
+20 epochs: 173 us per step, 10 epochs: 97 us. Steps to mean100 >= 475 in CPython, seeds 0-5,
+BLAS kernels: 132k, 79k, 100k, 110k, 86k, 129k; portable kernels (Pyodide's formulas, other
+rounding, so other trajectories): 119k, 74k, 96k, 145k, 78k, 132k. What did not hold up
+(same 12 runs): the Zoo's 20 epochs with one layer and a 150k budget (one run never solves:
+the step size anneals to zero first); 10 epochs at the Zoo's step size (two never solve).
 """
 
 
