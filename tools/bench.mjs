@@ -11,10 +11,9 @@ import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from 
 import { cpus, loadavg, totalmem } from "node:os";
 import { basename, dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
-import { deepSummary, formatSummary } from "./bench-summary.mjs";
+import { deepSummary, formatSummary, median } from "./bench-summary.mjs";
 import { builtLessons, launchBrowser, waitForKernel } from "./run-lessons.mjs";
 import { precompress, serve } from "./serve.mjs";
-
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 const PY = join(ROOT, ".venv", "bin", "python");
@@ -173,11 +172,6 @@ function watchExternal(context, baseUrl) {
   });
   return external;
 }
-
-const median = (xs) => {
-  const s = xs.filter((x) => typeof x === "number").sort((a, b) => a - b);
-  return s.length ? (s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2) : null;
-};
 
 // Cold: a fresh browser context (empty HTTP cache, no service worker). Warm: the same context
 // navigates to the lesson again once the first visit has saved the course for offline use.
