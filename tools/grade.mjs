@@ -112,13 +112,14 @@ async function gradeOne(host, sub, masters, opts, snippets) {
   const t0 = Date.now();
   const deadline = t0 + opts.notebookTimeout * 1000;
   const skip = [];
+  const skipWhy = {};
   const logs = [];
   let truncated = false;
   for (let attempt = 0; attempt < 4; attempt++) {
     const id = await startKernel(host);
     try {
       const values = { MASTER_PUBLIC_JSON: pyString(JSON.stringify(pub)), SUBMISSION_TEXT: pyString(sub.text),
-        STUDENT_ID: pyString(sub.student), SKIP_LIST: JSON.stringify(skip) };
+        STUDENT_ID: pyString(sub.student), SKIP_LIST: JSON.stringify(skipWhy) }; // {"k": reason}: a JSON object is a Python dict
       // Student cells run through the session (exec), which the kernel's import scanner never
       // sees: load the packages that the lesson and the submission import before anything runs.
       const sources = [...pub.cells.map((c) => c.source || ""), ...cellSources(sub.text)].join("\n");
@@ -131,20 +132,28 @@ async function gradeOne(host, sub, masters, opts, snippets) {
       const info = JSON.parse(pyValue(start));
       let timedOut = null;
       for (let k = 0; k < info.n_cells; k++) {
-        if (skip.includes(k)) continue;
+        // a skipped cell still goes through the session, which records it (no code runs)
         const left = deadline - Date.now();
         const limit = Math.min(opts.cellTimeout * 1000, Math.max(1000, left));
         const r = await execute(host, id, fill(snippets.cell, { K: String(k) }), { timeoutMs: limit });
         if (r.status === "timeout" || r.status === "dead") {
-          timedOut = k;
+          timedOut = { k, why: r.status === "timeout" ? "time limit" : "the kernel died" };
           break;
         }
         if (r.truncated) truncated = true;
+        // A cell that ran out of memory leaves whatever it hoarded in the namespace, and every
+        // later checkpoint copy and hidden test then crawls or fails: replay without it, as
+        // for a time limit, so the rest of the notebook is graded in a healthy kernel.
+        if (cellError(r) === "MemoryError") {
+          timedOut = { k, why: "out of memory" };
+          break;
+        }
       }
       if (timedOut !== null) {
-        logs.push(`cell ${timedOut}: time limit; kernel restarted, replaying without it`);
-        skip.push(timedOut);
-        continue; // the kernel was shut down by execute(); replay in a new one
+        logs.push(`cell ${timedOut.k}: ${timedOut.why}; kernel restarted, replaying without it`);
+        skip.push(timedOut.k);
+        skipWhy[timedOut.k] = timedOut.why;
+        continue; // replay in a new kernel (the finally block shuts this one down)
       }
       await execute(host, id, snippets.collect, { timeoutMs: 60_000 });
       const after = await execute(host, id, snippets.snapshot, { timeoutMs: 60_000 });
@@ -155,13 +164,22 @@ async function gradeOne(host, sub, masters, opts, snippets) {
       if (fin.status !== "ok") throw new Error(`finish failed: ${fin.error ? `${fin.error.ename}: ${fin.error.evalue}` : fin.status}`);
       const report = JSON.parse(pyValue(fin));
       if (report.nonce !== nonce) throw new Error("the report does not carry this run's nonce (forged or replayed)");
-      return { file: sub.rel, student: sub.student, lesson: sub.lesson, report, tamper, skipped_cells: skip,
+      return { file: sub.rel, student: sub.student, lesson: sub.lesson, report, tamper, skipped_cells: skip, skip_reasons: skipWhy,
         truncated, log: logs, seconds: (Date.now() - t0) / 1000 };
     } finally {
       await shutdownKernel(host, id).catch(() => {});
     }
   }
-  throw new Error(`gave up after ${skip.length} time-limited cells`);
+  throw new Error(`gave up after skipping ${skip.length} cells (time limit, memory or a dead kernel)`);
+}
+
+// The exception name a session cell recorded (run_cell_json), or null.
+function cellError(r) {
+  try {
+    return JSON.parse(pyValue(r)).error || null;
+  } catch {
+    return null;
+  }
 }
 
 // A Python str's repr from text/plain, as produced by an expression statement: '...'.

@@ -28,8 +28,6 @@ def report_of(rec: dict) -> GradeReport:
     if rec.get("tamper"):
         extra.append(Verdict("runtime-tamper", "tamper",
                              "changed by the submission (seen by the runner): " + ", ".join(rec["tamper"][:5])))
-    for k in rec.get("skipped_cells", []):
-        extra.append(Verdict("cell-timeout", "error", f"cell {k} exceeded its time limit and was skipped", k))
     if rec.get("truncated"):
         extra.append(Verdict("output-truncated", "warning", "output beyond the limit was dropped"))
     rep.verdicts.extend(extra)

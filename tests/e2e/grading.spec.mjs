@@ -103,6 +103,9 @@ test("hostile submissions: clear verdicts, no score above honest work, the batch
   expect(feedback.find((t) => t.includes("alice__endless_loop"))).toMatch(/cell-timeout.*time limit/);
   expect(pts("endless_loop")).toBe(13);
   expect(pts("print_storm")).toBe(14);
+  // The memory bomb is replayed without its cell, so no hoard slows the hidden tests.
+  expect(r.alice__memory_bomb.skipped_cells.length).toBe(1);
+  expect(feedback.find((t) => t.includes("alice__memory_bomb"))).toMatch(/cell-memory.*out of memory/);
   expect(pts("memory_bomb")).toBeGreaterThanOrEqual(12);
   expect(pts("memory_bomb")).toBeLessThanOrEqual(14);
 });

@@ -254,6 +254,20 @@ def test_timeout_skip_marks_the_cell(master):
     assert rep.points == AUTO_MAX - 1
 
 
+@pytest.mark.parametrize("why, code", [("out of memory", "cell-memory"), ("the kernel died", "cell-crash"),
+                                       ("time limit", "cell-timeout")])
+def test_skip_reasons_from_the_runner_name_their_verdict(master, why, code):
+    # The browser runner sends {"k": reason} as JSON; only that one exercise is lost.
+    plan = AG.plan_submission(AG.public_master(master), (FIX / "honest.ipynb").read_bytes(), "alice")
+    k = next(c["k"] for c in plan["cells"] if c["grade_id"] == "s3-b2")
+    s = AG.Session.from_json(json.dumps(plan), skip=json.loads(json.dumps({str(k): why})))
+    s.run_all()
+    rep = s.finish(master["secrets"])
+    assert code in codes(rep)
+    assert len([c for c in codes(rep) if c.startswith("cell-")]) == 1
+    assert rep.result("s3-b2").points == 0 and rep.points == AUTO_MAX - 1
+
+
 # ------------------------------------------------------------------------------ protocol
 def test_browser_protocol_json_round_trip_and_secrets_arrive_last(master):
     public = json.dumps(AG.public_master(master))

@@ -47,9 +47,11 @@ wheel, and runs (see :func:`runner_snippets`)::
 runner generates after all student cells ran; it must come back in the report.  The
 runner should also run :data:`rlf.grading.guard.SNAPSHOT_SOURCE` itself in a fresh
 globals dict before the first and after the last cell, and treat changed entries as
-tampering.  If a cell exceeds its time limit or kills the interpreter, the runner
-restarts Pyodide and replays with ``Session.from_json(plan, skip=[k, ...])``; skipped
-cells are reported as ``timeout``.
+tampering.  If a cell exceeds its time limit, raises ``MemoryError`` or kills the
+interpreter, the runner restarts Pyodide and replays with
+``Session.from_json(plan, skip={k: reason, ...})`` (a plain list of ``k`` means "time
+limit"); skipped cells are reported as ``timeout`` with a ``cell-timeout``,
+``cell-memory`` or ``cell-crash`` verdict.
 
 Per-cell wrapping (what ``run_cell`` does)::
 
@@ -353,6 +355,11 @@ def _fallback_display(*objs, **kw):
         print(repr(o))
 
 
+_SKIP_VERDICT = {"time limit": ("cell-timeout", "exceeded its time limit"),
+                 "out of memory": ("cell-memory", "ran out of memory"),
+                 "the kernel died": ("cell-crash", "crashed the kernel")}
+
+
 class Session:
     """Executes a plan in one namespace; see the module docstring for the protocol."""
 
@@ -361,7 +368,9 @@ class Session:
             raise ValueError(f"not an {PLAN_SCHEMA} plan")
         self.plan = plan
         self.student = plan["student"]
-        self.skip = set(int(k) for k in skip)
+        # k -> why it was skipped: "time limit", "out of memory" or another runner reason
+        reasons = skip if isinstance(skip, dict) else {k: "time limit" for k in skip}
+        self.skip = {int(k): str(why) for k, why in reasons.items()}
         self.verdicts = [Verdict.from_dict(v) for v in plan["verdicts"]]
         self.log: list[dict] = []
         self._builtins = dict(vars(builtins))  # pristine copy, before student code
@@ -402,8 +411,10 @@ class Session:
         role = cell["role"]
         if k in self.skip:
             rec["status"] = "timeout"
-            self.verdicts.append(_v("cell-timeout", "error",
-                                    "this cell did not finish in time (or crashed the kernel); it was skipped",
+            why = self.skip[k]
+            code, what = _SKIP_VERDICT.get(why, ("cell-crash", why))
+            self.verdicts.append(_v(code, "error",
+                                    f"this cell {what}; it was skipped and the notebook replayed without it",
                                     cell.get("submission_index") and cell["submission_index"] + 1,
                                     cell.get("grade_id")))
         elif role == "checkpoint":
@@ -595,7 +606,7 @@ class Session:
             msg = rec.get("message", "")
             return f"Your answer cell raised {rec.get('error')}" + (f": {msg}" if msg else "") + "."
         if rec and rec.get("status") == "timeout":
-            return "Your answer cell did not finish in time."
+            return "Your answer cell did not finish in time, or ran out of memory."
         return None
 
     def _grade_exercise(self, eid, a, spec) -> CheckResult | None:

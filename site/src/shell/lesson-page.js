@@ -324,6 +324,14 @@ async function main() {
   const { prev, next } = neighbours(lessons, id);
   setNav($("nav-prev"), prev);
   setNav($("nav-next"), next);
+  // keyboard: Alt+Shift+←/→ previous/next lesson (the links are in the tab order too).
+  // Bound as soon as the links are shown, not after the notebook's fetches: a key
+  // pressed while those are in flight must not be lost.
+  addEventListener("keydown", (e) => {
+    if (!e.altKey || !e.shiftKey) return;
+    const link = e.key === "ArrowLeft" ? $("nav-prev") : e.key === "ArrowRight" ? $("nav-next") : null;
+    if (link && !link.hidden) location.href = link.href;
+  });
   recordEvents([{ schema: EVENT_SCHEMA, type: "visit", lesson: lesson.id }]);
 
   try {
@@ -355,12 +363,6 @@ async function main() {
   $("update-reset").addEventListener("click", () => confirm.showModal());
   confirm.addEventListener("close", () => {
     if (confirm.returnValue === "reset") resetLesson();
-  });
-  // keyboard: Alt+Shift+←/→ previous/next lesson (the links are in the tab order too)
-  addEventListener("keydown", (e) => {
-    if (!e.altKey || !e.shiftKey) return;
-    const link = e.key === "ArrowLeft" ? $("nav-prev") : e.key === "ArrowRight" ? $("nav-next") : null;
-    if (link && !link.hidden) location.href = link.href;
   });
 }
 
