@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import glob
 import hashlib
+import io
 import json
 import os
 import re
@@ -57,6 +58,48 @@ KERNEL_WHEELS = {
     "ipykernel": (["ipykernel"], []),
     "pyodide-kernel": (["pyodide_kernel"], ["ipykernel", "ipython", "comm", "piplite"]),
 }
+
+
+# Files of official wheels the course can never read, dropped after the sha256 check (the
+# shipped lock carries the new hash). Every file costs unpacking time at each kernel start.
+# jedi's copy of typeshed keeps stdlib/2and3, 3, 3.7, 3.9: jedi 0.19 on Python 3.12 never reads
+# stdlib/2 or third_party/2, the site ships none of the third-party libraries the other
+# third_party stubs describe (jedi then infers from the live objects, as it does for numpy),
+# and Django is not in the lock. 1,314 of jedi's 1,872 files. The emptied third_party folder
+# stays (jedi lists it) with a note saying why.
+TRIM = {
+    "jedi": (("jedi/third_party/typeshed/stdlib/2/", "jedi/third_party/typeshed/third_party/",
+              "jedi/third_party/django-stubs/"),
+             {"jedi/third_party/typeshed/third_party/README.rl-foundations":
+              "Trimmed by the RL Foundations build (tools/pyodide_dist.py, TRIM): Python 2 and "
+              "third-party stubs are not shipped.\n"}),
+}
+
+
+def trim_wheel(path: Path, drop: tuple[str, ...], add: dict[str, str]) -> dict:
+    """Rewrite the wheel at `path` without the members under `drop`, plus `add`; RECORD
+    loses the dropped lines and lists the added files."""
+    kept, dropped = [], 0
+    with zipfile.ZipFile(path) as z:
+        for info in z.infolist():
+            if info.filename.startswith(drop):
+                dropped += 1
+            else:
+                kept.append((info, z.read(info)))
+    if not dropped:
+        raise BuildError(f"{path.name}: nothing to trim under {', '.join(drop)} (has the wheel changed?)")
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED, compresslevel=6) as z:
+        for info, body in kept:
+            if info.filename.endswith(".dist-info/RECORD"):
+                lines = [ln for ln in body.decode().splitlines() if not ln.split(",")[0].startswith(drop)]
+                lines += [f"{name},," for name in add]
+                body = ("\n".join(lines) + "\n").encode()
+            z.writestr(info, body)
+        for name, text in add.items():
+            z.writestr(zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0)), text)
+    path.write_bytes(buf.getvalue())
+    return {"dropped": dropped, "kept": len(kept) + len(add)}
 
 
 # Where Pyodide 0.27.7 puts a package's files (lock "install_dir"), and the stdlib zip's mount.
@@ -311,6 +354,13 @@ def assemble(out: Path, rlf_wheel: Path, rlf_depends: tuple[str, ...] = ("numpy"
     for file_name, path in extra_files.items():
         shutil.copy2(path, out / file_name)
 
+    trimmed_files = {}
+    for name, (drop, add) in TRIM.items():
+        if name in names:
+            path = out / packages[name]["file_name"]
+            trimmed_files[name] = trim_wheel(path, drop, add)
+            packages[name] = {**packages[name], "sha256": sha256_of(path)}
+
     pyc_mode = pyc_mode or os.environ.get("RLF_PYC_MODE", "sourceless")
     if pyc_mode not in PYC_MODES:
         raise BuildError(f"RLF_PYC_MODE={pyc_mode!r}: expected one of {', '.join(PYC_MODES)}")
@@ -321,7 +371,7 @@ def assemble(out: Path, rlf_wheel: Path, rlf_depends: tuple[str, ...] = ("numpy"
     (out / "pyodide-lock.json").write_text(json.dumps(trimmed, indent=1, sort_keys=True) + "\n")
     verify(out)
     size = sum(p.stat().st_size for p in out.iterdir())
-    return {"packages": names, "bytes": size, "pyc": compiled}
+    return {"packages": names, "bytes": size, "pyc": compiled, "trimmed": trimmed_files}
 
 
 def verify(out: Path) -> None:

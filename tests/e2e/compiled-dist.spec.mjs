@@ -17,4 +17,5 @@ test("compiled stdlib and wheels import, and their tracebacks name files and lin
   expect(text).toContain('File "/lib/python3.12/site-packages/numpy/_core/function_base.py", line');
   expect(text).toContain("(0, {'prob': 1})");
   expect(text).toMatch(/\/lib\/python3\.12\/site-packages\/rlf\/__init__\.pyc?\n/);
+  expect(text).toContain("jedi completes: ['upper']");
 });

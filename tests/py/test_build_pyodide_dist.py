@@ -222,3 +222,75 @@ def test_the_built_site_lock_matches_its_files():
     """The shipped lock is what Pyodide checks every download against."""
     pyodide_dist.verify(DIST_PYODIDE)
     _shipped_lock_matches_shipped_files(DIST_PYODIDE)
+
+
+# ------------------------------------------------------------------ kernel wheels, trimming
+def _kernel_pypi(tmp_path, tamper=None):
+    pypi = tmp_path / "pypi"
+    pypi.mkdir(parents=True)
+    index = {}
+    for name, (imports, _) in pyodide_dist.KERNEL_WHEELS.items():
+        file_name = f"{name.replace('-', '_')}-0.6.1-py3-none-any.whl"
+        data = _wheel(imports[0])
+        (pypi / file_name).write_bytes(data + (b"!" if name == tamper else b""))
+        index[name] = {"releases": {"0.6.1": [{"filename": file_name,
+                                                "digests": {"sha256": hashlib.sha256(data).hexdigest()}}]}}
+    (pypi / "all.json").write_text(json.dumps(index))
+    return pypi
+
+
+def test_the_kernels_wheels_become_lock_entries_with_their_depends(fake_world, monkeypatch, tmp_path):
+    make_carrier, rlf, out = fake_world
+    monkeypatch.setattr(pyodide_dist, "carrier_wheel", lambda: make_carrier())
+    # their depends (ipython, comm, micropip) are outside the fake lock: the closure says so
+    with pytest.raises(BuildError, match=r"package 'micropip' \(needed by piplite\) is not in the lock"):
+        pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"], pyc_mode="off", kernel_pypi=_kernel_pypi(tmp_path))
+    monkeypatch.setattr(pyodide_dist, "KERNEL_WHEELS", {"ipykernel": (["ipykernel"], []),
+                                                        "pyodide-kernel": (["pyodide_kernel"], ["ipykernel"])})
+    summary = pyodide_dist.assemble(out, rlf, rlf_depends=["numpy"], pyc_mode="off",
+                                    kernel_pypi=_kernel_pypi(tmp_path / "again"))
+    lock = json.loads((out / "pyodide-lock.json").read_text())["packages"]
+    assert {"ipykernel", "pyodide-kernel"} <= set(summary["packages"])
+    assert lock["pyodide-kernel"]["depends"] == ["ipykernel"] and lock["pyodide-kernel"]["imports"] == ["pyodide_kernel"]
+    assert (out / lock["pyodide-kernel"]["file_name"]).exists()
+
+
+def test_a_tampered_kernel_wheel_stops_the_build(tmp_path):
+    with pytest.raises(BuildError, match=r"ipykernel-0\.6\.1-py3-none-any\.whl: sha256 does not match .*all\.json"):
+        pyodide_dist.kernel_wheels(_kernel_pypi(tmp_path, tamper="ipykernel"))
+    with pytest.raises(BuildError, match="all.json is missing"):
+        pyodide_dist.kernel_wheels(tmp_path / "nowhere")
+
+
+def test_trim_wheel_drops_the_folders_keeps_the_rest_and_rewrites_record(tmp_path):
+    path = tmp_path / "jedi-0.19.1-py2.py3-none-any.whl"
+    path.write_bytes(_zip({"jedi/__init__.py": "x = 1\n", "jedi/ts/stdlib/3/os.pyi": "def f(): ...\n",
+                           "jedi/ts/stdlib/2/os.pyi": "py2\n", "jedi/ts/third_party/3/six.pyi": "six\n",
+                           "jedi-0.19.1.dist-info/RECORD": "jedi/__init__.py,,\njedi/ts/stdlib/2/os.pyi,,\n"
+                                                            "jedi/ts/third_party/3/six.pyi,,\n"}))
+    t = pyodide_dist.trim_wheel(path, ("jedi/ts/stdlib/2/", "jedi/ts/third_party/"),
+                                {"jedi/ts/third_party/README": "why\n"})
+    assert t == {"dropped": 2, "kept": 4}
+    with zipfile.ZipFile(path) as z:
+        assert sorted(z.namelist()) == ["jedi-0.19.1.dist-info/RECORD", "jedi/__init__.py",
+                                        "jedi/ts/stdlib/3/os.pyi", "jedi/ts/third_party/README"]
+        assert z.read("jedi-0.19.1.dist-info/RECORD").decode().split() == ["jedi/__init__.py,,",
+                                                                           "jedi/ts/third_party/README,,"]
+    with pytest.raises(BuildError, match="nothing to trim"):
+        pyodide_dist.trim_wheel(path, ("jedi/ts/stdlib/2/",), {})
+
+
+@pytest.mark.skipif(not (DIST_PYODIDE / "pyodide-lock.json").exists(), reason="site not built")
+def test_the_built_site_ships_the_kernel_wheels_and_a_trimmed_jedi():
+    lock = json.loads((DIST_PYODIDE / "pyodide-lock.json").read_text())["packages"]
+    assert {"piplite", "ipykernel", "pyodide-kernel"} <= set(lock)
+    config = json.loads((pyodide_dist.ROOT / "dist" / "lite" / "jupyter-lite.json").read_text())
+    start = config["jupyter-config-data"]["litePluginSettings"]["@jupyterlite/pyodide-kernel-extension:kernel"]
+    # every package the kernel would otherwise micropip-install at start is loaded with Pyodide
+    assert {"piplite", "ipykernel", "pyodide_kernel", "comm", "jedi", "ipython"} <= set(start["loadPyodideOptions"]["packages"])
+    with zipfile.ZipFile(DIST_PYODIDE / lock["jedi"]["file_name"]) as z:
+        names = z.namelist()
+    assert not any(n.startswith(pyodide_dist.TRIM["jedi"][0]) and n.endswith(".pyi") for n in names)
+    assert "jedi/third_party/typeshed/third_party/README.rl-foundations" in names  # jedi lists the folder
+    assert any(n.startswith("jedi/third_party/typeshed/stdlib/3/") for n in names)
+    assert len(names) < 600
