@@ -5,14 +5,22 @@
 //    Pyodide worker's synchronous DriveFS and stdin requests (POST …/api/drive, …/api/stdin/…)
 //    by relaying them over BroadcastChannel("/sw-api.v1") to the page that owns the kernel,
 //    and the heartbeat GET /api/service-worker-heartbeat.
-// 2. Offline: every same-origin GET goes to the network first and its response is kept in the
-//    cache "rlf-offline-v1"; when the network fails, the cached copy answers. Network first
-//    keeps a redeploy coherent (a stale lock next to a new wheel would fail Pyodide's sha256
-//    check); files whose names carry a content hash are answered from the cache first.
+// 2. Offline and fast repeat visits, kept coherent with redeploys by the build's manifest
+//    (precache.json: every file of the deploy with its sha256):
+//    - each navigation re-reads the manifest (network first, the cached copy offline);
+//    - a file the manifest lists is answered from the cache "rlf-offline-v1" when the cached
+//      copy carries that sha256 (header x-rlf-sha256, set only after hashing the bytes), so a
+//      repeat visit asks the network for nothing but the pages and the manifest;
+//    - anything else, or a copy of another version, goes to the network first and is kept;
+//      when the network fails, the cached copy answers;
+//    - files whose names carry a content hash are answered from the cache first.
+//    A redeploy therefore never mixes versions (a stale lock next to a new wheel would fail
+//    Pyodide's sha256 check): a changed file has a new sha256 in the new manifest.
 // The page (site/src/shell/offline.js) fills the cache with what a first visit did not load.
 "use strict";
 
 const CACHE = "rlf-offline-v1";
+const TAG = "x-rlf-sha256"; // the sha256 of a cached body, as hashed when it was kept
 const broadcast = new BroadcastChannel("/sw-api.v1");
 // Content-hashed names: Vite assets, JupyterLite build chunks, the kernel extension's chunks.
 const IMMUTABLE = [/\/assets\/[^/]+-[A-Za-z0-9_-]{8,}\.(js|css)$/, /\/lite\/build\/\d+\.[0-9a-f]{7,}\.js$/,
@@ -64,15 +72,71 @@ async function broadcastOne(request, url) {
   return answer;
 }
 
+// The deployed version's files: path (relative to the scope) -> sha256. Re-read at every
+// navigation; requests made while it loads wait for it.
+let manifestLoad = null;
+let manifest = null;
+
+function refreshManifest(cache) {
+  manifestLoad = (async () => {
+    const url = new URL("precache.json", self.registration.scope).href;
+    let res = null;
+    try {
+      res = await fetch(url, { cache: "no-cache" });
+      if (res.ok) await cache.put(url, res.clone());
+      else res = null;
+    } catch {
+      res = null;
+    }
+    res = res || (await cache.match(url));
+    if (res) {
+      try {
+        manifest = new Map((await res.json()).files.map((f) => [f.path, f.sha256]));
+      } catch {
+        // a malformed manifest: keep the last good one (or none: network first for all)
+      }
+    }
+    return manifest;
+  })();
+  return manifestLoad;
+}
+
+async function sha256Hex(buffer) {
+  const digest = new Uint8Array(await crypto.subtle.digest("SHA-256", buffer));
+  return Array.from(digest, (b) => b.toString(16).padStart(2, "0")).join("");
+}
+
+// Keep a copy of a network response, tagged with its sha256 when that is the manifest's.
+async function keep(cache, request, response, want) {
+  if (!want) return cache.put(request, response);
+  const body = await response.arrayBuffer();
+  const headers = new Headers(response.headers);
+  headers.delete(TAG);
+  if ((await sha256Hex(body)) === want) headers.set(TAG, want);
+  return cache.put(request, new Response(body, { status: response.status, statusText: response.statusText, headers }));
+}
+
 async function fromNetworkOrCache(event, request, url) {
   const cache = await caches.open(CACHE);
   if (IMMUTABLE.some((re) => re.test(url.pathname))) {
     const hit = await cache.match(request);
     if (hit) return hit;
   }
+  let want = null;
+  if (request.mode === "navigate") {
+    refreshManifest(cache);
+  } else {
+    const files = await (manifestLoad || refreshManifest(cache));
+    const scope = new URL(self.registration.scope).pathname;
+    want = files && url.pathname.startsWith(scope) ? files.get(decodeURIComponent(url.pathname.slice(scope.length))) : null;
+    if (want) {
+      const hit = await cache.match(request);
+      if (hit && hit.headers.get(TAG) === want) return hit;
+    }
+  }
   try {
     const response = await fetch(request);
-    if (response.ok && response.type === "basic") event.waitUntil(cache.put(request, response.clone()));
+    if (response.ok && response.type === "basic") event.waitUntil(keep(cache, request, response.clone(), want));
     return response;
   } catch (err) {
     const hit = (await cache.match(request)) || (request.mode === "navigate" ? await cache.match(request, { ignoreSearch: true }) : null);

@@ -1,5 +1,6 @@
 // Helpers for the course-shell end-to-end tests (tests/e2e/shell-*.spec.mjs).
-import { cpSync, mkdtempSync, readFileSync } from "node:fs";
+import { createHash } from "node:crypto";
+import { cpSync, mkdtempSync, readFileSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { expect } from "@playwright/test";
@@ -17,6 +18,19 @@ export function copyOfDist() {
   const dir = mkdtempSync(join(tmpdir(), "rlf-dist-"));
   cpSync(DIST, dir, { recursive: true });
   return dir;
+}
+
+// Change one file of a copy of the site as a rebuild would: its bytes and its sha256 in the
+// deploy's manifest (precache.json), which the service worker reads at every navigation.
+export function redeployFile(dir, rel, text) {
+  writeFileSync(join(dir, rel), text);
+  const path = join(dir, "precache.json");
+  const precache = JSON.parse(readFileSync(path, "utf8"));
+  const entry = precache.files.find((f) => f.path === rel);
+  if (!entry) throw new Error(`${rel} is not in ${path}`);
+  entry.sha256 = createHash("sha256").update(text).digest("hex");
+  entry.bytes = Buffer.byteLength(text);
+  writeFileSync(path, JSON.stringify(precache));
 }
 
 // The notebook app inside the lesson page.

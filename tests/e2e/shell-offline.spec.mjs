@@ -1,9 +1,10 @@
 // Offline after the first visit: with the server gone and the browser offline, the front page
 // and every lesson (also one never opened) open and run, from the course's service worker cache.
-import { rmSync } from "node:fs";
+import { readFileSync, rmSync } from "node:fs";
+import { join } from "node:path";
 import { expect, test } from "@playwright/test";
 import { serve } from "../../tools/serve.mjs";
-import { cellText, copyOfDist, manifest, runNewCell, waitForKernelIdle } from "./shell-helpers.mjs";
+import { cellText, copyOfDist, manifest, redeployFile, runNewCell, waitForKernelIdle } from "./shell-helpers.mjs";
 
 const { lessons } = manifest();
 
@@ -43,6 +44,54 @@ test("after one online visit, lessons open and run with the network cut", async 
     expect(await cellText(page, index)).toBe("offline ok 6 16\n");
     test.info().annotations.push({ type: "offline: navigation -> kernel idle", description: `${idle.toFixed(1)} s` });
     console.log(`[shell-offline] offline lesson start: navigation -> kernel idle ${idle.toFixed(1)} s`);
+  } finally {
+    await context.close();
+    site.server.close();
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+// Repeat visits: the service worker answers every file the deploy's manifest lists from its
+// cache (sha256-tagged), so the network sees only the pages and the manifest. A redeploy
+// changes a file and its sha256 in the manifest: that file, and only that, is fetched again.
+test("a repeat visit fetches only pages and the manifest; a redeployed file is fetched again", async ({ browser }) => {
+  const dir = copyOfDist();
+  const site = await serve({ root: dir, port: 0 });
+  const log = [];
+  site.server.on("request", (req) => log.push((req.url || "").split("?")[0]));
+  const context = await browser.newContext();
+  const page = await context.newPage();
+  const lesson = lessons[0];
+  try {
+    await page.goto(`${site.url}index.html`);
+    await expect(page.locator("#offline-status")).toHaveText("Available offline.", { timeout: 120_000 });
+    await page.goto(`${site.url}lesson.html?id=${lesson.id}`);
+    await waitForKernelIdle(page);
+
+    log.length = 0;
+    await page.goto(`${site.url}lesson.html?id=${lesson.id}`);
+    await waitForKernelIdle(page);
+    const pyodideFiles = log.filter((p) => p.startsWith("/lite/static/pyodide/"));
+    expect(pyodideFiles).toEqual([]);
+    // the two navigations (the lesson page and the notebook inside it), their manifests, the
+    // shell's own no-cache reads; nothing of JupyterLite's or Pyodide's files
+    expect(log.filter((p) => p.startsWith("/lite/build/") || p.startsWith("/lite/extensions/"))).toEqual([]);
+    expect(log).toContain("/precache.json");
+    console.log(`[shell-offline] repeat visit asked the server for ${log.length} files: ${[...new Set(log)].join(" ")}`);
+
+    // redeploy: the lock changes (as a new build would change it) and so does its manifest entry
+    const lockRel = "lite/static/pyodide/pyodide-lock.json";
+    redeployFile(dir, lockRel, readFileSync(join(dir, lockRel), "utf8") + "\n");
+
+    log.length = 0;
+    await page.goto(`${site.url}lesson.html?id=${lesson.id}`);
+    await waitForKernelIdle(page);
+    expect(log.filter((p) => p.startsWith("/lite/static/pyodide/"))).toEqual(["/lite/static/pyodide/pyodide-lock.json"]);
+    // and the new copy is what is kept: the next visit takes it from the cache again
+    log.length = 0;
+    await page.goto(`${site.url}lesson.html?id=${lesson.id}`);
+    await waitForKernelIdle(page);
+    expect(log.filter((p) => p.startsWith("/lite/static/pyodide/"))).toEqual([]);
   } finally {
     await context.close();
     site.server.close();

@@ -2,24 +2,24 @@
 // changed version of the same lesson; the lesson page says so and offers keep / diff / reset
 // (per cell and for the whole lesson). The "redeploy" is a second copy of dist/ served on the
 // same origin (same port) with one lesson file changed.
-import { readFileSync, rmSync, writeFileSync } from "node:fs";
+import { readFileSync, rmSync } from "node:fs";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
 import { serve } from "../../tools/serve.mjs";
-import { cellSources, copyOfDist, editAndSave, manifest, waitForNotebook } from "./shell-helpers.mjs";
+import { cellSources, copyOfDist, editAndSave, manifest, redeployFile, waitForNotebook } from "./shell-helpers.mjs";
 
 const lesson = manifest().lessons[0];
 
 test("an edited lesson survives reloads and a new course version; keep, diff and reset work", async ({ browser }) => {
   const v1 = copyOfDist();
   const v2 = copyOfDist();
-  const file = join(v2, "lite", "files", lesson.path);
-  const shipped = JSON.parse(readFileSync(file, "utf8"));
+  const rel = `lite/files/${lesson.path}`;
+  const shipped = JSON.parse(readFileSync(join(v2, rel), "utf8"));
   const codeIndex = shipped.cells.findIndex((c) => c.cell_type === "code");
   const otherIndex = shipped.cells.findIndex((c, i) => i > codeIndex && c.cell_type === "code");
   const v2Source = `${[].concat(shipped.cells[codeIndex].source).join("")}\n# course update: version 2`;
   shipped.cells[codeIndex].source = v2Source;
-  writeFileSync(file, JSON.stringify(shipped, null, 1));
+  redeployFile(v2, rel, JSON.stringify(shipped, null, 1));
 
   let site = await serve({ root: v1, port: 0 });
   const { port } = site;

@@ -4,6 +4,7 @@ import { CACHE_NAME, EXTRA_ENTRIES, assetsInHtml, deployVersion, importsInJs, pr
 import { readJson, writeJson } from "./storage.js";
 
 const OFFLINE_KEY = "rlf.offline/1";
+const SHA_TAG = "x-rlf-sha256";
 
 // JupyterLite (0.6.4) unregisters *every* service worker of the origin when the one that
 // controls its page has no "<scriptURL>-version" entry in localStorage equal to its
@@ -43,6 +44,18 @@ export async function registerServiceWorker() {
     console.warn("rlf: service worker registration failed", err);
     return null;
   }
+}
+
+// The copy as the service worker keeps it (site/sw.js): tagged x-rlf-sha256 when its bytes
+// are the manifest's version, so repeat visits take it from the cache without asking.
+async function withTag(response, want) {
+  if (!want || !(self.crypto && crypto.subtle) || response.headers.get(SHA_TAG) === want) return response;
+  const body = await response.arrayBuffer();
+  const hex = [...new Uint8Array(await crypto.subtle.digest("SHA-256", body))].map((b) => b.toString(16).padStart(2, "0")).join("");
+  const headers = new Headers(response.headers);
+  if (hex === want) headers.set(SHA_TAG, hex);
+  else headers.delete(SHA_TAG);
+  return new Response(body, { status: response.status, statusText: response.statusText, headers });
 }
 
 export function offlineStatus() {
@@ -98,6 +111,7 @@ export async function makeAvailableOffline({ onProgress = () => {}, force = fals
     frontier = next;
   }
   const paths = precachePaths({ lessons, lock: JSON.parse(lockText), assets: [...assets], manifest });
+  const shaOf = new Map(((manifest && manifest.files) || []).map((f) => [f.path, f.sha256]));
   const cache = await caches.open(CACHE_NAME);
   let done = 0;
   const failed = [];
@@ -108,7 +122,7 @@ export async function makeAvailableOffline({ onProgress = () => {}, force = fals
       const url = new URL(`./${p}`, location.href).href;
       try {
         const res = await fetch(url, { cache: "no-cache" });
-        if (res.ok) await cache.put(url, res);
+        if (res.ok) await cache.put(url, await withTag(res, shaOf.get(p)));
         else if (res.status !== 404) failed.push(p);
       } catch {
         failed.push(p);
