@@ -82,9 +82,9 @@ def main() -> int:
         print(f"[build]   {len(summary['packages'])} packages, {summary['bytes'] / 1e6:.1f} MB: "
               + ", ".join(summary["packages"]), flush=True)
         print(f"[build]   byte-compiled: {summary['pyc']}", flush=True)
-        for name, t in summary["trimmed"].items():
-            print(f"[build]   trimmed {name}: {t['dropped']} files the course never reads dropped, {t['kept']} kept",
-                  flush=True)
+        for name, c in summary["changed"].items():
+            print(f"[build]   changed {name}: {c['dropped']} files dropped, {', '.join(c['edited']) or 'nothing'} edited, "
+                  f"{c['files']} files", flush=True)
 
         step("lessons: lessons/*.md -> notebooks")
         for d in (BUILD / "instructor", BUILD / "grader"):

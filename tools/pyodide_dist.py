@@ -60,46 +60,87 @@ KERNEL_WHEELS = {
 }
 
 
-# Files of official wheels the course can never read, dropped after the sha256 check (the
-# shipped lock carries the new hash). Every file costs unpacking time at each kernel start.
-# jedi's copy of typeshed keeps stdlib/2and3, 3, 3.7, 3.9: jedi 0.19 on Python 3.12 never reads
-# stdlib/2 or third_party/2, the site ships none of the third-party libraries the other
+# Changes to official wheels, made after their sha256 check (the shipped lock carries the new
+# hash); the build stops if a wheel no longer has what a change expects. Each costs nothing the
+# course uses and saves time at every kernel start (unpacking files, importing modules).
+#
+# jedi: its copy of typeshed keeps stdlib/2and3, 3, 3.7, 3.9. jedi 0.19 on Python 3.12 never
+# reads stdlib/2 or third_party/2, the site ships none of the third-party libraries the other
 # third_party stubs describe (jedi then infers from the live objects, as it does for numpy),
-# and Django is not in the lock. 1,314 of jedi's 1,872 files. The emptied third_party folder
+# and Django is not in the lock: 1,314 of jedi's 1,872 files. The emptied third_party folder
 # stays (jedi lists it) with a note saying why.
-TRIM = {
-    "jedi": (("jedi/third_party/typeshed/stdlib/2/", "jedi/third_party/typeshed/third_party/",
-              "jedi/third_party/django-stubs/"),
-             {"jedi/third_party/typeshed/third_party/README.rl-foundations":
-              "Trimmed by the RL Foundations build (tools/pyodide_dist.py, TRIM): Python 2 and "
-              "third-party stubs are not shipped.\n"}),
+#
+# ipython: `import IPython` imports IPython.terminal.embed, and with it prompt_toolkit, for
+# `IPython.embed`, a terminal feature a notebook kernel never uses: 78% of the import's time
+# (0.41 of 0.53 s under Node). `embed` is now looked up on first use (PEP 562), so
+# `IPython.embed` and `from IPython import embed` still work.
+_IPYTHON_EMBED = "from .terminal.embed import embed\n"
+_IPYTHON_LAZY_EMBED = """
+
+def __getattr__(name):
+    # RL Foundations build (tools/pyodide_dist.py): the terminal's embed, and prompt_toolkit
+    # with it, is imported on first use rather than at every kernel start.
+    if name == "embed":
+        from .terminal.embed import embed
+        return embed
+    raise AttributeError(f"module 'IPython' has no attribute {name!r}")
+"""
+CHANGES = {
+    "jedi": {
+        "drop": ("jedi/third_party/typeshed/stdlib/2/", "jedi/third_party/typeshed/third_party/",
+                 "jedi/third_party/django-stubs/"),
+        "add": {"jedi/third_party/typeshed/third_party/README.rl-foundations":
+                "Trimmed by the RL Foundations build (tools/pyodide_dist.py, CHANGES): Python 2 "
+                "and third-party stubs are not shipped.\n"},
+    },
+    "ipython": {
+        "edit": {"IPython/__init__.py": lambda text: _replace_once(text, _IPYTHON_EMBED, "") + _IPYTHON_LAZY_EMBED},
+    },
 }
 
 
-def trim_wheel(path: Path, drop: tuple[str, ...], add: dict[str, str]) -> dict:
-    """Rewrite the wheel at `path` without the members under `drop`, plus `add`; RECORD
-    loses the dropped lines and lists the added files."""
-    kept, dropped = [], 0
+def _replace_once(text: str, old: str, new: str) -> str:
+    if text.count(old) != 1:
+        raise BuildError(f"expected {old.strip()!r} once, found it {text.count(old)} times (has the wheel changed?)")
+    return text.replace(old, new)
+
+
+def change_wheel(path: Path, drop: tuple[str, ...] = (), add: dict[str, str] | None = None,
+                 edit: dict | None = None) -> dict:
+    """Rewrite the wheel at `path`: without the members under `drop`, with `add`, and with the
+    text members in `edit` passed through their function. RECORD loses the dropped lines and
+    lists the added files (byte-compiling rewrites it whole afterwards)."""
+    add, edit = add or {}, edit or {}
+    kept, dropped, edited = [], 0, set()
     with zipfile.ZipFile(path) as z:
         for info in z.infolist():
-            if info.filename.startswith(drop):
+            if drop and info.filename.startswith(drop):
                 dropped += 1
-            else:
-                kept.append((info, z.read(info)))
-    if not dropped:
-        raise BuildError(f"{path.name}: nothing to trim under {', '.join(drop)} (has the wheel changed?)")
+                continue
+            body = z.read(info)
+            if info.filename in edit:
+                try:
+                    body = edit[info.filename](body.decode("utf-8")).encode("utf-8")
+                except BuildError as e:
+                    raise BuildError(f"{path.name}: {info.filename}: {e}") from None
+                edited.add(info.filename)
+            kept.append((info, body))
+    if drop and not dropped:
+        raise BuildError(f"{path.name}: nothing to drop under {', '.join(drop)} (has the wheel changed?)")
+    if set(edit) - edited:
+        raise BuildError(f"{path.name}: no {', '.join(sorted(set(edit) - edited))} to change (has the wheel changed?)")
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED, compresslevel=6) as z:
         for info, body in kept:
             if info.filename.endswith(".dist-info/RECORD"):
-                lines = [ln for ln in body.decode().splitlines() if not ln.split(",")[0].startswith(drop)]
+                lines = [ln for ln in body.decode().splitlines() if not (drop and ln.split(",")[0].startswith(drop))]
                 lines += [f"{name},," for name in add]
                 body = ("\n".join(lines) + "\n").encode()
             z.writestr(info, body)
         for name, text in add.items():
             z.writestr(zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0)), text)
     path.write_bytes(buf.getvalue())
-    return {"dropped": dropped, "kept": len(kept) + len(add)}
+    return {"dropped": dropped, "edited": sorted(edited), "files": len(kept) + len(add)}
 
 
 # Where Pyodide 0.27.7 puts a package's files (lock "install_dir"), and the stdlib zip's mount.
@@ -354,11 +395,11 @@ def assemble(out: Path, rlf_wheel: Path, rlf_depends: tuple[str, ...] = ("numpy"
     for file_name, path in extra_files.items():
         shutil.copy2(path, out / file_name)
 
-    trimmed_files = {}
-    for name, (drop, add) in TRIM.items():
+    changed = {}
+    for name, change in CHANGES.items():
         if name in names:
             path = out / packages[name]["file_name"]
-            trimmed_files[name] = trim_wheel(path, drop, add)
+            changed[name] = change_wheel(path, **change)
             packages[name] = {**packages[name], "sha256": sha256_of(path)}
 
     pyc_mode = pyc_mode or os.environ.get("RLF_PYC_MODE", "sourceless")
@@ -371,7 +412,7 @@ def assemble(out: Path, rlf_wheel: Path, rlf_depends: tuple[str, ...] = ("numpy"
     (out / "pyodide-lock.json").write_text(json.dumps(trimmed, indent=1, sort_keys=True) + "\n")
     verify(out)
     size = sum(p.stat().st_size for p in out.iterdir())
-    return {"packages": names, "bytes": size, "pyc": compiled, "trimmed": trimmed_files}
+    return {"packages": names, "bytes": size, "pyc": compiled, "changed": changed}
 
 
 def verify(out: Path) -> None:

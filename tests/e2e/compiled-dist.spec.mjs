@@ -18,4 +18,5 @@ test("compiled stdlib and wheels import, and their tracebacks name files and lin
   expect(text).toContain("(0, {'prob': 1})");
   expect(text).toMatch(/\/lib\/python3\.12\/site-packages\/rlf\/__init__\.pyc?\n/);
   expect(text).toContain("jedi completes: ['upper']");
+  expect(text).toContain("at start, prompt_toolkit imported: False");
 });

@@ -262,22 +262,29 @@ def test_a_tampered_kernel_wheel_stops_the_build(tmp_path):
         pyodide_dist.kernel_wheels(tmp_path / "nowhere")
 
 
-def test_trim_wheel_drops_the_folders_keeps_the_rest_and_rewrites_record(tmp_path):
+def test_change_wheel_drops_adds_edits_and_rewrites_record(tmp_path):
     path = tmp_path / "jedi-0.19.1-py2.py3-none-any.whl"
     path.write_bytes(_zip({"jedi/__init__.py": "x = 1\n", "jedi/ts/stdlib/3/os.pyi": "def f(): ...\n",
                            "jedi/ts/stdlib/2/os.pyi": "py2\n", "jedi/ts/third_party/3/six.pyi": "six\n",
                            "jedi-0.19.1.dist-info/RECORD": "jedi/__init__.py,,\njedi/ts/stdlib/2/os.pyi,,\n"
                                                             "jedi/ts/third_party/3/six.pyi,,\n"}))
-    t = pyodide_dist.trim_wheel(path, ("jedi/ts/stdlib/2/", "jedi/ts/third_party/"),
-                                {"jedi/ts/third_party/README": "why\n"})
-    assert t == {"dropped": 2, "kept": 4}
+    t = pyodide_dist.change_wheel(path, drop=("jedi/ts/stdlib/2/", "jedi/ts/third_party/"),
+                                  add={"jedi/ts/third_party/README": "why\n"},
+                                  edit={"jedi/__init__.py": lambda text: text.replace("x = 1", "x = 2")})
+    assert t == {"dropped": 2, "edited": ["jedi/__init__.py"], "files": 4}
     with zipfile.ZipFile(path) as z:
         assert sorted(z.namelist()) == ["jedi-0.19.1.dist-info/RECORD", "jedi/__init__.py",
                                         "jedi/ts/stdlib/3/os.pyi", "jedi/ts/third_party/README"]
         assert z.read("jedi-0.19.1.dist-info/RECORD").decode().split() == ["jedi/__init__.py,,",
                                                                            "jedi/ts/third_party/README,,"]
-    with pytest.raises(BuildError, match="nothing to trim"):
-        pyodide_dist.trim_wheel(path, ("jedi/ts/stdlib/2/",), {})
+        assert z.read("jedi/__init__.py") == b"x = 2\n"
+    with pytest.raises(BuildError, match="nothing to drop"):
+        pyodide_dist.change_wheel(path, drop=("jedi/ts/stdlib/2/",))
+    with pytest.raises(BuildError, match="no jedi/gone.py to change"):
+        pyodide_dist.change_wheel(path, edit={"jedi/gone.py": str.upper})
+    # the IPython edit refuses a file that no longer has the line it replaces
+    with pytest.raises(BuildError, match="expected 'from .terminal.embed import embed' once, found it 0 times"):
+        pyodide_dist.CHANGES["ipython"]["edit"]["IPython/__init__.py"]("import sys\n")
 
 
 @pytest.mark.skipif(not (DIST_PYODIDE / "pyodide-lock.json").exists(), reason="site not built")
@@ -290,7 +297,7 @@ def test_the_built_site_ships_the_kernel_wheels_and_a_trimmed_jedi():
     assert {"piplite", "ipykernel", "pyodide_kernel", "comm", "jedi", "ipython"} <= set(start["loadPyodideOptions"]["packages"])
     with zipfile.ZipFile(DIST_PYODIDE / lock["jedi"]["file_name"]) as z:
         names = z.namelist()
-    assert not any(n.startswith(pyodide_dist.TRIM["jedi"][0]) and n.endswith(".pyi") for n in names)
+    assert not any(n.startswith(pyodide_dist.CHANGES["jedi"]["drop"]) and n.endswith(".pyi") for n in names)
     assert "jedi/third_party/typeshed/third_party/README.rl-foundations" in names  # jedi lists the folder
     assert any(n.startswith("jedi/third_party/typeshed/stdlib/3/") for n in names)
     assert len(names) < 600
