@@ -22,9 +22,10 @@
 const CACHE = "rlf-offline-v1";
 const TAG = "x-rlf-sha256"; // the sha256 of a cached body, as hashed when it was kept
 const broadcast = new BroadcastChannel("/sw-api.v1");
-// Content-hashed names: Vite assets, JupyterLite build chunks, the kernel extension's chunks.
-const IMMUTABLE = [/\/assets\/[^/]+-[A-Za-z0-9_-]{8,}\.(js|css)$/, /\/lite\/build\/\d+\.[0-9a-f]{7,}\.js$/,
-  /\/lite\/extensions\/.+\/static\/[^/]+\.[0-9a-f]{16,}\.js$/];
+// Content-hashed names: Vite assets, JupyterLite build chunks. (Not the kernel extension's
+// chunks: the build edits two of them under their names, tools/kernel_prewarm.py; the
+// manifest's sha256 covers them.)
+const IMMUTABLE = [/\/assets\/[^/]+-[A-Za-z0-9_-]{8,}\.(js|css)$/, /\/lite\/build\/\d+\.[0-9a-f]{7,}\.js$/];
 
 self.addEventListener("install", (event) => {
   self.skipWaiting();

@@ -24,6 +24,7 @@ from build_wheel import build_wheel  # noqa: E402
 from lessons import LessonError, build_lessons  # noqa: E402
 from rlf.grading.metadata import MetadataError  # noqa: E402  (tools/lessons.py puts py/ on the path)
 from pyodide_dist import BuildError, assemble, sha256_of  # noqa: E402
+import kernel_prewarm  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build"
@@ -109,6 +110,9 @@ def main() -> int:
         if r.returncode != 0:
             sys.stderr.write(r.stdout[-4000:] + r.stderr[-4000:])
             raise BuildError("jupyter lite build failed (output above)")
+        step("kernel: boot Pyodide while the notebook app loads (tools/kernel_prewarm.py)")
+        patched = kernel_prewarm.apply(out, ROOT / "site" / "lite" / kernel_prewarm.SCRIPT)
+        print(f"[build]   {patched['page_chunk']} adopts an early {patched['worker_chunk']}", flush=True)
         search = manifest.pop("search")
         (DIST / "lessons.json").write_text(json.dumps(manifest, indent=1) + "\n")
         (DIST / "search-index.json").write_text(json.dumps(search) + "\n")

@@ -1,0 +1,48 @@
+// The kernel's worker boots Pyodide while the notebook app loads (tools/kernel_prewarm.py,
+// site/lite/rlf-kernel-prewarm.js): the kernel adopts that worker when its options match, and
+// ends it and starts its own when they do not. Either way exactly one kernel worker runs.
+import { readFileSync, rmSync } from "node:fs";
+import { join } from "node:path";
+import { expect, test } from "@playwright/test";
+import { serve } from "../../tools/serve.mjs";
+import { cellText, copyOfDist, manifest, notebookFrame, redeployFile, runNewCell, waitForKernelIdle } from "./shell-helpers.mjs";
+
+const lesson = manifest().lessons[0];
+const kernelWorkers = (page) => page.workers().filter((w) => w.url().includes("/pyodide-kernel-extension/static/"));
+
+async function openAndRun(page, url) {
+  await page.goto(url);
+  await waitForKernelIdle(page);
+  const index = await runNewCell(page, "import numpy as np\nprint('kernel ok', int(np.arange(5).sum()))");
+  expect(await cellText(page, index)).toBe("kernel ok 10\n");
+  return notebookFrame(page).evaluate(() => self.rlfPrewarm);
+}
+
+test("the kernel adopts the worker started early, and it is the only kernel worker", async ({ page, baseURL }) => {
+  const state = await openAndRun(page, `${baseURL}lesson.html?id=${lesson.id}`);
+  expect(state).toMatchObject({ started: true, adopted: true, reason: "" });
+  // the worker started long before the kernel asked for it
+  expect(state.at.worker).toBeLessThan(state.at.adopted);
+  expect(kernelWorkers(page)).toHaveLength(1);
+});
+
+test("a worker booted with other options is ended and the kernel starts its own", async ({ browser }) => {
+  const dir = copyOfDist();
+  const rel = "lite/rlf-kernel-prewarm.js";
+  const script = readFileSync(join(dir, rel), "utf8");
+  const changed = script.replace("loadPyodideOptions: kernel.loadPyodideOptions || {},", 'loadPyodideOptions: { packages: ["micropip"] },');
+  expect(changed).not.toBe(script);
+  redeployFile(dir, rel, changed);
+  const site = await serve({ root: dir, port: 0 });
+  const context = await browser.newContext();
+  const page = await context.newPage();
+  try {
+    const state = await openAndRun(page, `${site.url}lesson.html?id=${lesson.id}`);
+    expect(state).toMatchObject({ started: true, adopted: false, reason: "the kernel's options differ" });
+    await expect.poll(() => kernelWorkers(page).length).toBe(1);
+  } finally {
+    await context.close();
+    site.server.close();
+    rmSync(dir, { recursive: true, force: true });
+  }
+});

@@ -1,0 +1,102 @@
+"""Start the Pyodide kernel's worker while the notebook app is still loading.
+
+JupyterLite creates the kernel's Web Worker only once the whole notebook app has loaded and
+opened the notebook (about 1.5 s after navigation on a warm visit here), and the worker then
+spends most of the start booting Pyodide and unpacking the start packages, work that needs
+nothing from the notebook. This build step lets that boot begin at once, on the other core:
+
+* ``lite/rlf-kernel-prewarm.js`` (from site/lite/rlf-kernel-prewarm.js), loaded first by
+  ``lite/notebooks/index.html``, creates the kernel's worker from the same chunk and sends it
+  the runtime options from jupyter-lite.json;
+* the worker chunk, on that message, starts its own ``initRuntime`` (loadPyodide and the
+  start packages); ``initialize`` later awaits that boot instead of starting its own;
+* ``PyodideKernel.initWorker`` asks the page for that worker first. It gets it only when the
+  options the kernel computes are exactly the ones the worker booted with; otherwise the
+  early worker is terminated and the kernel makes its own, as without this step.
+
+The changes are exact string replacements in the pinned jupyterlite-pyodide-kernel 0.6.1
+bundle; the build stops, naming the file, when a string is not there exactly once.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from pyodide_dist import BuildError
+
+EXTENSION = Path("extensions") / "@jupyterlite" / "pyodide-kernel-extension" / "static"
+SCRIPT = "rlf-kernel-prewarm.js"
+
+# page side: PyodideKernel.initWorker (chunk ids: 620 with cross-origin isolation, else NNN)
+_INIT_WORKER = re.compile(
+    r"initWorker\(e\)\{return crossOriginIsolated\?new Worker\(new URL\(n\.p\+n\.u\((\d+)\),n\.b\),\{type:void 0\}\)"
+    r":new Worker\(new URL\(n\.p\+n\.u\((\d+)\),n\.b\),\{type:void 0\}\)\}")
+_ADOPT = ("initWorker(e){{const w=!crossOriginIsolated&&self.rlfPrewarmedKernel&&"
+          "self.rlfPrewarmedKernel(this.initRemoteOptions(e));if(w)return w;"
+          "return crossOriginIsolated?new Worker(new URL(n.p+n.u({coi}),n.b),{{type:void 0}})"
+          ":new Worker(new URL(n.p+n.u({plain}),n.b),{{type:void 0}})}}")
+# worker side: the exposed kernel object, and initialize's first step
+_EXPOSE = re.compile(r"(\w+)=new (\w+);(\$?\w+)\(\1\)\}")
+_BOOT = "await this.initRuntime(e),"
+_BOOT_AWAITED = "await (this._rlfBoot?this._rlfBoot.catch(()=>this.initRuntime(e)):this.initRuntime(e)),"
+_HTML_ANCHOR = '<script\n      id="jupyter-config-data"'
+
+
+def _once(text: str, pattern: re.Pattern | str, where: str) -> re.Match | None:
+    """The one match of `pattern` in `text` (a regex's match, or None for a plain string)."""
+    if isinstance(pattern, re.Pattern):
+        found, shown = list(pattern.finditer(text)), pattern.pattern
+        n = len(found)
+    else:
+        found, shown, n = [None], pattern, text.count(pattern)
+    if n != 1:
+        raise BuildError(f"{where}: expected {shown[:80]!r} once, found it {n} times "
+                         "(has jupyterlite-pyodide-kernel changed? see tools/kernel_prewarm.py)")
+    return found[0]
+
+
+def _chunk_url(static: Path, chunk_id: str) -> str:
+    files = sorted(static.glob(f"{chunk_id}.*.js"))
+    if len(files) != 1:
+        raise BuildError(f"{static}: expected one worker chunk {chunk_id}.*.js, found {len(files)}")
+    digest = files[0].name.split(".")[1]
+    return f"{EXTENSION.as_posix()}/{files[0].name}?v={digest}"  # the URL the kernel itself uses
+
+
+def apply(lite: Path, script_source: Path) -> dict:
+    """Patch the built JupyterLite site at `lite` (dist/lite); return what was changed."""
+    static = lite / EXTENSION
+    pages = [p for p in sorted(static.glob("*.js")) if _INIT_WORKER.search(p.read_text(encoding="utf-8"))]
+    if len(pages) != 1:
+        raise BuildError(f"{static}: expected PyodideKernel.initWorker in one chunk, found {len(pages)}")
+    page = pages[0]
+    text = page.read_text(encoding="utf-8")
+    m = _once(text, _INIT_WORKER, page.name)
+    coi, plain = m.group(1), m.group(2)
+    page.write_text(text[:m.start()] + _ADOPT.format(coi=coi, plain=plain) + text[m.end():], encoding="utf-8")
+
+    worker = next(iter(sorted(static.glob(f"{plain}.*.js"))), None)
+    if worker is None:
+        raise BuildError(f"{static}: no worker chunk {plain}.*.js")
+    text = worker.read_text(encoding="utf-8")
+    _once(text, _BOOT, worker.name)
+    text = text.replace(_BOOT, _BOOT_AWAITED)
+    e = _once(text, _EXPOSE, worker.name)
+    obj = e.group(1)
+    listen = (f'{obj}=new {e.group(2)};addEventListener("message",m=>{{const o=m.data&&m.data.rlfPrewarm;'
+              f'o&&!{obj}._rlfBoot&&({obj}._rlfBoot={obj}.initRuntime(o))}});{e.group(3)}({obj})}}')
+    worker.write_text(text[:e.start()] + listen + text[e.end():], encoding="utf-8")
+
+    url = _chunk_url(static, plain)
+    script = script_source.read_text(encoding="utf-8")
+    if script.count("__RLF_KERNEL_WORKER__") != 1:
+        raise BuildError(f"{script_source}: no __RLF_KERNEL_WORKER__ placeholder")
+    (lite / SCRIPT).write_text(script.replace("__RLF_KERNEL_WORKER__", url), encoding="utf-8")
+
+    html = lite / "notebooks" / "index.html"
+    text = html.read_text(encoding="utf-8")
+    _once(text, _HTML_ANCHOR, str(html))
+    html.write_text(text.replace(_HTML_ANCHOR, f'<script src="../{SCRIPT}"></script>\n    {_HTML_ANCHOR}'),
+                    encoding="utf-8")
+    return {"page_chunk": page.name, "worker_chunk": worker.name, "worker_url": url}
