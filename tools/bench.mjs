@@ -108,30 +108,38 @@ function recordServer(server) {
   return log;
 }
 
-const PYODIDE_JS = /\/static\/pyodide\/pyodide\.m?js$/;
-const PYODIDE_PACKAGE = /\/static\/pyodide\/(?!python_stdlib)[^/]+\.(whl|zip)$/;
-const KERNEL_PYPI = /\/pyodide-kernel-extension\/static\/pypi\//;
+// Where the start-up time went, as marks in seconds after navigation, read from the browser
+// itself (a warm visit asks the network for almost nothing, so the server's log cannot say):
+//   worker_started    the kernel's worker was created (early, by lite/rlf-kernel-prewarm.js)
+//   stdlib_loaded     the worker has Pyodide's runtime and stdlib (response end)
+//   packages_fetched  the last start package arrived (they are unpacked after that)
+//   kernel_asked      the notebook app asked for a kernel (it adopts the early worker)
+//   kernel_idle       the kernel reported idle
+//   interactive       `import numpy` done
+// plus `adopted` (the early worker was used) and null for a mark that did not happen.
+const KERNEL_WORKER = "/pyodide-kernel-extension/static/";
+export function startupMarks({ t0, tIdle, tReady, prewarm, worker }) {
+  const at = (epochMs) => (Number.isFinite(epochMs) ? +((epochMs - t0) / 1000).toFixed(3) : null);
+  const fromFrame = (ms) => (prewarm && Number.isFinite(ms) ? prewarm.origin + ms : NaN);
+  const entries = (worker && worker.entries) || [];
+  const end = (re) => Math.max(...entries.filter(([name]) => re.test(name.split("?")[0])).map(([, , e]) => worker.origin + e), -Infinity);
+  return {
+    worker_started: at(fromFrame(prewarm && prewarm.at && prewarm.at.worker)),
+    stdlib_loaded: at(end(/\/python_stdlib\.zip$/)),
+    packages_fetched: at(end(/\.whl$/)),
+    kernel_asked: at(fromFrame(prewarm && prewarm.at && prewarm.at.adopted)),
+    kernel_idle: at(tIdle),
+    interactive: at(tReady),
+    adopted: Boolean(prewarm && prewarm.adopted),
+  };
+}
 
-// Where the start-up time went, from the server's log (null where a phase made no request,
-// e.g. on a warm visit answered from the caches):
-//   app_js          navigation -> the kernel worker asks for pyodide.mjs (page, notebook app, worker)
-//   pyodide_boot    -> the first package file (wasm compiled, stdlib mounted, lock read)
-//   start_packages  -> the first request of the kernel's own wheels (loadPyodideOptions.packages)
-//   kernel_start    -> kernel idle (piplite installs ipykernel/pyodide_kernel, imports IPython)
-//   numpy_import    kernel idle -> `import numpy` done (numpy's wheel is loaded on demand)
-export function startupPhases(log, t0, tIdle, tReady) {
-  const first = (re) => log.filter((r) => r.t >= t0 && re.test(r.path)).reduce((m, r) => Math.min(m, r.t), Infinity);
-  const marks = [t0, first(PYODIDE_JS), first(PYODIDE_PACKAGE), first(KERNEL_PYPI), tIdle];
-  const names = ["app_js", "pyodide_boot", "start_packages", "kernel_start"];
-  const phases = {};
-  let last = t0;
-  names.forEach((name, i) => {
-    const end = marks[i + 1];
-    phases[name] = Number.isFinite(end) && end >= last ? +((end - last) / 1000).toFixed(3) : null;
-    if (Number.isFinite(end)) last = end;
-  });
-  phases.numpy_import = +((tReady - tIdle) / 1000).toFixed(3);
-  return phases;
+async function browserTimings(page, frame) {
+  const prewarm = await frame.evaluate(() => (self.rlfPrewarm ? { origin: performance.timeOrigin, ...self.rlfPrewarm } : null));
+  const kw = page.workers().find((w) => w.url().includes(KERNEL_WORKER));
+  const worker = kw ? await kw.evaluate(() => ({ origin: performance.timeOrigin,
+    entries: performance.getEntriesByType("resource").map((e) => [e.name, e.startTime, e.responseEnd]) })).catch(() => null) : null;
+  return { prewarm, worker };
 }
 
 // Open a lesson as a student does (lesson.html: the course's page, its service worker, the
@@ -154,11 +162,12 @@ async function openLesson(page, baseUrl, id, log, timeoutMs = 240_000) {
   });
   if (reply !== "ok") throw new Error(`import numpy: ${reply}`);
   const tReady = Date.now();
+  const timings = await browserTimings(page, frame);
   await new Promise((r) => setTimeout(r, 200)); // let the last responses finish into the log
   const sent = log.slice(from).filter((r) => r.t <= tReady);
   return { interactive_seconds: (tReady - t0) / 1000, kernel_idle_seconds: (tIdle - t0) / 1000,
     mb_transferred: +(sent.reduce((s, r) => s + r.bytes, 0) / 1e6).toFixed(2), requests: sent.length,
-    phases: startupPhases(log.slice(from), t0, tIdle, tReady),
+    marks: startupMarks({ t0, tIdle, tReady, ...timings }),
     // every request the server answered: [start s, duration s, path, bytes]
     timeline: sent.map((r) => [+((r.t - t0) / 1000).toFixed(3), +((r.end - r.t) / 1000).toFixed(3), r.path, r.bytes]) };
 }
@@ -202,11 +211,13 @@ async function lessonStartup(browser, baseUrl, log, repeats) {
   }
   for (const visit of ["cold", "warm"]) {
     const mine = rows.filter((r) => r.visit === visit);
-    const phases = Object.fromEntries(Object.keys(mine[0].phases).map((k) => [k, median(mine.map((r) => r.phases[k]))]));
+    const marks = Object.fromEntries(Object.keys(mine[0].marks).filter((k) => k !== "adopted")
+      .map((k) => [k, median(mine.map((r) => r.marks[k]))]));
+    marks.adopted = mine.filter((r) => r.marks.adopted).length;
     rows.push({ name: "lesson-start-median", lesson: lesson.name, runtime: "jupyterlite", visit, repeats: mine.length,
       interactive_seconds: median(mine.map((r) => r.interactive_seconds)),
       kernel_idle_seconds: median(mine.map((r) => r.kernel_idle_seconds)),
-      mb_transferred: median(mine.map((r) => r.mb_transferred)), phases });
+      mb_transferred: median(mine.map((r) => r.mb_transferred)), marks });
   }
   return rows;
 }

@@ -9,7 +9,9 @@ nothing from the notebook. This build step lets that boot begin at once, on the 
   ``lite/notebooks/index.html``, creates the kernel's worker from the same chunk and sends it
   the runtime options from jupyter-lite.json;
 * the worker chunk, on that message, starts its own ``initRuntime`` (loadPyodide and the
-  start packages); ``initialize`` later awaits that boot instead of starting its own;
+  start packages), then imports the modules the kernel will import (IPython, micropip, ...,
+  not pyodide_kernel itself, which makes the shell); ``initialize`` later awaits that boot
+  instead of starting its own;
 * ``PyodideKernel.initWorker`` asks the page for that worker first. It gets it only when the
   options the kernel computes are exactly the ones the worker booted with; otherwise the
   early worker is terminated and the kernel makes its own, as without this step.
@@ -84,8 +86,10 @@ def apply(lite: Path, script_source: Path) -> dict:
     text = text.replace(_BOOT, _BOOT_AWAITED)
     e = _once(text, _EXPOSE, worker.name)
     obj = e.group(1)
-    listen = (f'{obj}=new {e.group(2)};addEventListener("message",m=>{{const o=m.data&&m.data.rlfPrewarm;'
-              f'o&&!{obj}._rlfBoot&&({obj}._rlfBoot={obj}.initRuntime(o))}});{e.group(3)}({obj})}}')
+    # boot, then import what the kernel will import (a failed import only loses the head start)
+    listen = (f'{obj}=new {e.group(2)};addEventListener("message",m=>{{const o=m.data&&m.data.rlfPrewarm,'
+              f'q=m.data&&m.data.rlfPreImport;o&&!{obj}._rlfBoot&&({obj}._rlfBoot={obj}.initRuntime(o)'
+              f'.then(()=>q&&{obj}._pyodide.runPythonAsync(q).catch(()=>{{}})))}});{e.group(3)}({obj})}}')
     worker.write_text(text[:e.start()] + listen + text[e.end():], encoding="utf-8")
 
     url = _chunk_url(static, plain)

@@ -5,6 +5,11 @@
 (function () {
   "use strict";
   // times in ms since this page's navigation started
+  // What `import pyodide_kernel` imports, minus pyodide_kernel (it makes the shell, whose
+  // state must come from the kernel's own start): importing it while the notebook app is
+  // still loading takes that time off the start. Plain imports, no other effect.
+  const PRE_IMPORT = "import micropip, piplite.piplite, comm, ipykernel, jedi, IPython, IPython.display, "
+    + "IPython.core.interactiveshell, IPython.core.completer, IPython.core.magics";
   const state = { started: false, adopted: false, reason: "", at: { script: performance.now() } };
   self.rlfPrewarm = state;
   if (self.crossOriginIsolated || typeof Worker === "undefined") {
@@ -39,7 +44,7 @@
         loadPyodideOptions: kernel.loadPyodideOptions || {},
       };
       worker = new Worker(new URL("__RLF_KERNEL_WORKER__", lite));
-      worker.postMessage({ rlfPrewarm: options });
+      worker.postMessage({ rlfPrewarm: options, rlfPreImport: PRE_IMPORT });
       state.started = true;
       state.at.worker = performance.now();
       // a page that never starts a kernel does not keep a Python running

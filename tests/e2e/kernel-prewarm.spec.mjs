@@ -24,6 +24,10 @@ test("the kernel adopts the worker started early, and it is the only kernel work
   // the worker started long before the kernel asked for it
   expect(state.at.worker).toBeLessThan(state.at.adopted);
   expect(kernelWorkers(page)).toHaveLength(1);
+  // piplite was imported early and configured by the kernel afterwards: %pip still installs
+  // from the site's own index (no PyPI: the kernel is configured without that fallback)
+  const index = await runNewCell(page, "%pip install widgetsnbextension\nimport widgetsnbextension\nprint('pip ok')");
+  expect(await cellText(page, index)).toContain("pip ok");
 });
 
 test("a worker booted with other options is ended and the kernel starts its own", async ({ browser }) => {

@@ -36,7 +36,8 @@ def test_the_patch_makes_the_kernel_adopt_and_the_worker_boot_early(tmp_path):
     assert page.endswith("initRemote(e){}") and "n.u(620)" in page and "n.u(352)" in page
     worker = (static / "352.cc74f63a8f779ace30b6.js").read_text()
     assert "await (this._rlfBoot?this._rlfBoot.catch(()=>this.initRuntime(e)):this.initRuntime(e))," in worker
-    assert 'Fd=new ms;addEventListener("message",m=>{const o=m.data&&m.data.rlfPrewarm;' in worker
+    assert 'Fd=new ms;addEventListener("message",m=>{const o=m.data&&m.data.rlfPrewarm,q=m.data&&m.data.rlfPreImport;' in worker
+    assert "Fd._pyodide.runPythonAsync(q).catch(()=>{})" in worker
     assert worker.endswith("$t(Fd)},476:e=>{}")
     script = (lite / kernel_prewarm.SCRIPT).read_text()
     assert out["worker_url"] in script and "__RLF_KERNEL_WORKER__" not in script
