@@ -85,6 +85,14 @@ def __getattr__(name):
         return embed
     raise AttributeError(f"module 'IPython' has no attribute {name!r}")
 """
+#
+# matplotlib: Pyodide's wheel ships a font list (matplotlib/fontlist.json) made by another
+# matplotlib (version 390, 526 TrueType entries) than the one it holds (FontManager 330, 39
+# fonts in mpl-data), so every kernel rebuilt the list on its first `import matplotlib.pyplot`
+# ("Matplotlib is building the font cache"), scanning all 99 font files. The build ships the
+# list this matplotlib makes itself in Pyodide (tools/matplotlib-fontlist.json); a browser test
+# checks that importing pyplot no longer rebuilds it.
+MATPLOTLIB_FONTLIST = ROOT / "tools" / "matplotlib-fontlist.json"
 CHANGES = {
     "jedi": {
         "drop": ("jedi/third_party/typeshed/stdlib/2/", "jedi/third_party/typeshed/third_party/",
@@ -92,6 +100,9 @@ CHANGES = {
         "add": {"jedi/third_party/typeshed/third_party/README.rl-foundations":
                 "Trimmed by the RL Foundations build (tools/pyodide_dist.py, CHANGES): Python 2 "
                 "and third-party stubs are not shipped.\n"},
+    },
+    "matplotlib": {
+        "edit": {"matplotlib/fontlist.json": lambda text: MATPLOTLIB_FONTLIST.read_text(encoding="utf-8")},
     },
     "ipython": {
         "edit": {"IPython/__init__.py": lambda text: _replace_once(text, _IPYTHON_EMBED, "") + _IPYTHON_LAZY_EMBED},

@@ -19,4 +19,5 @@ test("compiled stdlib and wheels import, and their tracebacks name files and lin
   expect(text).toMatch(/\/lib\/python3\.12\/site-packages\/rlf\/__init__\.pyc?\n/);
   expect(text).toContain("jedi completes: ['upper']");
   expect(text).toContain("at start, prompt_toolkit imported: False");
+  expect(text).toContain("font cache rebuilt: False 39");
 });
