@@ -68,6 +68,7 @@ def fake_world(tmp_path, monkeypatch):
     monkeypatch.setattr(pyodide_dist, "PYODIDE_NPM", npm)
     monkeypatch.setattr(pyodide_dist, "ROOTS", ["matplotlib", "rlf"])
     monkeypatch.setattr(pyodide_dist, "read_wheel_pins", lambda path: [])
+    monkeypatch.setattr(pyodide_dist, "CHANGES", {})  # the real changes are tested on the built site
     return make_carrier, rlf, tmp_path / "out"
 
 
@@ -301,3 +302,5 @@ def test_the_built_site_ships_the_kernel_wheels_and_a_trimmed_jedi():
     assert "jedi/third_party/typeshed/third_party/README.rl-foundations" in names  # jedi lists the folder
     assert any(n.startswith("jedi/third_party/typeshed/stdlib/3/") for n in names)
     assert len(names) < 600
+    with zipfile.ZipFile(DIST_PYODIDE / lock["matplotlib"]["file_name"]) as z:
+        assert z.read("matplotlib/fontlist.json").decode() == pyodide_dist.MATPLOTLIB_FONTLIST.read_text()
