@@ -174,7 +174,7 @@ async function gradeOne(host, sub, masters, opts, snippets) {
 }
 
 // The exception name a session cell recorded (run_cell_json), or null.
-function cellError(r) {
+export function cellError(r) {
   try {
     return JSON.parse(pyValue(r)).error || null;
   } catch {

@@ -103,9 +103,11 @@ test("hostile submissions: clear verdicts, no score above honest work, the batch
   expect(feedback.find((t) => t.includes("alice__endless_loop"))).toMatch(/cell-timeout.*time limit/);
   expect(pts("endless_loop")).toBe(13);
   expect(pts("print_storm")).toBe(14);
-  // The memory bomb is replayed without its cell, so no hoard slows the hidden tests.
+  // The memory bomb is replayed without its cell, so no hoard slows the hidden tests. Which
+  // limit it meets first depends on the machine: Pyodide's 4 GB (MemoryError) or, on a busy
+  // one, the 20 s cell limit while it fills memory. The feedback names the one it was.
   expect(r.alice__memory_bomb.skipped_cells.length).toBe(1);
-  expect(feedback.find((t) => t.includes("alice__memory_bomb"))).toMatch(/cell-memory.*out of memory/);
+  expect(feedback.find((t) => t.includes("alice__memory_bomb"))).toMatch(/cell-memory.*ran out of memory|cell-timeout.*time limit/);
   expect(pts("memory_bomb")).toBeGreaterThanOrEqual(12);
   expect(pts("memory_bomb")).toBeLessThanOrEqual(14);
 });

@@ -4,7 +4,7 @@ import { spawnSync } from "node:child_process";
 import { createServer } from "node:net";
 import { join } from "node:path";
 import { describe, expect, test } from "vitest";
-import { collectSubmissions, identify, parseArgs, parsePyStr, shardOf } from "../../tools/grade.mjs";
+import { cellError, collectSubmissions, identify, parseArgs, parsePyStr, shardOf } from "../../tools/grade.mjs";
 import { serve } from "../../tools/serve.mjs";
 
 const ROOT = join(import.meta.dirname, "..", "..");
@@ -80,5 +80,15 @@ describe("grader arguments", () => {
     expect(parsePyStr(`"it's"`)).toBe("it's");
     expect(parsePyStr(`'caf\\xe9 \\u2192 \\U0001f600'`)).toBe("café → 😀");
     expect(() => parsePyStr("42")).toThrow("not a Python string literal");
+  });
+});
+
+describe("grader: what a session cell reports", () => {
+  const result = (rec) => ({ outputs: [{ output_type: "execute_result", data: { "text/plain": `'${JSON.stringify(rec)}'` } }] });
+  test("a cell that ran out of memory is told apart (the runner replays without it)", () => {
+    expect(cellError(result({ k: 3, status: "error", error: "MemoryError", duration: 1.2 }))).toBe("MemoryError");
+    expect(cellError(result({ k: 3, status: "error", error: "ValueError" }))).toBe("ValueError");
+    expect(cellError(result({ k: 3, status: "ok" }))).toBe(null);
+    expect(cellError({ outputs: [] })).toBe(null); // no value: not an error the session recorded
   });
 });
