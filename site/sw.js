@@ -107,12 +107,20 @@ async function sha256Hex(buffer) {
   return Array.from(digest, (b) => b.toString(16).padStart(2, "0")).join("");
 }
 
+// The headers of a decoded body: the network's Content-Encoding and Content-Length describe
+// the gzip bytes on the wire, not this body (a copy that kept them made Chrome abort loading
+// scripts from the cache: the body is longer than the length it claims).
+function bodyHeaders(original) {
+  const headers = new Headers(original);
+  for (const name of ["content-encoding", "content-length", "transfer-encoding", TAG]) headers.delete(name);
+  return headers;
+}
+
 // Keep a copy of a network response, tagged with its sha256 when that is the manifest's.
 async function keep(cache, request, response, want) {
   if (!want) return cache.put(request, response);
   const body = await response.arrayBuffer();
-  const headers = new Headers(response.headers);
-  headers.delete(TAG);
+  const headers = bodyHeaders(response.headers);
   if ((await sha256Hex(body)) === want) headers.set(TAG, want);
   return cache.put(request, new Response(body, { status: response.status, statusText: response.statusText, headers }));
 }

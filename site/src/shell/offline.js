@@ -52,9 +52,10 @@ async function withTag(response, want) {
   if (!want || !(self.crypto && crypto.subtle) || response.headers.get(SHA_TAG) === want) return response;
   const body = await response.arrayBuffer();
   const hex = [...new Uint8Array(await crypto.subtle.digest("SHA-256", body))].map((b) => b.toString(16).padStart(2, "0")).join("");
+  // as site/sw.js keeps it: the wire's encoding and length do not describe the decoded body
   const headers = new Headers(response.headers);
+  for (const name of ["content-encoding", "content-length", "transfer-encoding", SHA_TAG]) headers.delete(name);
   if (hex === want) headers.set(SHA_TAG, hex);
-  else headers.delete(SHA_TAG);
   return new Response(body, { status: response.status, statusText: response.statusText, headers });
 }
 
