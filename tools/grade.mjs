@@ -111,8 +111,8 @@ async function gradeOne(host, sub, masters, opts, snippets) {
   const { secrets, ...pub } = master;
   const t0 = Date.now();
   const deadline = t0 + opts.notebookTimeout * 1000;
-  const skip = [];
-  const skipWhy = {};
+  const skipWhy = {}; // cell index -> why it is skipped on replay
+  const skipped = () => Object.keys(skipWhy).map(Number);
   const logs = [];
   let truncated = false;
   for (let attempt = 0; attempt < 4; attempt++) {
@@ -151,7 +151,6 @@ async function gradeOne(host, sub, masters, opts, snippets) {
       }
       if (timedOut !== null) {
         logs.push(`cell ${timedOut.k}: ${timedOut.why}; kernel restarted, replaying without it`);
-        skip.push(timedOut.k);
         skipWhy[timedOut.k] = timedOut.why;
         continue; // replay in a new kernel (the finally block shuts this one down)
       }
@@ -164,13 +163,13 @@ async function gradeOne(host, sub, masters, opts, snippets) {
       if (fin.status !== "ok") throw new Error(`finish failed: ${fin.error ? `${fin.error.ename}: ${fin.error.evalue}` : fin.status}`);
       const report = JSON.parse(pyValue(fin));
       if (report.nonce !== nonce) throw new Error("the report does not carry this run's nonce (forged or replayed)");
-      return { file: sub.rel, student: sub.student, lesson: sub.lesson, report, tamper, skipped_cells: skip, skip_reasons: skipWhy,
+      return { file: sub.rel, student: sub.student, lesson: sub.lesson, report, tamper, skipped_cells: skipped(), skip_reasons: skipWhy,
         truncated, log: logs, seconds: (Date.now() - t0) / 1000 };
     } finally {
       await shutdownKernel(host, id).catch(() => {});
     }
   }
-  throw new Error(`gave up after skipping ${skip.length} cells (time limit, memory or a dead kernel)`);
+  throw new Error(`gave up after skipping ${skipped().length} cells (time limit, memory or a dead kernel)`);
 }
 
 // The exception name a session cell recorded (run_cell_json), or null.
