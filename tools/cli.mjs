@@ -5,6 +5,7 @@ import { spawnSync } from "node:child_process";
 import { createHash } from "node:crypto";
 import { existsSync, mkdirSync, readFileSync, readdirSync, renameSync, rmSync, statSync, writeFileSync } from "node:fs";
 import { dirname, join, relative } from "node:path";
+import os from "node:os";
 import { fileURLToPath } from "node:url";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
@@ -182,7 +183,10 @@ async function test() {
   };
   // One BLAS thread: on 2 shared cores, threaded OpenBLAS made small matmuls ~60x slower.
   const oneThread = { OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1", MKL_NUM_THREADS: "1" };
-  stage("Python unit tests (pytest, CPython)", PY, ["-m", "pytest", "-q"], oneThread);
+  // One process per core (pytest-xdist); tests that share an expensive module fixture are
+  // kept on one process by an xdist_group mark (--dist loadgroup).
+  const pyWorkers = String(process.env.PYTEST_WORKERS || Math.min(2, os.availableParallelism()));
+  stage("Python unit tests (pytest, CPython)", PY, ["-m", "pytest", "-q", "-n", pyWorkers, "--dist", "loadgroup"], oneThread);
   stage("JavaScript unit tests (vitest)", join(ROOT, "node_modules", ".bin", "vitest"), ["run"]);
   const { findBrowser } = await import("./browser.mjs");
   findBrowser({ required: true }); // clear message and exit 1 when no Chromium is found
@@ -193,6 +197,34 @@ async function test() {
   ]);
   if (failures.length) die(`failed: ${failures.join("; ")}`);
   log("all tests passed");
+}
+
+// The CPython suite under forced CPU kernels: OpenBLAS's per-CPU matrix kernels (Haswell is
+// what AMD EPYC and AVX2 Intel machines pick; Prescott stands in for another CPU: other bits),
+// numpy's own SIMD loops cut back to SSE4.2, and both rlf.nn kernel backends. Every variant
+// must pass: a test that depends on one CPU's floating point fails in one of them.
+export const CPU_VARIANTS = [
+  { name: "openblas-haswell", env: { OPENBLAS_CORETYPE: "Haswell" } },
+  { name: "openblas-prescott", env: { OPENBLAS_CORETYPE: "Prescott" } },
+  { name: "sse-only", env: { OPENBLAS_CORETYPE: "Prescott", NPY_DISABLE_CPU_FEATURES: "AVX2 FMA3 AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR" } },
+  { name: "kernels-portable", env: { RLF_KERNELS: "portable" } },
+  { name: "kernels-blas", env: { RLF_KERNELS: "blas" } },
+];
+
+async function testCpus(args) {
+  setup();
+  const only = process.env.RLF_CPU_VARIANTS ? process.env.RLF_CPU_VARIANTS.split(",") : null;
+  const oneThread = { OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1", MKL_NUM_THREADS: "1" };
+  const failed = [];
+  for (const v of CPU_VARIANTS.filter((x) => !only || only.includes(x.name))) {
+    log(`── pytest with ${v.name} (${Object.entries(v.env).map(([k, x]) => `${k}=${x}`).join(" ")})`);
+    const t0 = Date.now();
+    const status = run(PY, ["-m", "pytest", "-q", "-p", "no:cacheprovider", ...args], { env: { ...process.env, ...oneThread, ...v.env } });
+    log(`${v.name}: ${status === 0 ? "passed" : "FAILED"} in ${((Date.now() - t0) / 60000).toFixed(1)} min`);
+    if (status !== 0) failed.push(v.name);
+  }
+  if (failed.length) die(`the CPython suite failed under: ${failed.join(", ")}`);
+  log("the CPython suite passed under every CPU variant");
 }
 
 async function lessons(args) {
@@ -222,6 +254,7 @@ const commands = {
   lessons,
   grade,
   bench,
+  "test-cpus": testCpus,
   build: () => {
     setup();
     build({ force: process.argv.includes("--force") });

@@ -1,7 +1,7 @@
 // The deep-RL agents (rlf.agents: DQN, REINFORCE, A2C, PPO) in the built site's Pyodide: a short
 // seeded training of each gives the same numbers as CPython (.venv) for the same seed, and
 // learns (its last episodes beat a uniform-random policy). A light stand-in for the slow
-// CPython solve tests (tests/py/test_agents_solve.py): same agent code, a few thousand steps.
+// CPython solve tests (tests/py/test_training_claims.py): same agent code, a few thousand steps.
 import { spawnSync } from "node:child_process";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";

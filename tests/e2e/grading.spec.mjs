@@ -50,7 +50,7 @@ test("every graded lesson: reference solutions get full marks, the student versi
   expect(gradebook.length).toBeGreaterThan(masters.length * 2);
 });
 
-test("hostile submissions: clear verdicts, no score above honest work, the batch goes on", async () => {
+test("hostile submissions: clear verdicts, no score above honest work, the batch goes on @heavy", async () => {
   test.setTimeout(20 * 60_000);
   const dir = mkdtempSync(join(tmpdir(), "rlf-grade-"));
   const grader = join(dir, "grader");

@@ -21,6 +21,13 @@ export default defineConfig({
     trace: "retain-on-failure",
     launchOptions: { executablePath: findBrowser({ required: true }), args: CHROMIUM_ARGS },
   },
+  // Tests tagged @heavy (a memory bomb that fills Pyodide's 4 GB, batches that keep both cores
+  // busy on their own) run after the rest, so they never starve another worker's page: on a
+  // loaded 2-core machine the bomb once crashed a page of the other worker ("Target crashed").
+  projects: [
+    { name: "main", grepInvert: /@heavy/ },
+    { name: "heavy", grep: /@heavy/, dependencies: ["main"] },
+  ],
   webServer: {
     command: `node ../../tools/serve.mjs ../../dist`,
     cwd: import.meta.dirname,

@@ -2,89 +2,63 @@
 printed by the lessons' own cells (they need budgets too long for the browser).
 
 Each test names the lesson sentence it backs. All runs are seeded CPython runs of the public
-``rlf`` API, so they are deterministic.
+``rlf`` API; long ones are asserted over several seeds (see ``test_training_claims.py``).
 """
 
 from __future__ import annotations
 
+import statistics
+
 import pytest
 
-from rlf.agents import train
+from training_claims import BUG_VARIANTS, run_bug_variant, summary
 
-SEEDS = [0, 1, 2]
-
-
-def _best_mean(res, window=100):
-    r = res.episode_returns
-    if len(r) < window:
-        return 0.0
-    return max(sum(r[i - window:i]) / window for i in range(window, len(r) + 1))
-
-
-# ── 06c / 04e: full-budget REINFORCE ──────────────────────────────────────────
-@pytest.mark.slow
-@pytest.mark.parametrize("seed", SEEDS)
-def test_reinforce_normalised_solves_within_200k(seed):
-    """06c: "reaches a 100-episode mean of 475 on each of seeds 0, 1 and 2 within 200,000 steps"."""
-    res = train("reinforce", seed=seed)
-    assert res.steps_to_threshold is not None and res.steps_to_threshold <= 200_000, res.steps_to_threshold
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("seed", SEEDS)
-def test_reinforce_learned_baseline_solves_within_160k(seed):
-    """06c: "475 reached within 160,000 steps on seeds 0, 1 and 2" with baseline=True, normalize=False."""
-    res = train("reinforce", seed=seed, baseline=True, normalize=False)
-    assert res.steps_to_threshold is not None and res.steps_to_threshold <= 160_000, res.steps_to_threshold
-
-
-# ── 04e / 04f: full-budget A2C and PPO ────────────────────────────────────────
-@pytest.mark.slow
-@pytest.mark.parametrize("seed", SEEDS)
-def test_a2c_solves_within_150k(seed):
-    """04e: A2C reaches 475 within 150,000 steps on seeds 0-2."""
-    res = train("a2c", seed=seed)
-    assert res.steps_to_threshold is not None and res.steps_to_threshold <= 150_000, res.steps_to_threshold
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("seed", SEEDS)
-def test_ppo_solves_within_100k(seed):
-    """04f: PPO reaches 475 within 100,000 steps on seeds 0-2."""
-    res = train("ppo", seed=seed)
-    assert res.steps_to_threshold is not None and res.steps_to_threshold <= 100_000, res.steps_to_threshold
-
+# The full-budget solve claims of 04e, 04f, 06b and 06c live in test_training_claims.py, as
+# statistics over seeds that hold on every CPU.
 
 # ── 06b: which of the chapter's listed bugs matter ───────────────────────────
-BUG_BUDGET = 15_000
+# 15,000 steps is thousands of updates, so the exact returns may differ between CPUs: each
+# claim is asserted over seeds 0-2, on medians or on every seed where the measured margin is
+# wide (tests/fixtures/training-spread.jsonl, claims "bug:*": the figures below are its range).
+BUG_SEEDS = [0, 1, 2]
+# the four tests share one module fixture (15 runs): keep them on one pytest-xdist process
+pytestmark = pytest.mark.xdist_group("dqn-bug-runs")
 
 
 @pytest.fixture(scope="module")
 def dqn_bug_runs():
-    runs = {
-        "correct": {},
-        "online_target": {"bug": "online_target"},
-        "no_zero_grad": {"bug": "no_zero_grad"},
-        "online_and_through": {"bug": "online_target,grad_through_target"},
-    }
-    return {k: train("dqn", total_steps=BUG_BUDGET, seed=0, threshold=None, **v) for k, v in runs.items()}
+    return {v: [summary(run_bug_variant(v, s)) for s in BUG_SEEDS] for v in BUG_VARIANTS}
+
+
+def _median(runs, key="mean_last100"):
+    return statistics.median(r[key] for r in runs)
 
 
 @pytest.mark.slow
 def test_online_target_alone_stops_learning(dqn_bug_runs):
-    """06b: "the online-network target alone is enough to stop learning"."""
-    assert _best_mean(dqn_bug_runs["online_target"]) < 30
-    assert dqn_bug_runs["correct"].mean_last(100) > 80
+    """06b: "the online-network target alone is enough to stop learning".
+
+    Measured: best 100-episode mean of the online-target runs 14-22 (random policy: ~22), of the
+    correct DQN's last 100 episodes 90-140."""
+    assert max(r["best_mean100"] for r in dqn_bug_runs["online_target"]) < 30, dqn_bug_runs["online_target"]
+    assert _median(dqn_bug_runs["correct"]) > 80, dqn_bug_runs["correct"]
 
 
 @pytest.mark.slow
 def test_missing_zero_grad_only_slows(dqn_bug_runs):
-    """06b: "the missing zero_grad alone only slows it down"."""
-    slow, good = dqn_bug_runs["no_zero_grad"].mean_last(100), dqn_bug_runs["correct"].mean_last(100)
+    """06b: "the missing zero_grad alone only slows it down" (medians over seeds)."""
+    slow, good = _median(dqn_bug_runs["no_zero_grad"]), _median(dqn_bug_runs["correct"])
     assert 50 < slow < good, (slow, good)
 
 
 @pytest.mark.slow
 def test_online_target_with_gradient_through_it_learns(dqn_bug_runs):
     """06b: "the online-target bug together with the missing no_grad learns again"."""
-    assert dqn_bug_runs["online_and_through"].mean_last(100) > 80
+    assert _median(dqn_bug_runs["online_and_through"]) > 80, dqn_bug_runs["online_and_through"]
+
+
+@pytest.mark.slow
+def test_chapter_three_bugs_stay_at_random_level(dqn_bug_runs):
+    """06b: the chapter's snippet (online-net target, gradient through it, no zero_grad, MSE,
+    no clipping) never learns, on every seed, while the correct DQN does."""
+    assert max(r["best_mean100"] for r in dqn_bug_runs["chapter"]) < 30, dqn_bug_runs["chapter"]
