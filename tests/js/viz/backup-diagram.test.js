@@ -10,7 +10,48 @@ const V = fixture("backup-v-frozenlake");
 const Q = fixture("backup-q-frozenlake");
 const SWEEP = fixture("value-iteration-sweep-frozenlake");
 
+// Approximate boxes of the diagram's text (10-11 px system-ui: about 0.6 em per character).
+function textBoxes(svg) {
+  // every text below the heading row (title and γ sit at y = 18): edge labels, node names, values
+  return findAll(svg, (n) => n.tag === "text" && Number(n.attrs.y) > 24)
+    .map((n) => {
+      const size = Number(n.attrs["font-size"] ?? 10);
+      const parts = n.children.filter((c) => c && typeof c === "object" && c.tag === "tspan");
+      const lines = parts.length ? parts.map((p) => textOf(p)) : [textOf(n)];
+      const w = Math.max(...lines.map((l) => l.length)) * size * 0.6;
+      const x = Number(n.attrs.x);
+      const y = Number(n.attrs.y);
+      const left = n.attrs["text-anchor"] === "middle" ? x - w / 2 : n.attrs["text-anchor"] === "end" ? x - w : x;
+      return { id: n.attrs["data-testid"] ?? lines[0], left, right: left + w, top: y - size * 0.8, bottom: y + size * 0.25 + (lines.length - 1) * size * 1.1 };
+    });
+}
+
+function overlaps(boxes) {
+  const out = [];
+  for (let i = 0; i < boxes.length; i++) {
+    for (let j = i + 1; j < boxes.length; j++) {
+      const a = boxes[i];
+      const b = boxes[j];
+      if (a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom) out.push(`${a.id} / ${b.id}`);
+    }
+  }
+  return out;
+}
+
 describe("buildBackupDiagramSpec", () => {
+  it("edge labels and node values do not overlap each other (FrozenLake, v and q, both modes)", () => {
+    for (const p of [V, Q, TINY]) {
+      for (const mode of ["expectation", "optimality"]) {
+        const boxes = textBoxes(buildBackupDiagramSpec(p, { mode }).svg);
+        expect(boxes.length).toBeGreaterThan(5);
+        expect(overlaps(boxes)).toEqual([]);
+      }
+    }
+    // and the check can fail: leaves squeezed together
+    const crowded = textBoxes(buildBackupDiagramSpec(V, { mode: "expectation", leafGap: 48 }).svg);
+    expect(overlaps(crowded).length).toBeGreaterThan(0);
+  });
+
   it("shows the Python result for both variants, term by term", () => {
     for (const mode of ["expectation", "optimality"]) {
       const spec = buildBackupDiagramSpec(TINY, { mode });
@@ -72,7 +113,7 @@ describe("buildBackupDiagramSpec", () => {
     const { pos, width } = layoutTree(TINY);
     expect(pos.s0.y).toBeLessThan(pos["s0/a0"].y);
     expect(pos["s0/a1"].x).toBe((pos["s0/a1/t0"].x + pos["s0/a1/t1"].x) / 2);
-    expect(width).toBe(2 * 36 + 3 * 72); // margins + 3 leaves * leafGap
+    expect(width).toBe(2 * 36 + 3 * 84); // margins + 3 leaves * leafGap
     expect(toMarkup(buildBackupDiagramSpec(TINY).svg)).toMatchSnapshot();
     expect(toMarkup(buildBackupDiagramSpec(TINY, { mode: "optimality" }).arithmetic)).toMatchSnapshot();
   });

@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { buildBanditSpec } from "../../../site/src/viz/bandit-arms/bandit-arms-spec.js";
+import { armTicks, buildBanditSpec } from "../../../site/src/viz/bandit-arms/bandit-arms-spec.js";
 import { renderBanditArms } from "../../../site/src/viz/bandit-arms/bandit-arms.js";
 import { byTestId, textOf } from "../../../site/src/viz/shared/vnode.js";
 import { OKABE_ITO } from "../../../site/src/viz/shared/palette.js";
@@ -47,6 +47,30 @@ describe("buildBanditSpec", () => {
     expect(s.buttons.map((b) => b.label)).toEqual(["Pull red door", "Pull blue door", "Pull green door"]);
     expect(s.buttons[1].ariaLabel).toBe("Pull blue door (pulled 11 times, estimate 0.727)");
     expect(textOf(s.text)).toMatch(/Last pulled: blue door/);
+  });
+
+  it("fits: every arm has its own tick, no Plotly title (the heading is HTML), legend above the plot", () => {
+    for (const p of [UCB, TS]) {
+      for (const panel of buildBanditSpec(p).panels) {
+        expect(panel.layout.title).toBeUndefined();
+        expect(panel.title.length).toBeGreaterThan(3);
+        expect(panel.layout.autosize).toBe(true);
+        expect(panel.layout.width).toBeUndefined(); // the box decides
+        expect(panel.layout.legend.yanchor).toBe("bottom");
+        expect(panel.layout.legend.y).toBeGreaterThanOrEqual(1);
+        if (panel.id === "arms" || panel.id === "counts") {
+          expect(panel.layout.xaxis).toMatchObject({ type: "category", tickmode: "array", tickvals: panel.data[0].x });
+          expect(panel.data[0].x).toHaveLength(p.n_arms);
+        }
+      }
+    }
+  });
+
+  it("breaks arm labels into lines when they would not fit side by side", () => {
+    const five = ["arm 0", "arm 1", "arm 2 ★", "arm 3", "arm 4"];
+    expect(armTicks(600, five).ticktext).toEqual(five);
+    expect(armTicks(300, five)).toEqual({ tickmode: "array", tickvals: five, ticktext: ["arm<br>0", "arm<br>1", "arm<br>2<br>★", "arm<br>3", "arm<br>4"] });
+    expect(armTicks(300, ["a", "b"]).ticktext).toEqual(["a", "b"]);
   });
 
   it("is deterministic (snapshot of the Plotly specs)", () => {

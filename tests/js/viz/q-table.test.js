@@ -76,6 +76,23 @@ describe("buildQTableSpec", () => {
     expect(buildQTableSpec(P, { view: "diff" }).view).toBe("values");
   });
 
+  it("a GridWorld wall ('#', kept by the model as a terminal index) is drawn as a wall, not 'terminal'", () => {
+    const labels = P.cell_labels.slice();
+    labels[5] = "#"; // state 5 is a hole (terminal) in the fixture; call it a wall
+    const s = buildQTableSpec({ ...P, cell_labels: labels });
+    expect(textOf(byTestId(s.svg, "q-cell-text-5"))).toBe("wall");
+    expect(byTestId(s.svg, "q-cell-5").attrs["aria-label"]).toMatch(/wall, not a state/);
+    expect(byTestId(s.svg, "q-cell-5").attrs["data-wall"]).toBe("true");
+    expect(textOf(byTestId(s.text, "q-sr-value-5"))).toBe("wall");
+    expect(s.summary).toMatch(/wall/);
+    // real terminal cells (holes H, the goal G) still say terminal
+    expect(textOf(byTestId(s.svg, "q-cell-text-15"))).toBe("terminal");
+    expect(textOf(byTestId(s.svg, "q-cell-text-7"))).toBe("terminal");
+    // a '#' label on a non-terminal cell is just a label
+    const t = buildQTableSpec({ ...P, cell_labels: labels, terminal: P.terminal.map((v, i) => (i === 5 ? false : v)) });
+    expect(textOf(byTestId(t.svg, "q-cell-text-5"))).not.toBe("wall");
+  });
+
   it("non-grid actions print names instead of arrows", () => {
     const p = { ...P, shape: [1, 2], q: [[1, 2], [3, 0]], value: [2, 3], greedy: [[1], [0]], terminal: [false, false], cell_labels: null, actions: [{ name: "hit", arrow: null, dr: 0, dc: 0 }, { name: "stick", arrow: null, dr: 0, dc: 0 }], domain: [0, 3], reference: null };
     const s = buildQTableSpec(p);

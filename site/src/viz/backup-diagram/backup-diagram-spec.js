@@ -7,7 +7,12 @@ import { validatePayload } from "../shared/schema.js";
 import { h } from "../shared/vnode.js";
 import { FONT, srSummary } from "../shared/dom.js";
 
-export const BACKUP_DEFAULTS = Object.freeze({ leafGap: 72, levelGap: 104, margin: 36 });
+// leafGap leaves room for a leaf's transition label ("p=0.333" / "r=-1"): labels sit just above
+// their child node, where siblings are almost leafGap apart (at 72 they crowded each other).
+export const BACKUP_DEFAULTS = Object.freeze({ leafGap: 84, levelGap: 104, margin: 36 });
+// Transition labels: the second line's baseline this far above the child node's centre.
+const LABEL_ABOVE = 22;
+const LABEL_LINE = 11;
 export const MODES = Object.freeze(["expectation", "optimality"]);
 
 // Tidy-tree layout: returns { id: {x, y} } and the diagram size.
@@ -66,9 +71,12 @@ export function buildBackupDiagramSpec(payload, options = {}) {
     const b = pos[e.target];
     const on = highlight.has(e.id);
     const label = edgeLabel(e, mode);
-    const t = e.kind === "policy" ? 0.5 : 0.68;
+    const lines = label.length;
+    const t = e.kind === "policy" || b.y - a.y <= 0
+      ? 0.5
+      : Math.max(0.5, 1 - (LABEL_ABOVE + LABEL_LINE * (lines - 1) + 4) / (b.y - a.y));
     const mx = round(a.x + (b.x - a.x) * t, 2);
-    const my = round(a.y + (b.y - a.y) * t, 2);
+    const my = e.kind === "policy" ? round(a.y + (b.y - a.y) * t, 2) : round(b.y - LABEL_ABOVE - LABEL_LINE * (lines - 1), 2);
     return h(
       "g",
       {
@@ -186,7 +194,6 @@ export function buildBackupDiagramSpec(payload, options = {}) {
       "data-mode": mode,
       "font-family": FONT,
     },
-    h("text", { x: 8, y: 18, "font-size": 13, "font-weight": "bold", "aria-hidden": "true" }, title),
     h("text", { x: width - 8, y: 18, "font-size": 12, "text-anchor": "end", "aria-hidden": "true", "data-testid": "backup-gamma", "data-value": payload.gamma }, `γ = ${formatCompact(payload.gamma)}`),
     h("g", { "aria-hidden": "true" }, edgeEls, arcs),
     h("g", {}, nodeEls),
@@ -216,7 +223,7 @@ export function buildBackupDiagramSpec(payload, options = {}) {
   });
   const arithmetic = h(
     "div",
-    { "data-testid": "backup-arithmetic", "data-mode": mode, style: `font-family:ui-monospace,Menlo,Consolas,monospace;font-size:13px` },
+    { "data-testid": "backup-arithmetic", "data-mode": mode, style: `font-family:ui-monospace,Menlo,Consolas,monospace;font-size:13px;overflow-wrap:anywhere` },
     h("p", { "data-testid": "backup-formula", style: "margin:4px 0" }, variant.formula),
     h("ol", { style: "margin:4px 0;padding-left:2.6em" }, lines),
     h(
@@ -233,6 +240,7 @@ export function buildBackupDiagramSpec(payload, options = {}) {
     `Result ${formatCompact(result, 4)}; the ${other} backup gives ${formatCompact(payload.variants[other].result, 4)}.`;
   return {
     mode,
+    title, // drawn by the renderer as an HTML heading (it wraps; in the SVG it ran under γ)
     width,
     height,
     svg,

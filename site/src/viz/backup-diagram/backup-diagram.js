@@ -1,6 +1,6 @@
 // Thin DOM renderers for backup diagrams and value-iteration sweeps.
 import { buildBackupDiagramSpec, buildValueIterationSweepSpec, MODES } from "./backup-diagram-spec.js";
-import { docOf, emit, FONT } from "../shared/dom.js";
+import { chartHeading, docOf, emit, FONT } from "../shared/dom.js";
 import { toDom } from "../shared/vnode.js";
 
 const MODE_LABELS = { expectation: "Expectation (Σ over actions)", optimality: "Optimality (max over actions)" };
@@ -67,17 +67,23 @@ export function renderBackupDiagram(el, payload, options = {}) {
     draw();
     emit(el, "rlf-viz-mode", { mode: m });
   });
+  const heading = chartHeading(doc, "", "backup-title");
+  heading.setAttribute("aria-hidden", "true"); // the SVG's accessible name carries it
+  // A wide tree scrolls sideways inside its own box on a phone (shrunk to fit, its labels
+  // would be unreadable); the page itself never scrolls sideways.
   const figure = doc.createElement("div");
-  figure.setAttribute("style", "overflow-x:auto");
+  figure.setAttribute("class", "rlf-viz-scroll");
+  figure.setAttribute("style", "overflow-x:auto;max-width:100%");
   const arith = doc.createElement("div");
   arith.setAttribute("aria-live", "polite");
   const text = doc.createElement("div");
-  root.append(toggle.element, figure, arith, text);
+  root.append(toggle.element, heading, figure, arith, text);
   el.appendChild(root);
   hoverTerms(arith, figure);
 
   function draw() {
     spec = buildBackupDiagramSpec(current, { ...options, mode });
+    heading.textContent = spec.title;
     figure.replaceChildren(toDom(spec.svg, doc));
     arith.replaceChildren(toDom(spec.arithmetic, doc));
     text.replaceChildren(toDom(spec.text, doc));
@@ -141,7 +147,9 @@ export function renderValueIterationSweep(el, payload, options = {}) {
   const body = doc.createElement("div");
   body.setAttribute("style", "display:flex;flex-wrap:wrap;gap:16px;align-items:flex-start");
   const gridBox = doc.createElement("div");
+  gridBox.setAttribute("style", "max-width:100%");
   const backupBox = doc.createElement("div");
+  backupBox.setAttribute("style", "flex:1 1 320px;min-width:0;max-width:100%");
   body.append(gridBox, backupBox);
   const text = doc.createElement("div");
   root.append(title, controls, toggle.element, body, text);
@@ -166,7 +174,13 @@ export function renderValueIterationSweep(el, payload, options = {}) {
       const fig = doc.createElement("div");
       fig.setAttribute("data-testid", "backup-diagram");
       fig.setAttribute("data-mode", spec.backup.mode);
-      fig.append(toDom(spec.backup.svg, doc), toDom(spec.backup.arithmetic, doc));
+      const scroller = doc.createElement("div");
+      scroller.setAttribute("class", "rlf-viz-scroll");
+      scroller.setAttribute("style", "overflow-x:auto;max-width:100%");
+      scroller.append(toDom(spec.backup.svg, doc));
+      const heading = chartHeading(doc, spec.backup.title, "backup-title");
+      heading.setAttribute("aria-hidden", "true");
+      fig.append(heading, scroller, toDom(spec.backup.arithmetic, doc));
       backupBox.replaceChildren(fig);
       toggle.set(spec.backup.mode);
     } else backupBox.replaceChildren();

@@ -6,18 +6,34 @@ import { FONT, srSummary } from "../shared/dom.js";
 
 export const PLOTLY_CONFIG = Object.freeze({ displaylogo: false, responsive: true, displayModeBar: false, scrollZoom: false });
 
-export function baseLayout(title, height = 300) {
+// Plotly layout shared by the charts. The chart's title is drawn by the renderer as an HTML
+// heading above the chart (it wraps at any width); the legend sits above the plot area, where
+// Plotly grows the top margin for it, so it never covers the axes or a title.
+export function baseLayout(height = 300) {
   return {
-    title: { text: title, font: { size: 14 } },
+    autosize: true,
     height,
-    margin: { l: 56, r: 56, t: 40, b: 96 },
+    margin: { l: 56, r: 56, t: 16, b: 48 },
     font: { family: FONT, size: 12, color: ROLE_COLORS.ink },
     colorway: [...OKABE_ITO],
     paper_bgcolor: "#FFFFFF",
     plot_bgcolor: "#FFFFFF",
-    legend: { orientation: "h", x: 0, y: -0.3, yanchor: "top" },
+    legend: { orientation: "h", x: 0, xanchor: "left", y: 1.02, yanchor: "bottom" },
     hoverlabel: { namelength: -1 },
   };
+}
+
+// Arms are categories: one tick each (Plotly otherwise thins them when the chart is narrow).
+const armAxis = (labels) => ({ type: "category", ...armTicks(Infinity, labels), automargin: true });
+
+// Arm names break at their spaces ("arm<br>2 ★") when they would not fit side by side in a
+// chart `width` px wide (about 7 px per character at 12 px plus a gap; the plot area is the
+// width less the margins). Turned labels were tried: their boxes ran into the value axis.
+export function armTicks(width, labels) {
+  const chars = (l) => [...String(l)].length;
+  const need = labels.reduce((n, l) => n + chars(l) * 7 + 14, 0);
+  const wrap = need > Math.max(0, width - 112);
+  return { tickmode: "array", tickvals: [...labels], ticktext: labels.map((l) => (wrap ? String(l).replace(/ /g, "<br>") : String(l))) };
 }
 
 export function buildBanditSpec(payload) {
@@ -73,7 +89,7 @@ export function buildBanditSpec(payload) {
     id: "arms",
     title: armsTitle,
     data: armData,
-    layout: { ...baseLayout(armsTitle), xaxis: {}, yaxis: { title: { text: "value" }, zeroline: true }, bargap: 0.35 },
+    layout: { ...baseLayout(), xaxis: armAxis(x), yaxis: { title: { text: "value" }, zeroline: true, automargin: true }, bargap: 0.35 },
     config: { ...PLOTLY_CONFIG },
   });
 
@@ -82,7 +98,7 @@ export function buildBanditSpec(payload) {
     id: "counts",
     title: `Pull counts (t = ${payload.t})`,
     data: [{ type: "bar", name: "N(a)", x, y: payload.counts, marker: { color: ROLE_COLORS.secondary, line: { color: ROLE_COLORS.ink, width: 1 } }, customdata: arms.map((_, a) => a), hovertemplate: "%{x}<br>N = %{y}<extra></extra>" }],
-    layout: { ...baseLayout(`Pull counts (t = ${payload.t})`, 300), xaxis: {}, yaxis: { title: { text: "pulls" }, rangemode: "tozero" } },
+    layout: { ...baseLayout(300), xaxis: armAxis(x), yaxis: { title: { text: "pulls" }, rangemode: "tozero", automargin: true } },
     config: { ...PLOTLY_CONFIG },
   });
 
@@ -96,7 +112,7 @@ export function buildBanditSpec(payload) {
         line: { color: categoryColor(a), dash: categoryDash(a), width: 2.5 },
         hovertemplate: `${arms[a]}<br>x = %{x:.3f}<br>density = %{y:.3f}<extra></extra>`,
       })),
-      layout: { ...baseLayout(`Posterior (${post.family})`, 300), xaxis: { title: { text: "mean reward" } }, yaxis: { title: { text: "density" }, rangemode: "tozero" } },
+      layout: { ...baseLayout(300), xaxis: { title: { text: "mean reward" } }, yaxis: { title: { text: "density" }, rangemode: "tozero" } },
       config: { ...PLOTLY_CONFIG },
     });
   }
@@ -107,11 +123,12 @@ export function buildBanditSpec(payload) {
     const data = [];
     if (c.regret) data.push({ type: "scatter", mode: "lines", name: "cumulative regret", x: c.x, y: c.regret, line: { color: ROLE_COLORS.highlight, width: 2 }, yaxis: "y" });
     if (c.pct_optimal) data.push({ type: "scatter", mode: "lines", name: "% optimal action", x: c.x, y: c.pct_optimal, line: { color: ROLE_COLORS.primary, width: 2, dash: "dash" }, yaxis: c.regret ? "y2" : "y" });
-    const layout = { ...baseLayout("Regret and % optimal action", 300), xaxis: { title: { text: "step" } } };
+    const layout = { ...baseLayout(300), xaxis: { title: { text: "step" } } };
     if (c.regret) layout.yaxis = { title: { text: "cumulative regret" }, rangemode: "tozero" };
     if (c.pct_optimal) {
       const ax = { title: { text: "% optimal" }, range: [0, 100], tickmode: "linear", tick0: 0, dtick: 25 };
-      if (c.regret) layout.yaxis2 = { ...ax, overlaying: "y", side: "right" };
+      // on the right axis no "0": it sat on the step axis's last tick label
+      if (c.regret) layout.yaxis2 = { ...ax, tickmode: "array", tickvals: [25, 50, 75, 100], overlaying: "y", side: "right" };
       else layout.yaxis = ax;
     }
     panels.push({ id: "curves", title: "Regret and % optimal action", data, layout, config: { ...PLOTLY_CONFIG } });

@@ -16,8 +16,8 @@ export function buildLearningCurveSpec(payload, options = {}) {
   const k = panels.length;
   const axisOf = (i) => (i === 0 ? "" : String(i + 1));
   const band = (1 - GAP * (k - 1)) / k;
-  const layout = { ...baseLayout(payload.title, options.height ?? PANEL_H * k + 90), showlegend: true, legend: { orientation: "h", y: 1.02, yanchor: "bottom", x: 0 } };
-  layout.margin = { l: 64, r: 24, t: 64, b: 48 };
+  const layout = { ...baseLayout(options.height ?? PANEL_H * k + 90), showlegend: true };
+  layout.margin = { l: 64, r: 24, t: 16, b: 48 };
   panels.forEach((pn, i) => {
     const top = 1 - i * (band + GAP);
     layout[`yaxis${axisOf(i)}`] = { title: { text: pn.title }, domain: [Math.max(0, +(top - band).toFixed(4)), +top.toFixed(4)], anchor: "x", automargin: true };
@@ -45,6 +45,7 @@ export function buildLearningCurveSpec(payload, options = {}) {
     }
   });
   return {
+    title: payload.title,
     data,
     layout,
     config: { ...PLOTLY_CONFIG },

@@ -1,7 +1,7 @@
 // Thin streaming renderer for learning curves. update(delta) extends the traces in place
 // with Plotly.extendTraces; update(fullPayload) redraws with Plotly.react.
 import { applyLearningCurveDelta, buildLearningCurveExtension, buildLearningCurveSpec, buildLearningCurveSummary } from "./learning-curve-spec.js";
-import { docOf, FONT, loadPlotly } from "../shared/dom.js";
+import { chartHeading, docOf, fitPlotToBox, FONT, loadPlotly } from "../shared/dom.js";
 import { schemaKind } from "../shared/schema.js";
 import { toDom } from "../shared/vnode.js";
 
@@ -19,9 +19,11 @@ export async function renderLearningCurve(el, payload, options = {}) {
   const chart = doc.createElement("div");
   chart.setAttribute("role", "img");
   chart.setAttribute("data-testid", "learning-curve-chart");
+  chart.setAttribute("style", "width:100%");
+  const heading = chartHeading(doc, spec.title, "learning-curve-title");
   const text = doc.createElement("div");
   text.setAttribute("aria-live", "off");
-  root.append(chart, text);
+  root.append(heading, chart, text);
   el.appendChild(root);
 
   const refresh = () => {
@@ -32,6 +34,7 @@ export async function renderLearningCurve(el, payload, options = {}) {
     text.replaceChildren(toDom(alt, doc));
   };
   await Plotly.newPlot(chart, spec.data, spec.layout, spec.config);
+  const stopFit = fitPlotToBox(Plotly, chart);
   refresh();
 
   return {
@@ -50,11 +53,13 @@ export async function renderLearningCurve(el, payload, options = {}) {
       } else {
         spec = buildLearningCurveSpec(next, options);
         current = next;
+        heading.textContent = spec.title;
         await Plotly.react(chart, spec.data, spec.layout, spec.config);
       }
       refresh();
     },
     destroy() {
+      stopFit();
       Plotly.purge?.(chart);
       root.remove();
     },

@@ -41,6 +41,9 @@ function greedyText(payload, greedy) {
   return greedy.map((a) => `${payload.actions[a].name}${payload.actions[a].arrow ? ` ${payload.actions[a].arrow}` : ""}`).join(" or ");
 }
 
+const isWall = (payload, s) => Boolean(payload.terminal[s] && payload.cell_labels && payload.cell_labels[s] === "#");
+const cellWord = (wall, terminal) => (wall ? "wall" : terminal ? "terminal" : null);
+
 export function buildQTableSpec(payload, options = {}) {
   validatePayload(payload, "q-table");
   const opt = { ...Q_TABLE_DEFAULTS, ...options };
@@ -67,15 +70,21 @@ export function buildQTableSpec(payload, options = {}) {
       const y = TITLE_H + r * size;
       const terminal = payload.terminal[s];
       const label = payload.cell_labels ? payload.cell_labels[s] : "";
+      // A wall ("#" in a GridWorld layout) is no state the agent can be in: the model keeps it
+      // as an absorbing, unreachable index, so it arrives flagged terminal. Say "wall".
+      const wall = isWall(payload, s);
       const value = shown[s];
-      const fill = terminal ? ROLE_COLORS.terminal : color(value);
+      const fill = wall ? ROLE_COLORS.wall : terminal ? ROLE_COLORS.terminal : color(value);
       const ink = textColorOn(fill);
       const greedy = payload.greedy[s];
       const agrees = ref ? ref.policy_agrees[s] : true;
       const where = `Row ${r + 1}, column ${c + 1}, state ${s}${label ? ` (${label})` : ""}`;
       let aria;
       const tooltip = [`State ${s}${label ? ` (${label})` : ""}, row ${r + 1}, column ${c + 1}`];
-      if (terminal) {
+      if (wall) {
+        aria = `${where}: wall, not a state`;
+        tooltip.push("wall: not a state, the agent cannot enter it");
+      } else if (terminal) {
         aria = `${where}: terminal`;
         tooltip.push("terminal: no action is taken here");
       } else if (view === "diff") {
@@ -94,7 +103,7 @@ export function buildQTableSpec(payload, options = {}) {
           tooltip.push(`${a.name}${a.arrow ? ` ${a.arrow}` : ""}: ${formatNumber(payload.q[s][i], d)}${greedy.includes(i) ? " (greedy)" : ""}`),
         );
       }
-      cells.push({ state: s, row: r, col: c, terminal, value: round(value), ariaLabel: aria, tooltip });
+      cells.push({ state: s, row: r, col: c, terminal, wall, value: round(value), ariaLabel: aria, tooltip });
 
       const arrows = [];
       if (!terminal) {
@@ -128,6 +137,7 @@ export function buildQTableSpec(payload, options = {}) {
             "data-col": c,
             "data-value": round(value),
             "data-terminal": terminal ? "true" : "false",
+            "data-wall": wall ? "true" : null,
             "data-greedy": greedy.join(","),
             "data-q": payload.q[s].join(","),
             class: "rlf-q-cell",
@@ -143,7 +153,7 @@ export function buildQTableSpec(payload, options = {}) {
             "stroke-dasharray": agrees ? null : "6 3",
             "data-testid": `q-cell-rect-${s}`,
           }),
-          terminal
+          terminal && !wall
             ? h("path", {
                 d: `M${x},${y + size}L${x + size},${y}M${x},${y + size / 2}L${x + size / 2},${y}M${x + size / 2},${y + size}L${x + size},${y + size / 2}`,
                 stroke: "#999999",
@@ -157,7 +167,7 @@ export function buildQTableSpec(payload, options = {}) {
       // (aria-label) already carries them, and keeping text out of the focusable group keeps
       // axe's label-content-name-mismatch rule satisfied.
       labelNodes.push(
-        label ? h("text", { x: x + 5, y: y + 14, "font-size": 11, fill: ink, "font-weight": "bold" }, label) : null,
+        label && !wall ? h("text", { x: x + 5, y: y + 14, "font-size": 11, fill: ink, "font-weight": "bold" }, label) : null,
         h(
           "text",
           {
@@ -169,7 +179,7 @@ export function buildQTableSpec(payload, options = {}) {
             "data-testid": `q-cell-text-${s}`,
             "data-value": round(value),
           },
-          terminal ? "terminal" : view === "diff" ? formatSigned(value, d) : formatNumber(value, d),
+          cellWord(wall, terminal) ?? (view === "diff" ? formatSigned(value, d) : formatNumber(value, d)),
         ),
         nonGridNames
           ? h("text", { x: x + size / 2, y: y + size / 2, "text-anchor": "middle", "font-size": 10, fill: ink }, greedy.map((a) => payload.actions[a].name).join("/"))
@@ -202,7 +212,7 @@ export function buildQTableSpec(payload, options = {}) {
     greedyRows.push(
       Array.from({ length: cols }, (_, c) => {
         const s = r * cols + c;
-        return payload.terminal[s] ? "terminal" : payload.greedy[s].map((a) => payload.actions[a].arrow ?? payload.actions[a].name).join("/");
+        return payload.terminal[s] ? cellWord(isWall(payload, s), true) : payload.greedy[s].map((a) => payload.actions[a].arrow ?? payload.actions[a].name).join("/");
       }).join(" "),
     );
   }
@@ -214,7 +224,7 @@ export function buildQTableSpec(payload, options = {}) {
   const tableRows = cells.map((cell) => [
     String(cell.state),
     payload.cell_labels ? payload.cell_labels[cell.state] : "",
-    { text: cell.terminal ? "terminal" : view === "diff" ? formatSigned(cell.value, d) : formatNumber(cell.value, d), testid: `q-sr-value-${cell.state}`, value: cell.value },
+    { text: cellWord(cell.wall, cell.terminal) ?? (view === "diff" ? formatSigned(cell.value, d) : formatNumber(cell.value, d)), testid: `q-sr-value-${cell.state}`, value: cell.value },
     cell.terminal ? "none" : greedyText(payload, payload.greedy[cell.state]),
     ...payload.q[cell.state].map((v) => formatNumber(v, d)),
   ]);

@@ -23,7 +23,7 @@ export function renderQTable(el, payload, options = {}) {
   const root = doc.createElement("div");
   root.setAttribute("data-testid", "q-table");
   root.setAttribute("class", "rlf-viz rlf-q-table");
-  root.setAttribute("style", `position:relative;display:inline-block;font-family:${FONT}`);
+  root.setAttribute("style", `position:relative;display:inline-block;max-width:100%;font-family:${FONT}`);
   const toolbar = doc.createElement("div");
   const toggle = doc.createElement("button");
   toggle.setAttribute("type", "button");
@@ -47,8 +47,11 @@ export function renderQTable(el, payload, options = {}) {
     const s = Number(cellEl.getAttribute("data-state"));
     const cell = spec.cells[s];
     tooltip.textContent = cell.tooltip.join("\n");
-    const size = opts.cellSize ?? 72;
-    const top = (toolbar.offsetHeight || 0) + 28 + cell.row * size + size / 2;
+    // the SVG may be drawn smaller than its viewBox (narrow screens): scale the position too
+    const drawn = svgEl?.getBoundingClientRect?.().width;
+    const k = drawn && spec.width ? drawn / spec.width : 1;
+    const size = (opts.cellSize ?? 72) * k;
+    const top = (toolbar.offsetHeight || 0) + 28 * k + cell.row * size + size / 2;
     tooltip.setAttribute("style", `${tipStyle};left:${(cell.col + 1) * size - 8}px;top:${top}px`);
     tooltip.removeAttribute("hidden");
     cellEl.setAttribute("aria-describedby", tooltip.getAttribute("id"));
@@ -87,7 +90,8 @@ export function renderQTable(el, payload, options = {}) {
   function draw() {
     spec = buildQTableSpec(current, opts);
     svgEl = toDom(spec.svg, doc);
-    svgEl.setAttribute("style", "overflow:visible;display:block");
+    // Scales down with its box (the viewBox keeps the aspect); never wider than it.
+    svgEl.setAttribute("style", "overflow:visible;display:block;max-width:100%;height:auto");
     svgEl.addEventListener("focusin", onFocus);
     svgEl.addEventListener("mouseover", onOver);
     svgEl.addEventListener("focusout", hideTip);

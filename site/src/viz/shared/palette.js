@@ -27,6 +27,7 @@ export const ROLE_COLORS = Object.freeze({
   muted: "#999999",
   ink: "#1A1A1A",
   terminal: "#DDDDDD",
+  wall: "#4D4D4D",
 });
 
 // Dash patterns to pair with category colours (second channel for CVD and greyscale print).

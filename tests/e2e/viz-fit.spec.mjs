@@ -1,0 +1,94 @@
+// Every visual fits its box at phone, tablet and desktop widths: no element of a visual sticks
+// out of it (or out of the page), and no two text boxes (chart titles, legends, axis titles and
+// tick labels, diagram labels, heatmap numbers) overlap. One page load per width: the gallery
+// renders every shared fixture (q-table, backup diagram, sweep, bandit, learning curve).
+import { expect, test } from "@playwright/test";
+
+const WIDTHS = [360, 768, 1280];
+
+// Runs in the page: a list of problems, empty when everything fits.
+function measure() {
+  const problems = [];
+  const vw = document.documentElement.clientWidth;
+  const box = (el) => el.getBoundingClientRect();
+  const name = (el) => el.getAttribute("data-testid") || el.getAttribute("class")?.baseVal || el.getAttribute("class") || el.tagName;
+  const visible = (r) => r.width > 0.5 && r.height > 0.5;
+  const scrolls = (el) => {
+    for (let p = el.parentElement; p; p = p.parentElement) {
+      if (p.classList?.contains("rlf-viz")) return null;
+      const ox = getComputedStyle(p).overflowX;
+      if (ox === "auto" || ox === "scroll") return p;
+    }
+    return null;
+  };
+  if (document.documentElement.scrollWidth > vw + 1) {
+    problems.push(`page is ${document.documentElement.scrollWidth}px wide in a ${vw}px viewport`);
+  }
+  const roots = [...document.querySelectorAll(".rlf-viz")].filter((el) => !el.parentElement.closest(".rlf-viz"));
+  for (const root of roots) {
+    const R = box(root);
+    const where = root.closest("[data-testid^=gallery-]")?.getAttribute("data-testid") ?? name(root);
+    if (R.right > vw + 1) problems.push(`${where}: visual ends at ${Math.round(R.right)}px, viewport ${vw}px`);
+    // 1. nothing outside the visual's box (children of a horizontal scroller: outside the scroller)
+    for (const el of root.querySelectorAll("svg, svg text, svg rect, svg path, svg circle, div, p, button, figure")) {
+      if (el.closest("[style*='clip:rect'], [hidden]")) continue; // screen-reader-only text, hidden tips
+      const r = box(el);
+      if (!visible(r)) continue;
+      // inside a horizontal scroller (a wide diagram on a phone) the content may be wider than
+      // the view: it scrolls, nothing is cut; the scroller itself must fit
+      if (scrolls(el)) continue;
+      if (r.left < R.left - 1 || r.right > R.right + 1) {
+        problems.push(`${where}: ${name(el)} spans ${Math.round(r.left)}..${Math.round(r.right)}, its box ${Math.round(R.left)}..${Math.round(R.right)}`);
+      }
+    }
+    // a Plotly chart no wider than the element that holds it
+    for (const svg of root.querySelectorAll(".js-plotly-plot .main-svg")) {
+      const holder = svg.closest(".js-plotly-plot");
+      if (box(svg).width > box(holder).width + 1) problems.push(`${where}: Plotly chart ${Math.round(box(svg).width)}px in a ${Math.round(box(holder).width)}px box`);
+    }
+    // 2. text boxes do not overlap
+    const texts = [];
+    const add = (el, kind) => {
+      const r = box(el);
+      if (visible(r)) texts.push({ el, kind, r });
+    };
+    root.querySelectorAll(".rlf-viz-chart-title").forEach((el) => add(el, "chart title"));
+    root.querySelectorAll(".js-plotly-plot").forEach((gd) => {
+      gd.querySelectorAll(".gtitle").forEach((el) => add(el, "plotly title"));
+      gd.querySelectorAll(".legend .bg").forEach((el) => add(el, "legend"));
+      gd.querySelectorAll(".g-xtitle, .g-ytitle, .g-y2title, .g-y3title").forEach((el) => add(el, "axis title"));
+      gd.querySelectorAll(".xtick text, .ytick text, .y2tick text, .y3tick text").forEach((el) => add(el, "tick"));
+    });
+    root.querySelectorAll("svg:not(.main-svg) text").forEach((el) => {
+      if (!el.closest(".js-plotly-plot")) add(el, "label");
+    });
+    root.querySelectorAll("pre, [data-testid^=backup-line-]").forEach((el) => add(el, "arithmetic"));
+    for (let i = 0; i < texts.length; i++) {
+      for (let j = i + 1; j < texts.length; j++) {
+        const a = texts[i];
+        const b = texts[j];
+        if (a.el.contains(b.el) || b.el.contains(a.el)) continue;
+        const dx = Math.min(a.r.right, b.r.right) - Math.max(a.r.left, b.r.left);
+        const dy = Math.min(a.r.bottom, b.r.bottom) - Math.max(a.r.top, b.r.top);
+        if (dx > 1 && dy > 1) {
+          problems.push(`${where}: ${a.kind} "${(a.el.textContent || name(a.el)).slice(0, 40)}" overlaps ${b.kind} "${(b.el.textContent || name(b.el)).slice(0, 40)}"`);
+        }
+      }
+    }
+  }
+  return { problems, nVisuals: roots.length };
+}
+
+for (const width of WIDTHS) {
+  test(`every visual fits its box and no text overlaps at ${width} px`, async ({ browser }) => {
+    const page = await browser.newPage({ viewport: { width, height: 900 } });
+    await page.goto("src/viz/gallery.html");
+    await page.locator('body[data-gallery-ready="true"]').waitFor({ timeout: 60_000 });
+    // Plotly redraws once its box has its final width (ResizeObserver -> next frame)
+    await page.waitForTimeout(400);
+    const { problems, nVisuals } = await page.evaluate(measure);
+    expect(nVisuals).toBeGreaterThanOrEqual(8);
+    expect(problems).toEqual([]);
+    await page.close();
+  });
+}
