@@ -1,3 +1,4 @@
+import { readFileSync } from "node:fs";
 import { describe, expect, test } from "vitest";
 import { canonicalCells, compareNotebooks, hashNotebook, lessonState, lineDiff, normalizeSource, summarizeChanges } from "../../site/src/shell/notebook-diff.js";
 import { assetsInHtml, deployVersion, importsInJs, precachePaths } from "../../site/src/shell/offline-list.js";
@@ -86,6 +87,11 @@ describe("offline list and stop flag", () => {
     const js = 'import{n}from"../assets/viz-CHF.js";const p=()=>import("./plotly-basic.min-DQ.js");fetch("https://x/y.js")';
     expect(importsInJs(js, "viz/rlf-viz.js")).toEqual(["assets/viz-CHF.js", "viz/plotly-basic.min-DQ.js"]);
     expect(importsInJs('import("./plotly-basic.min-DQ.js")', "assets/viz-CHF.js")).toEqual(["assets/plotly-basic.min-DQ.js"]);
+    // the service worker's URL in offline.js is not mistaken for an import of assets/sw.js (a 404)
+    const offlineSrc = readFileSync(new URL("../../site/src/shell/offline.js", import.meta.url), "utf8");
+    expect(offlineSrc).toMatch(/new URL\("sw\.js", location\.href\)/);
+    expect(importsInJs(offlineSrc, "assets/submission-x.js").filter((p) => p.endsWith("sw.js"))).toEqual([]);
+    expect(importsInJs('new URL("./sw.js", location.href)', "assets/submission-x.js")).toEqual(["assets/sw.js"]); // the old spelling
   });
   test("stop flag text round-trips; empty or foreign text is no request", () => {
     expect(parseStopText(stopRequestText("tok", 5))).toEqual({ schema: "rlf.stop/1", token: "tok", requested: 5 });

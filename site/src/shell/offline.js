@@ -24,7 +24,9 @@ async function markForJupyterLite(scriptUrl) {
 // lesson still works online, JupyterLite registers its own worker for lite/).
 export async function registerServiceWorker() {
   if (!("serviceWorker" in navigator)) return null;
-  const scriptUrl = new URL("./sw.js", location.href).href;
+  // "sw.js" with no leading dot-slash: the offline list scans built chunks for relative .js imports; read
+  // from dist/assets/ that literal became assets/sw.js, a 404 on every front-page visit.
+  const scriptUrl = new URL("sw.js", location.href).href;
   await markForJupyterLite(scriptUrl);
   try {
     // JupyterLite's own worker (scope lite/) would take the lite pages from ours.
