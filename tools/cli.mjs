@@ -216,8 +216,17 @@ async function bench(args) {
   process.exit(await runBenchCli(args));
 }
 
+// Watch lessons/, py/, site/ and rebuild only what changed (tools/dev.mjs).
+async function devCmd() {
+  setup();
+  build();
+  const { dev } = await import("./dev.mjs");
+  await dev({ port: Number(process.env.PORT || 8000) });
+}
+
 const commands = {
   start,
+  dev: devCmd,
   test,
   lessons,
   grade,

@@ -1,0 +1,262 @@
+"""The Python side of `npm run dev` (tools/dev.mjs): one long-lived process, so that a rebuild
+pays for jupytext, nbformat and the grading pipeline once, not per edit.
+
+Reads one JSON request per line on stdin, answers one JSON line on stdout:
+
+  {"op": "lesson", "path": "lessons/04c-q-learning.md", "dist": "dist", "out": "build/dev-overlay"}
+      -> {"ok": true, "id", "seconds"}  the student notebook as lite/files/lessons/<id>.ipynb,
+         the instructor one as lite/files/instructor/<id>.ipynb (the side-by-side view), both
+         listed for JupyterLite, lessons.json and search-index.json updated. Everything is
+         written into `out`, an overlay the dev server serves in front of dist/: dist/ stays
+         the student site of the last build (instructor notebooks never land in it).
+      -> {"ok": false, "error", "file", "cell", "line"}  when the source or its metadata is bad
+  {"op": "wheel", "dist": "dist", "out": "build/dev-overlay"}
+      -> the rlf wheel rebuilt from py/ (byte-compiled as the build does) with its sha256 in
+         pyodide-lock.json, both into the overlay
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import shutil
+import sys
+import tempfile
+import time
+import traceback
+from datetime import datetime, timezone
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from lessons import LessonError, content_hash, is_graded, load_lesson, search_entry  # noqa: E402
+from rlf.grading.assign import assign_all  # noqa: E402  (imported once, not per edit)
+from rlf.grading.metadata import MetadataError  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def cell_lines(text: str) -> list[int]:
+    """The 1-based line where each cell of a MyST-markdown lesson starts, in jupytext's order:
+    markdown cells are the text between code cells and `+++` breaks; code cells are fenced
+    ```{code-cell}. The YAML header is no cell.
+
+    >>> cell_lines("---\\nrlf: {}\\n---\\n\\n# T\\n\\n```{code-cell} ipython3\\nx = 1\\n```\\n\\n+++\\n\\nmore\\n")
+    [5, 7, 13]
+    """
+    lines = text.split("\n")
+    i = 0
+    if lines and lines[0].strip() == "---":
+        i = 1
+        while i < len(lines) and lines[i].strip() != "---":
+            i += 1
+        i += 1
+    starts: list[int] = []
+    md_start = None
+    while i < len(lines):
+        line = lines[i]
+        if line.startswith("```{code-cell}"):
+            if md_start is not None:
+                starts.append(md_start)
+                md_start = None
+            starts.append(i + 1)
+            i += 1
+            while i < len(lines) and lines[i].rstrip() != "```":
+                i += 1
+        elif line.strip() == "+++" or line.startswith("+++ {"):
+            if md_start is not None:
+                starts.append(md_start)
+            md_start = None
+        elif line.strip() and md_start is None:
+            md_start = i + 1
+        i += 1
+    if md_start is not None:
+        starts.append(md_start)
+    return starts
+
+
+def locate(message: str, path: Path, cell0: int | None = None) -> dict:
+    """File, cell (1-based, as JupyterLab counts) and line of a build error. `cell0` is the
+    0-based cell index when the error knows it; otherwise "cell N" (0-based, as tools/lessons.py
+    words it) or a grade id found in the message."""
+    try:
+        rel = str(path.relative_to(ROOT))
+    except ValueError:
+        rel = str(path)
+    where = {"file": rel, "cell": None, "line": None}
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError:
+        return where
+    lines = text.split("\n")
+    starts = cell_lines(text)
+    if cell0 is None:
+        m = re.search(r"\bcell (\d+)", message)
+        if m:
+            cell0 = int(m.group(1))
+    if cell0 is None:
+        g = re.search(r"grade[_ ]id[^a-z0-9]*([a-z0-9][a-z0-9-]*)|\((s\d+[a-z]?-[a-z0-9-]+)\)", message)
+        gid = g and (g.group(1) or g.group(2))
+        for k, start in enumerate(starts if gid else []):
+            end = starts[k + 1] if k + 1 < len(starts) else len(lines) + 1
+            if re.search(rf"grade_id:\s*{re.escape(gid)}\s*$", "\n".join(lines[start - 1:end - 1]), re.M):
+                cell0 = k
+                break
+    if cell0 is not None and 0 <= cell0 < len(starts):
+        where["cell"], where["line"] = cell0 + 1, starts[cell0]
+    return where
+
+
+class Site:
+    """dist/ to read, an overlay to write (and to read first)."""
+
+    def __init__(self, dist: Path, out: Path):
+        self.dist, self.out = dist, out
+
+    def read(self, rel: str) -> Path:
+        return self.out / rel if (self.out / rel).exists() else self.dist / rel
+
+    def write(self, rel: str) -> Path:
+        path = self.out / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return path
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+
+
+def _list_in_contents(site: Site, folder: str, name: str, size: int) -> None:
+    """Add or refresh `folder/name` in JupyterLite's static contents listing."""
+    api = "lite/api/contents"
+    listing_src = site.read(f"{api}/{folder}/all.json")
+    now = _now()
+    if listing_src.exists():
+        listing = json.loads(listing_src.read_text())
+    else:
+        listing = {"content": [], "created": now, "format": "json", "hash": None, "hash_algorithm": None,
+                   "last_modified": now, "mimetype": None, "name": folder, "path": folder, "size": None,
+                   "type": "directory", "writable": True}
+        top = json.loads(site.read(f"{api}/all.json").read_text())
+        if not any(c.get("path") == folder for c in top["content"]):
+            top["content"].append({**{k: v for k, v in listing.items() if k != "content"}, "content": None,
+                                   "format": None})
+            site.write(f"{api}/all.json").write_text(json.dumps(top))
+    entry = {"content": None, "created": now, "format": None, "hash": None, "hash_algorithm": None,
+             "last_modified": now, "mimetype": None, "name": name, "path": f"{folder}/{name}", "size": size,
+             "type": "notebook", "writable": True}
+    listing["content"] = [c for c in listing["content"] if c.get("name") != name] + [entry]
+    listing["last_modified"] = now
+    site.write(f"{api}/{folder}/all.json").write_text(json.dumps(listing))
+
+
+def _write_nb(path: Path, nb: dict) -> int:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = json.dumps(nb, indent=1, ensure_ascii=False) + "\n"
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(data)
+    tmp.replace(path)
+    return len(data.encode())
+
+
+def build_lesson(src: Path, site: Site) -> dict:
+    t0 = time.perf_counter()
+    try:
+        nb = load_lesson(src)
+        nb["metadata"]["rlf"]["id"] = src.stem
+        if is_graded(nb):
+            result = assign_all(nb, name=src.name)
+            student, instructor = result.student, result.instructor
+        else:
+            student = instructor = nb
+    except MetadataError as e:
+        first = next((p.cell_index for p in e.problems if p.cell_index is not None), None)
+        return {"ok": False, "error": str(e), **locate(str(e), src, None if first is None else first - 1)}
+    except (LessonError, ValueError) as e:
+        return {"ok": False, "error": str(e), **locate(str(e), src)}
+    except Exception as e:  # a bug in a transform: still say which lesson
+        return {"ok": False, "error": f"{type(e).__name__}: {e}", **locate(str(e), src),
+                "traceback": traceback.format_exc(limit=6)}
+    digest = content_hash(student)
+    student["metadata"]["rlf"]["content_hash"] = digest
+    size = _write_nb(site.write(f"lite/files/lessons/{src.stem}.ipynb"), student)
+    _list_in_contents(site, "lessons", f"{src.stem}.ipynb", size)
+    isize = _write_nb(site.write(f"lite/files/instructor/{src.stem}.ipynb"), instructor)
+    _list_in_contents(site, "instructor", f"{src.stem}.ipynb", isize)
+    manifest_src = site.read("lessons.json")
+    if manifest_src.exists():
+        manifest = json.loads(manifest_src.read_text())
+        meta = {k: v for k, v in nb["metadata"]["rlf"].items() if k in ("title", "section", "minutes", "bloom")}
+        entry = {"id": src.stem, "path": f"lessons/{src.stem}.ipynb", "graded": is_graded(nb),
+                 "content_hash": digest, **meta}
+        old = next((l for l in manifest["lessons"] if l["id"] == src.stem), None)
+        if old is not None:
+            old.update(entry)
+        else:
+            manifest["lessons"].append({**entry, "exercises": []})
+            manifest["lessons"].sort(key=lambda l: l["id"])
+        site.write("lessons.json").write_text(json.dumps(manifest, indent=1) + "\n")
+        search_src = site.read("search-index.json")
+        if search_src.exists():
+            search = json.loads(search_src.read_text())
+            search["lessons"][src.stem] = search_entry(student)
+            site.write("search-index.json").write_text(json.dumps(search) + "\n")
+    return {"ok": True, "id": src.stem, "seconds": round(time.perf_counter() - t0, 3)}
+
+
+def rebuild_wheel(site: Site) -> dict:
+    """py/ changed: a new rlf wheel, byte-compiled as the build does, in place of the shipped
+    one, with its sha256 in the shipped pyodide-lock.json (Pyodide checks it)."""
+    import os
+    import subprocess
+
+    from build_wheel import build_wheel
+    from pyodide_dist import INSTALL_PREFIX, find_python312
+
+    t0 = time.perf_counter()
+    lock = json.loads(site.read("lite/static/pyodide/pyodide-lock.json").read_text())
+    entry = lock["packages"]["rlf"]
+    target = site.write(f"lite/static/pyodide/{entry['file_name']}")
+    mode = os.environ.get("RLF_PYC_MODE", "sourceless")
+    with tempfile.TemporaryDirectory() as tmp:
+        wheel = build_wheel(Path(tmp))
+        python = find_python312()
+        if mode != "off" and python:
+            job = [{"src": str(wheel), "dst": str(Path(tmp) / "compiled.whl"), "mode": mode,
+                    "prefix": INSTALL_PREFIX[entry.get("install_dir", "site")]}]
+            (Path(tmp) / "jobs.json").write_text(json.dumps(job))
+            r = subprocess.run([python, str(ROOT / "tools" / "compile_pyc.py"), str(Path(tmp) / "jobs.json")],
+                               capture_output=True, text=True)
+            if r.returncode != 0:
+                return {"ok": False, "error": f"byte-compiling the rlf wheel failed: {r.stderr.strip()[-1500:]}",
+                        "file": "py/", "cell": None, "line": None}
+            wheel = Path(job[0]["dst"])
+        shutil.copy2(wheel, target)
+    entry["sha256"] = hashlib.sha256(target.read_bytes()).hexdigest()
+    site.write("lite/static/pyodide/pyodide-lock.json").write_text(json.dumps(lock, indent=1, sort_keys=True) + "\n")
+    return {"ok": True, "file": entry["file_name"], "seconds": round(time.perf_counter() - t0, 3)}
+
+
+def main() -> None:
+    sys.stdout.write(json.dumps({"ready": True}) + "\n")  # the imports above are done
+    sys.stdout.flush()
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        try:
+            req = json.loads(line)
+            site = Site(Path(req.get("dist") or ROOT / "dist"), Path(req.get("out") or ROOT / "build" / "dev-overlay"))
+            if req["op"] == "lesson":
+                out = build_lesson(Path(req["path"]).resolve(), site)
+            elif req["op"] == "wheel":
+                out = rebuild_wheel(site)
+            else:
+                out = {"ok": False, "error": f"unknown op {req['op']!r}"}
+        except Exception as e:
+            out = {"ok": False, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc(limit=6)}
+        sys.stdout.write(json.dumps(out) + "\n")
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()
