@@ -51,8 +51,10 @@ export const CLIENT_JS = `(() => {
   const es = new EventSource("/__dev/events");
   es.addEventListener("message", (ev) => {
     const m = JSON.parse(ev.data);
-    if (m.type === "error") { if (!id || !m.id || m.id === id) show(m); return; }
-    if (m.type === "hello") { if (m.errors) m.errors.filter((e) => !id || !e.id || e.id === id).forEach(show); return; }
+    const mine = (e) => window.top === window && (!id || !e.id || e.id === id); // once per screen
+    if (m.type === "error") { if (mine(m)) show(m); return; }
+    if (m.type === "fixed") { box.hidden = true; return; }
+    if (m.type === "hello") { (m.errors || []).filter(mine).forEach(show); return; }
     if (m.type === "reload" && (m.scope === "all" || (m.scope === "lesson" && (!id || m.id === id)))) location.reload();
   });
 })();`;
