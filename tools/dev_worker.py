@@ -29,7 +29,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from lessons import LessonError, content_hash, is_graded, load_lesson, search_entry  # noqa: E402
+from lessons import LessonError, content_hash, hide_key_cells, is_graded, load_lesson, search_entry  # noqa: E402
 from rlf.grading.assign import assign_all  # noqa: E402  (imported once, not per edit)
 from rlf.grading.metadata import MetadataError  # noqa: E402
 
@@ -177,6 +177,7 @@ def build_lesson(src: Path, site: Site) -> dict:
     except Exception as e:  # a bug in a transform: still say which lesson
         return {"ok": False, "error": f"{type(e).__name__}: {e}", **locate(str(e), src),
                 "traceback": traceback.format_exc(limit=6)}
+    hide_key_cells(student)
     digest = content_hash(student)
     student["metadata"]["rlf"]["content_hash"] = digest
     size = _write_nb(site.write(f"lite/files/lessons/{src.stem}.ipynb"), student)

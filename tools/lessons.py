@@ -70,6 +70,15 @@ def is_graded(nb: dict) -> bool:
     return any((c.get("metadata") or {}).get("nbgrader") for c in nb["cells"])
 
 
+def hide_key_cells(nb: dict) -> None:
+    """Collapse the input of answer-key cells (metadata rlf.kind == "key"): they must run, but a
+    student reading the lesson need not scroll past a dict of salts and digests. JupyterLab's
+    own flag (`jupyter.source_hidden`) shows them as one "…" line that can be expanded."""
+    for cell in nb["cells"]:
+        if ((cell.get("metadata") or {}).get("rlf") or {}).get("kind") == "key":
+            cell["metadata"].setdefault("jupyter", {})["source_hidden"] = True
+
+
 def _write(path: Path, nb: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
@@ -101,6 +110,7 @@ def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path) 
         else:
             student = instructor = nb
             exercises = []
+        hide_key_cells(student)
         digest = content_hash(student)
         student["metadata"]["rlf"]["content_hash"] = digest
         _write(out / f"{path.stem}.ipynb", student)

@@ -57,7 +57,7 @@ spec = pg.grid_presets()[0]["spec"]
 ref = value_iteration(tabular_model(pg._make_grid(spec)), spec["gamma"])
 pg.grid_new(spec)
 ql = [pg.grid_learn(episodes=1, alpha=0.5, epsilon=0.2, seed=0) for _ in range(3)][-1]
-print(json.dumps({"v": ref.v.tolist(), "sweeps": ref.sweeps, "terminal": tabular_model(pg._make_grid(spec)).terminal.tolist(), "q": ql["payload"]["q"], "steps": ql["steps"]}))`);
+print(json.dumps({"v": ref.v.tolist(), "sweeps": ref.sweeps, "terminal": tabular_model(pg._make_grid(spec)).terminal.tolist(), "walls": [c == "#" for c in "".join(spec["layout"])], "q": ql["payload"]["q"], "steps": ql["steps"]}))`);
   // fixed known value: V*(start) of the chapter's 5x5 grid with gamma = 0.9 (rlf.playground doctest)
   expect(Math.round(expected.v[0] * 1e4) / 1e4).toBe(-0.4341);
 
@@ -73,13 +73,16 @@ print(json.dumps({"v": ref.v.tolist(), "sweeps": ref.sweeps, "terminal": tabular
   const viz = page.getByTestId("plan-viz");
   for (let s = 0; s < expected.v.length; s++) {
     const text = viz.getByTestId(`q-cell-text-${s}`);
-    if (expected.terminal[s]) await expect(text).toHaveText("terminal");
+    // a wall is no state: it says so (the model keeps it as an absorbing, unreachable index)
+    if (expected.walls[s]) await expect(text).toHaveText("wall");
+    else if (expected.terminal[s]) await expect(text).toHaveText("terminal");
     else {
       await expect(text).toHaveText(fmt2(expected.v[s]));
       expect(Number(await text.getAttribute("data-value"))).toBeCloseTo(expected.v[s], 6);
     }
   }
   await expect(viz.getByTestId("q-cell-text-0")).toHaveText("-0.43");
+  expect(expected.walls.filter(Boolean).length).toBe(3); // the chapter's grid has three walls
   await expect(page.getByTestId("pg-live")).toContainText("converged after");
 
   // Q-learning, three single episodes: the same Q table as CPython's three chunks
