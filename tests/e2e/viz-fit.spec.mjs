@@ -1,8 +1,13 @@
 // Every visual fits its box at phone, tablet and desktop widths: no element of a visual sticks
 // out of it (or out of the page), and no two text boxes (chart titles, legends, axis titles and
-// tick labels, diagram labels, heatmap numbers) overlap. One page load per width: the gallery
-// renders every shared fixture (q-table, backup diagram, sweep, bandit, learning curve).
+// tick labels, diagram labels, heatmap numbers) overlap, and axe finds nothing serious at that
+// width (a diagram that scrolls sideways on a phone must be reachable by keyboard). One page
+// load per width: the gallery renders every shared fixture.
+import { readFileSync } from "node:fs";
+import { createRequire } from "node:module";
 import { expect, test } from "@playwright/test";
+
+const AXE = readFileSync(createRequire(import.meta.url).resolve("axe-core/axe.min.js"), "utf8");
 
 const WIDTHS = [360, 768, 1280];
 
@@ -89,6 +94,12 @@ for (const width of WIDTHS) {
     const { problems, nVisuals } = await page.evaluate(measure);
     expect(nVisuals).toBeGreaterThanOrEqual(8);
     expect(problems).toEqual([]);
+    await page.addScriptTag({ content: AXE });
+    const serious = await page.evaluate(async () =>
+      (await window.axe.run(document, { resultTypes: ["violations"] })).violations
+        .filter((v) => v.impact === "serious" || v.impact === "critical")
+        .map((v) => `${v.id}: ${v.nodes.map((n) => n.target.join(" ")).slice(0, 3).join(" | ")}`));
+    expect(serious).toEqual([]);
     await page.close();
   });
 }

@@ -74,6 +74,10 @@ export function renderBackupDiagram(el, payload, options = {}) {
   const figure = doc.createElement("div");
   figure.setAttribute("class", "rlf-viz-scroll");
   figure.setAttribute("style", "overflow-x:auto;max-width:100%");
+  // focusable, so a keyboard can scroll it too (axe: scrollable-region-focusable)
+  figure.setAttribute("tabindex", "0");
+  figure.setAttribute("role", "group");
+  figure.setAttribute("aria-label", "Backup diagram (scrolls sideways when wider than the screen)");
   const arith = doc.createElement("div");
   arith.setAttribute("aria-live", "polite");
   const text = doc.createElement("div");
@@ -177,6 +181,9 @@ export function renderValueIterationSweep(el, payload, options = {}) {
       const scroller = doc.createElement("div");
       scroller.setAttribute("class", "rlf-viz-scroll");
       scroller.setAttribute("style", "overflow-x:auto;max-width:100%");
+      scroller.setAttribute("tabindex", "0");
+      scroller.setAttribute("role", "group");
+      scroller.setAttribute("aria-label", "Backup diagram (scrolls sideways when wider than the screen)");
       scroller.append(toDom(spec.backup.svg, doc));
       const heading = chartHeading(doc, spec.backup.title, "backup-title");
       heading.setAttribute("aria-hidden", "true");
