@@ -114,6 +114,19 @@ describe("dev server: edit a lesson, see it rebuilt", () => {
     expect(snapshotDist()).toBe(before); // dist/ untouched: the overlay holds the rebuild
   }, 30_000);
 
+  it("a new lesson file is built and listed (front page, JupyterLite contents)", async () => {
+    const t0 = Date.now();
+    writeFileSync(join(tmp, "src", "lessons", "16-dev-new.md"),
+      "---\nkernelspec: {name: python, display_name: Python (Pyodide), language: python}\nrlf:\n  title: A new lesson\n  section: \"16\"\n---\n\n# A new lesson\n\n```{code-cell} ipython3\nx = 1\n```\n");
+    await waitFor((m) => m.type === "reload" && m.id === "16-dev-new" && m.at >= t0);
+    const manifest = await (await fetch(`${handle.url}lessons.json`)).json();
+    expect(manifest.lessons.map((l) => l.id)).toEqual([ID, "16-dev-new"]);
+    const listing = await (await fetch(`${handle.url}lite/api/contents/lessons/all.json`)).json();
+    expect(listing.content.map((c) => c.path)).toContain("lessons/16-dev-new.ipynb");
+    const nb = await (await fetch(`${handle.url}lite/files/lessons/16-dev-new.ipynb`)).json();
+    expect(nb.cells.map((c) => c.cell_type)).toEqual(["markdown", "code"]);
+  }, 30_000);
+
   it("bad metadata: an error with file, cell and line, in the events (the page) and no reload", async () => {
     const good = readFileSync(src(), "utf8");
     const broken = good.replace("grade_id: s43-setup", "grade_id: BAD ID s43-setup");
@@ -129,8 +142,10 @@ describe("dev server: edit a lesson, see it rebuilt", () => {
     expect(lines[err.line - 1]).toMatch(/^```\{code-cell\}/);
     const cellText = lines.slice(err.line - 1, err.line + 12).join("\n");
     expect(cellText).toContain("BAD ID");
-    // fixed again: the error goes, the page reloads
+    await new Promise((r) => setTimeout(r, 300));
     const t1 = Date.now();
+    expect(received.some((m) => m.type === "reload" && m.at >= t0 && m.at < t1)).toBe(false); // nothing published
+    // fixed again: the error goes, the page reloads
     writeFileSync(src(), good);
     await waitFor((m) => m.type === "fixed" && m.at >= t1);
     await waitFor((m) => m.type === "reload" && m.at >= t1);
