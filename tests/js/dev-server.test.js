@@ -34,6 +34,7 @@ describe("dev server: edit a lesson, see it rebuilt", () => {
   beforeAll(async () => {
     tmp = mkdtempSync(join(tmpdir(), "rlf-dev-"));
     mkdirSync(join(tmp, "src", "lessons"), { recursive: true });
+    mkdirSync(join(tmp, "src", "py"), { recursive: true }); // watched from the start, as in the repo
     copyFileSync(join(ROOT, "lessons", `${ID}.md`), join(tmp, "src", "lessons", `${ID}.md`));
     const now = "2026-01-01T00:00:00Z";
     const dir = (name) => ({ content: null, created: now, format: null, hash: null, hash_algorithm: null, last_modified: now, mimetype: null, name, path: name, size: null, type: "directory", writable: true });
@@ -43,6 +44,9 @@ describe("dev server: edit a lesson, see it rebuilt", () => {
     writeFileSync(join(dist(), "lessons.json"), JSON.stringify({ schema: "rlf.lessons/1", lessons: [{ id: ID, path: `lessons/${ID}.ipynb`, content_hash: "old", exercises: [] }] }));
     writeFileSync(join(dist(), "lite", "api", "contents", "all.json"), JSON.stringify({ ...dir(""), content: [dir("lessons")] }));
     writeFileSync(join(dist(), "lite", "api", "contents", "lessons", "all.json"), JSON.stringify({ ...dir("lessons"), content: [] }));
+    mkdirSync(join(dist(), "lite", "static", "pyodide"), { recursive: true });
+    writeFileSync(join(dist(), "lite", "static", "pyodide", "pyodide-lock.json"),
+      JSON.stringify({ info: {}, packages: { rlf: { name: "rlf", file_name: "rlf-0.1.0-py3-none-any.whl", install_dir: "site", sha256: "old" } } }));
     before = snapshotDist();
     handle = await dev({ root: join(tmp, "src"), dist: dist(), overlay: join(tmp, "overlay"), port: 0, quiet: true });
     const res = await fetch(`${handle.url}__dev/events`);
@@ -126,6 +130,18 @@ describe("dev server: edit a lesson, see it rebuilt", () => {
     const nb = await (await fetch(`${handle.url}lite/files/lessons/16-dev-new.ipynb`)).json();
     expect(nb.cells.map((c) => c.cell_type)).toEqual(["markdown", "code"]);
   }, 30_000);
+
+  it("a py/ change rebuilds the rlf wheel, its lock sha256 follows, every page reloads", async () => {
+    const t0 = Date.now();
+    writeFileSync(join(tmp, "src", "py", "touched.py"), "x = 1\n");
+    await waitFor((m) => m.type === "reload" && m.scope === "all" && m.at >= t0, 60_000);
+    const lock = await (await fetch(`${handle.url}lite/static/pyodide/pyodide-lock.json`)).json();
+    const wheel = Buffer.from(await (await fetch(`${handle.url}lite/static/pyodide/rlf-0.1.0-py3-none-any.whl`)).arrayBuffer());
+    const { createHash } = await import("node:crypto");
+    expect(lock.packages.rlf.sha256).toBe(createHash("sha256").update(wheel).digest("hex"));
+    expect(wheel.subarray(0, 2).toString()).toBe("PK");
+    expect(snapshotDist()).toBe(before);
+  }, 90_000);
 
   it("bad metadata: an error with file, cell and line, in the events (the page) and no reload", async () => {
     const good = readFileSync(src(), "utf8");
