@@ -52,6 +52,18 @@ function hoverTerms(arith, figure) {
 }
 
 // render(el, payload, options) -> { element, spec, setMode(mode), update(payload), destroy() }
+// A box in which a wide diagram scrolls sideways; focusable, so a keyboard can scroll it too
+// (axe: scrollable-region-focusable).
+function scrollBox(doc) {
+  const box = doc.createElement("div");
+  box.setAttribute("class", "rlf-viz-scroll");
+  box.setAttribute("style", "overflow-x:auto;max-width:100%");
+  box.setAttribute("tabindex", "0");
+  box.setAttribute("role", "group");
+  box.setAttribute("aria-label", "Backup diagram (scrolls sideways when wider than the screen)");
+  return box;
+}
+
 // Emits "rlf-viz-mode" (detail {mode}) on el when the student flips the toggle.
 export function renderBackupDiagram(el, payload, options = {}) {
   const doc = docOf(el);
@@ -71,13 +83,7 @@ export function renderBackupDiagram(el, payload, options = {}) {
   heading.setAttribute("aria-hidden", "true"); // the SVG's accessible name carries it
   // A wide tree scrolls sideways inside its own box on a phone (shrunk to fit, its labels
   // would be unreadable); the page itself never scrolls sideways.
-  const figure = doc.createElement("div");
-  figure.setAttribute("class", "rlf-viz-scroll");
-  figure.setAttribute("style", "overflow-x:auto;max-width:100%");
-  // focusable, so a keyboard can scroll it too (axe: scrollable-region-focusable)
-  figure.setAttribute("tabindex", "0");
-  figure.setAttribute("role", "group");
-  figure.setAttribute("aria-label", "Backup diagram (scrolls sideways when wider than the screen)");
+  const figure = scrollBox(doc);
   const arith = doc.createElement("div");
   arith.setAttribute("aria-live", "polite");
   const text = doc.createElement("div");
@@ -178,12 +184,7 @@ export function renderValueIterationSweep(el, payload, options = {}) {
       const fig = doc.createElement("div");
       fig.setAttribute("data-testid", "backup-diagram");
       fig.setAttribute("data-mode", spec.backup.mode);
-      const scroller = doc.createElement("div");
-      scroller.setAttribute("class", "rlf-viz-scroll");
-      scroller.setAttribute("style", "overflow-x:auto;max-width:100%");
-      scroller.setAttribute("tabindex", "0");
-      scroller.setAttribute("role", "group");
-      scroller.setAttribute("aria-label", "Backup diagram (scrolls sideways when wider than the screen)");
+      const scroller = scrollBox(doc);
       scroller.append(toDom(spec.backup.svg, doc));
       const heading = chartHeading(doc, spec.backup.title, "backup-title");
       heading.setAttribute("aria-hidden", "true");
