@@ -36,6 +36,23 @@ def test_q_table_text_shows_grid():
     assert len(lines) == 5 and "G terminal" in lines[-1] and "0.64↓" in lines[-1]
 
 
+def test_q_table_walls_say_wall_not_terminal():
+    # a GridWorld wall ("#") arrives terminal (the model keeps it as an unreachable index)
+    from rlf.envs import GridWorld, tabular_model
+    from rlf.viz import q_table_payload
+
+    env = GridWorld(["S#G"])
+    model = tabular_model(env)
+    p = q_table_payload(__import__("numpy").zeros((3, 4)), shape=(1, 3), terminal=model.terminal,
+                        cell_labels=["S", "#", "G"])
+    assert p["terminal"] == [False, True, True]
+    text = to_text(p)
+    assert "# wall" in text and "G terminal" in text and "# terminal" not in text
+    fig = to_matplotlib(p)
+    words = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert "#\nwall" in words and "G\nterminal" in words
+
+
 @pytest.mark.parametrize("name", [n for n in ALL if n != "learning-curve-delta"])
 def test_to_matplotlib_returns_figure(name):
     from matplotlib.figure import Figure

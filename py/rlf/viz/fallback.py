@@ -38,6 +38,13 @@ def sparkline(ys, width: int = 40) -> str:
 # ----------------------------------------------------------------------------- text
 
 
+def _cell_word(p: dict, s: int) -> str:
+    """"wall" for a GridWorld wall (label "#", kept terminal by the model), else "terminal";
+    the same words as the browser's q-table (site/src/viz/q-table/q-table-spec.js)."""
+    labels = p["cell_labels"]
+    return "wall" if labels and labels[s] == "#" else "terminal"
+
+
 def _text_q_table(p: dict) -> str:
     rows, cols = p["shape"]
     d = p["digits"]
@@ -46,7 +53,7 @@ def _text_q_table(p: dict) -> str:
     cells = []
     for s in range(rows * cols):
         if p["terminal"][s]:
-            cells.append(f"{labels[s]} terminal".strip())
+            cells.append(f"{labels[s]} {_cell_word(p, s)}".strip())
         else:
             arrows = "".join(p["actions"][a]["arrow"] or p["actions"][a]["name"][0]
                              for a in p["greedy"][s])
@@ -189,14 +196,14 @@ def _mpl_q_table(p: dict):
     for s, v in enumerate(p["value"]):
         arrows = "".join(p["actions"][a]["arrow"] or p["actions"][a]["name"][0]
                          for a in p["greedy"][s])
-        texts.append("terminal" if p["terminal"][s] else f"{v:.{d}f} {arrows}")
+        texts.append(_cell_word(p, s) if p["terminal"][s] else f"{v:.{d}f} {arrows}")
     lo, hi = p["domain"]
     im = _mpl_grid(axes[0], p["value"], p["shape"], p["terminal"], p["cell_labels"], texts,
                    "cividis", lo, hi if hi > lo else lo + 1, p["title"] + "  (max_a Q)")
     fig.colorbar(im, ax=axes[0], shrink=0.8)
     if ref:
         m = max(abs(x) for x in ref["value_diff"]) or 1.0
-        dt = [("terminal" if p["terminal"][s] else f"{x:+.{d}f}" +
+        dt = [(_cell_word(p, s) if p["terminal"][s] else f"{x:+.{d}f}" +
                ("" if ref["policy_agrees"][s] else " \u2260"))
               for s, x in enumerate(ref["value_diff"])]
         im2 = _mpl_grid(axes[1], ref["value_diff"], p["shape"], p["terminal"], p["cell_labels"],
