@@ -93,7 +93,7 @@ def test_formula_sheet_return_needs_gamma_to_the_k() -> None:
     assert discounted_return(rewards, 0.9) == pytest.approx(7.535)  # G = sum gamma^k r
 
 
-# ── GATE DA question: 5x5 grid, +10 goal, -1 per step, gamma 0.9, "3 steps away" ──
+# ── GATE-style question (the chapter labels it "GATE DA 2023"): 5x5 grid, +10 goal, -1 per step, gamma 0.9, "3 steps away" ──
 def test_gate_state_three_steps_from_goal() -> None:
     # The chapter's answer expression: -1 + 0.9 * (-1 + 0.9 * (-1 + 0.9 * 10)).
     chapter_expression = -1 + 0.9 * (-1 + 0.9 * (-1 + 0.9 * 10))

@@ -288,7 +288,7 @@ def two_by_two() -> GridWorld:
 
 
 def five_by_five(slip: float = 0.0, max_episode_steps: int | None = 100) -> GridWorld:
-    """The 5x5 robot grid of the chapter's exercises (GATE DA question, coding C4).
+    """The 5x5 robot grid of the chapter's exercises (GATE-style question, coding C4).
 
     Four actions (left, down, right, up); +10 on entering the goal, -5 on entering an
     obstacle cell X (the robot can stand there, it just hurts), -1 for every other
