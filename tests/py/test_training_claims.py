@@ -29,7 +29,7 @@ from pathlib import Path
 
 import pytest
 
-from training_claims import BUG_VARIANTS, CLAIMS, run_bug_variant, summary
+from training_claims import CLAIMS, spread_phrase, summary
 
 ROOT = Path(__file__).resolve().parents[2]
 SPREAD = ROOT / "tests" / "fixtures" / "training-spread.jsonl"
@@ -43,6 +43,15 @@ PLAN = {
     "reinforce": (3, 2),
     "reinforce-baseline": (3, 2),
     "dqn-browser": (3, 2),
+}
+
+
+# lesson -> the claims whose measured spread it quotes (spread_phrase's exact words)
+LESSON_QUOTES = {
+    "04e-policy-gradients": ["a2c", "reinforce"],
+    "04f-ppo-rlhf": ["ppo", "ppo-browser"],
+    "06b-dqn-cartpole": ["dqn-browser"],
+    "06c-reinforce-cartpole": ["reinforce", "reinforce-baseline"],
 }
 
 
@@ -102,3 +111,15 @@ def test_solves_cartpole_on_most_seeds(claim):
     runs = [summary(CLAIMS[claim].run(seed)) for seed in range(n)]
     solved = [r["steps_to_475"] for r in runs if r["steps_to_475"] is not None and r["steps_to_475"] <= budget]
     assert len(solved) >= k, (claim, runs)
+
+
+@pytest.mark.parametrize("lesson", sorted(LESSON_QUOTES))
+def test_lessons_quote_the_measured_spread(lesson):
+    """A lesson states a training's spread over seeds and CPUs, never one seed's count; the
+    figures it quotes are those of the committed measurement."""
+    text = (ROOT / "lessons" / f"{lesson}.md").read_text(encoding="utf-8")
+    assert "{{phrase:" not in text
+    flat = re.sub(r"\s+", " ", text)
+    for claim in LESSON_QUOTES[lesson]:
+        phrase = spread_phrase(_spread(), claim)
+        assert phrase in flat, f"{lesson} should say: {phrase}"
