@@ -1,6 +1,9 @@
 """Build the JupyterLite part of the course into dist/lite (run in .venv by tools/cli.mjs).
 
 Steps, in order (each one's output is the next one's input):
+  0. every lesson checked (headers, grading metadata, markers, lesson ids, each reference
+     solution graded against its key in CPython): an author's slip stops the build in seconds,
+     before the slow steps
   1. the rlf wheel from py/                         -> build/wheels/
   2. the trimmed, hash-checked Pyodide distribution -> build/lite/static/pyodide/
   3. lesson sources lessons/*.md -> notebooks       -> build/lite/files/lessons/  (+ manifest)
@@ -21,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from build_wheel import build_wheel  # noqa: E402
-from lessons import LessonError, build_lessons  # noqa: E402
+from lessons import LessonError, build_lessons, check_lessons  # noqa: E402
 from rlf.grading.metadata import MetadataError  # noqa: E402  (tools/lessons.py puts py/ on the path)
 from pyodide_dist import BuildError, assemble, sha256_of  # noqa: E402
 import kernel_prewarm  # noqa: E402
@@ -57,6 +60,9 @@ def write_precache(dist: Path) -> None:
 def main() -> int:
     t0 = time.perf_counter()
     try:
+        t = step("lessons: check sources, grading metadata and reference solutions")
+        checked = check_lessons(ROOT / "lessons", cache=BUILD / "reference-check.json")
+        print(f"[build]   {len(checked)} lessons checked in {time.perf_counter() - t:.1f} s", flush=True)
         if LITE_SRC.exists():
             shutil.rmtree(LITE_SRC)  # rebuilds keep stale files otherwise
         LITE_SRC.mkdir(parents=True)
@@ -92,7 +98,7 @@ def main() -> int:
             if d.exists():
                 shutil.rmtree(d)
         manifest = build_lessons(ROOT / "lessons", LITE_SRC / "files" / "lessons",
-                                 BUILD / "instructor", BUILD / "grader")
+                                 BUILD / "instructor", BUILD / "grader", checked=checked)
         print(f"[build]   {len(manifest['lessons'])} lessons", flush=True)
 
         step("jupyter lite build -> dist/lite")

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 import jupytext
+import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
 
@@ -25,17 +26,148 @@ class LessonError(ValueError):
     pass
 
 
+FENCE = re.compile(r"^(`{3,}|~{3,})\{code-cell\}")
+
+
+def scan_cells(text: str) -> list[dict]:
+    """The cells of a MyST source as jupytext splits them, with their 1-based line numbers:
+    ``{"type", "line" (first line of the cell), "header" (lines of its YAML/JSON header or
+    None), "header_line", "header_format"}``. Used to point error messages at the ``.md``."""
+    lines = text.split("\n")
+    cells, i, n = [], 0, len(lines)
+    if lines and lines[0].strip() == "---":  # the notebook header
+        end = next((j for j in range(1, n) if lines[j].strip() == "---"), None)
+        cells.append({"type": "header", "line": 1, "header": lines[1:end] if end else lines[1:],
+                      "header_line": 2, "header_format": "yaml"})
+        i = (end + 1) if end is not None else n
+    md_start, md_meta = None, None
+
+    def close_md(stop):
+        nonlocal md_start, md_meta
+        if md_start is not None:
+            body = [x for x in lines[md_start:stop] if x.strip()]
+            if body or md_meta is not None:
+                first = next((j for j in range(md_start, stop) if lines[j].strip()), md_start)
+                cells.append({"type": "markdown", "line": first + 1, "header": md_meta[1] if md_meta else None,
+                              "header_line": md_meta[0] if md_meta else None, "header_format": "json"})
+        md_start, md_meta = None, None
+
+    while i < n:
+        line = lines[i]
+        m = FENCE.match(line)
+        if m:
+            close_md(i)
+            fence = m[1]
+            j = i + 1
+            header, header_line = None, None
+            if j < n and lines[j].strip() == "---":
+                end = next((k for k in range(j + 1, n) if lines[k].strip() == "---"), None)
+                if end is not None:
+                    header, header_line, j = lines[j + 1:end], j + 2, end + 1
+            while j < n and not (lines[j].startswith(fence[0] * len(fence)) and lines[j].strip() == fence[0] * len(lines[j].strip())):
+                j += 1
+            cells.append({"type": "code", "line": i + 1, "header": header, "header_line": header_line,
+                          "header_format": "yaml"})
+            i = j + 1
+            continue
+        if line.startswith("+++"):
+            close_md(i)
+            meta = line[3:].strip()
+            md_start, md_meta = i + 1, ((i + 1, [meta]) if meta else None)
+            i += 1
+            continue
+        if md_start is None:
+            md_start = i
+        i += 1
+    close_md(n)
+    return cells
+
+
+def check_headers(path: Path, text: str) -> None:
+    """YAML (code cells, notebook) and JSON (markdown cells) headers parse, or a one-line error
+    naming file, line and cell (1-based) instead of jupytext's long traceback."""
+    number = 0
+    for c in scan_cells(text):
+        if c["type"] != "header":
+            number += 1
+        if c["header"] is None:
+            continue
+        body = "\n".join(c["header"])
+        where = "the notebook header" if c["type"] == "header" else f"cell {number}"
+        try:
+            if c["header_format"] == "json":
+                json.loads(body)
+            else:
+                yaml.safe_load(body)
+        except json.JSONDecodeError as e:
+            raise LessonError(f"{path}:{c['header_line']}: {where}: the metadata after '+++' is not JSON: "
+                              f"{e.msg} (column {e.colno + 3})") from None
+        except yaml.YAMLError as e:
+            mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+            line = c["header_line"] + (mark.line if mark else 0)
+            what = getattr(e, "problem", None) or str(e).split("\n")[0]
+            ctx = getattr(e, "context", None)
+            raise LessonError(f"{path}:{line}: {where}: the YAML header does not parse: {what}"
+                              + (f" ({ctx})" if ctx else "")) from None
+
+
+def cell_lines(text: str, nb) -> list[int]:
+    """1-based line in the source where each notebook cell starts (0 when not found)."""
+    scanned = [c for c in scan_cells(text) if c["type"] != "header"]
+    cells = nb["cells"] if isinstance(nb, dict) else nb.cells
+    if len(scanned) == len(cells) and all(s["type"] == c["cell_type"] for s, c in zip(scanned, cells)):
+        return [s["line"] for s in scanned]
+    out, lines, pos = [], text.split("\n"), 0  # fall back: find each cell's first line
+    for c in cells:
+        src = "".join(c["source"]) if isinstance(c["source"], list) else c["source"]
+        first = next((x for x in src.split("\n") if x.strip()), None)
+        hit = next((k for k in range(pos, len(lines)) if first is not None and lines[k] == first), None)
+        out.append(hit + 1 if hit is not None else 0)
+        pos = hit + 1 if hit is not None else pos
+    return out
+
+
+def where_in_source(path: Path, text: str, nb, problems) -> str:
+    """Problems (rlf.grading.metadata.Problem) as 'file:line: cell N (grade id): message' lines."""
+    starts = cell_lines(text, nb)
+    code_body = {s["line"]: s for s in scan_cells(text)}
+    out = []
+    for p in problems:
+        if p.cell_index is None:
+            out.append(f"{path}: {p.message}")
+            continue
+        start = starts[p.cell_index - 1] if 0 < p.cell_index <= len(starts) else 0
+        line = start
+        if start and p.line is not None:
+            c = code_body.get(start)
+            # the cell's source begins after the fence and its header
+            body = start + 1 + ((len(c["header"]) + 2) if c and c["type"] == "code" and c["header"] is not None else 0)
+            if c is None or c["type"] != "code":
+                body = start
+            line = body + p.line - 1
+        loc = f"{path}:{line}" if line else str(path)
+        gid = f" ({p.grade_id})" if p.grade_id else ""
+        out.append(f"{loc}: cell {p.cell_index}{gid}: {p.message}")
+    return "\n  ".join(out)
+
+
 def load_lesson(path: Path) -> dict:
     """Read one source into an nbformat-4 dict, checking its header."""
     if not ID.match(path.stem):
         raise LessonError(f"{path}: lesson file names look like '06a-q-learning-frozenlake.md' ({ID.pattern})")
-    nb = jupytext.read(path, fmt="md:myst")
+    text = path.read_text(encoding="utf-8")
+    check_headers(path, text)
+    try:
+        nb = jupytext.reads(text, fmt="md:myst")
+    except Exception as e:  # noqa: BLE001 - jupytext's own errors, in one line
+        raise LessonError(f"{path}: jupytext cannot read it: {type(e).__name__}: {str(e).splitlines()[0]}") from None
     meta = nb.metadata.get("rlf")
     if not isinstance(meta, dict) or not {"title", "section"} <= meta.keys():
         raise LessonError(f"{path}: the header needs an 'rlf:' block with at least title and section")
+    starts = cell_lines(text, nb)
     for i, cell in enumerate(nb.cells):
         if cell.cell_type == "code" and (cell.get("outputs") or cell.get("execution_count")):
-            raise LessonError(f"{path}: cell {i} carries outputs; sources must not")
+            raise LessonError(f"{path}:{starts[i]}: cell {i + 1} carries outputs; sources must not")
     nb.metadata["kernelspec"] = KERNELSPEC
     nb.metadata["language_info"] = {"name": "python"}
     nb.metadata.pop("jupytext", None)
@@ -75,24 +207,73 @@ def _write(path: Path, nb: dict) -> None:
     path.write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
 
 
-def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path) -> dict:
+def lesson_sources(src: Path) -> list[Path]:
+    return [p for p in sorted(src.glob("*.md")) if p.name.upper() != "README.MD"]
+
+
+def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None = None) -> list:
+    """Every check an author's slip can fail, for all lessons, before anything is written:
+    headers, metadata and markers (rlf.grading.assign), one `lesson:` id per lesson, and every
+    reference solution graded against its key in CPython (rlf.grading.buildcheck).
+
+    Returns ``[(path, notebook, AssignResult or None)]``; raises :class:`LessonError` naming
+    file, line and cell (1-based) for every problem found."""
+    from rlf.grading.assign import assign_all
+    from rlf.grading.metadata import MetadataError
+
+    out, errors, owners = [], [], {}
+    for path in lesson_sources(src):
+        try:
+            nb = load_lesson(path)
+            nb["metadata"]["rlf"]["id"] = path.stem
+            result = None
+            if is_graded(nb):
+                text = path.read_text(encoding="utf-8")
+                try:
+                    result = assign_all(nb, name=path.name)
+                except MetadataError as e:
+                    raise LessonError("invalid grading metadata:\n  " + where_in_source(path, text, nb, e.problems)) from None
+        except LessonError as e:
+            errors.append(str(e))
+            continue
+        lesson = (nb["metadata"]["rlf"] or {}).get("lesson")
+        if lesson:
+            if lesson in owners:
+                errors.append(f"{path}: lesson id {lesson!r} is also the id of {owners[lesson].name}; "
+                              "every lesson needs its own (its gradebook rows and feedback files would collide)")
+            owners.setdefault(lesson, path)
+        out.append((path, nb, result))
+    if not errors and reference_check:
+        from rlf.grading.buildcheck import reference_problems
+
+        for path, nb, result in out:
+            if result is not None:
+                problems = reference_problems(result, nb, name=path.name, cache=cache)
+                if problems:
+                    text = path.read_text(encoding="utf-8")
+                    errors.append("a reference solution does not earn full marks against its key:\n  "
+                                  + where_in_source(path, text, nb, problems))
+    if errors:
+        raise LessonError("\n".join(errors))
+    return out
+
+
+def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path, *,
+                  reference_check: bool = True, cache: Path | None = None, checked: list | None = None) -> dict:
     """Student notebooks into `out` (the site); instructor notebooks and the grader's master
     files (hidden tests, answer keys) into their own folders, which are never part of the site.
 
     Lessons with exercise cells go through the assign pipeline (rlf.grading.assign): solutions
     stripped, hidden tests and keys removed, locked cells locked. Others are copied as they are.
+    ``checked`` is what :func:`check_lessons` returned, when the caller ran it already.
     """
-    from rlf.grading.assign import assign_all  # the course package, from py/
-
     lessons, search = [], {}
-    for path in sorted(src.glob("*.md")):
-        if path.name.upper() == "README.MD":
-            continue
-        nb = load_lesson(path)
+    if checked is None:
+        checked = check_lessons(src, reference_check=reference_check, cache=cache)
+    for path, nb, result in checked:
         nb["metadata"]["rlf"]["id"] = path.stem
-        graded = is_graded(nb)
+        graded = result is not None
         if graded:
-            result = assign_all(nb, name=path.name)
             student, instructor = result.student, result.instructor
             master = dict(result.master, lesson_file=path.stem)
             grader_dir.mkdir(parents=True, exist_ok=True)

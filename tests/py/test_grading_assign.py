@@ -96,7 +96,7 @@ def test_unbalanced_markers_are_rejected(source):
     nb = copy.deepcopy(source)
     c = _cell(nb, "s3-b2")
     c["source"] = "".join(c["source"]).replace("# END SOLUTION", "")
-    with pytest.raises(A.AssignError, match=r"cell 16 \(s3-b2\): BEGIN without END"):
+    with pytest.raises(A.AssignError, match=r"cell 16 \(s3-b2\), line 1: BEGIN without END"):
         A.assign_notebook(nb, "student", name="x.md")
     nb = copy.deepcopy(source)
     _cell(nb, "s3-setup")["source"] = "# BEGIN SOLUTION\nx = 1\n# END SOLUTION"

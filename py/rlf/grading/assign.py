@@ -64,6 +64,17 @@ END_SOLUTION = re.compile(r"^\s*(?:#+|<!--)\s*END SOLUTION\s*(?:-->)?\s*$")
 BEGIN_HIDDEN = re.compile(r"^\s*#+\s*BEGIN HIDDEN TESTS\s*$")
 END_HIDDEN = re.compile(r"^\s*#+\s*END HIDDEN TESTS\s*$")
 
+# A line that looks like a marker but is not one exactly (case, plural, spacing, missing
+# comment sign): the build stops on it, since a misspelt HIDDEN TESTS marker would ship the test.
+NEAR_MARKER = re.compile(
+    r"^\s*(?:#+|<!--|//)?\s*(?:begin|end|start|stop)[\s_-]*(?:of[\s_-]*)?"
+    r"(?:solutions?|hidden[\s_-]*tests?|hidden|tests?[\s_-]*hidden)\s*(?:-->)?\s*:?\s*$",
+    re.IGNORECASE)
+EXACT_MARKERS = (BEGIN_SOLUTION, END_SOLUTION, BEGIN_HIDDEN, END_HIDDEN)
+# Calls that name an exercise of this lesson: the id must exist.
+EXERCISE_CALL = re.compile(
+    r"\b(show_choices|params|label_for|check|check_answer|exercise)\(\s*[\"']([^\"']+)[\"']")
+
 CODE_PLACEHOLDER = "# YOUR CODE HERE\nraise NotImplementedError()"
 TEXT_PLACEHOLDER = "YOUR ANSWER HERE"
 
@@ -124,8 +135,48 @@ def cell_role(cell: dict) -> str:
     return "context"
 
 
-def _err(ctx, i, gid, msg):
-    raise AssignError([Problem(ctx.name, i + 1, gid, msg)])
+def _err(ctx, i, gid, msg, line=None):
+    raise AssignError([Problem(ctx.name, i + 1, gid, msg, line)])
+
+
+def near_miss_markers(nb, name="<notebook>") -> list[Problem]:
+    """Lines that look like BEGIN/END SOLUTION or HIDDEN TESTS markers but are not exactly one.
+
+    >>> nb = {"cells": [{"cell_type": "code", "source": "x = 1\\n### BEGIN HIDDEN TEST\\nassert x"}]}
+    >>> print(near_miss_markers(nb, "demo.md")[0])
+    demo.md: cell 1, line 2: '### BEGIN HIDDEN TEST' is not a marker; write '### BEGIN HIDDEN TESTS'
+    """
+    out = []
+    for i, cell in enumerate(nb.get("cells", [])):
+        for j, line in enumerate(source_text(cell).split("\n")):
+            if NEAR_MARKER.match(line) and not any(m.match(line) for m in EXACT_MARKERS):
+                low = line.lower()
+                which = "END" if re.search(r"\b(end|stop)", low) else "BEGIN"
+                want = (f"### {which} HIDDEN TESTS" if "hidden" in low
+                        else (f"<!-- {which} SOLUTION -->" if cell.get("cell_type") == "markdown"
+                              else f"# {which} SOLUTION"))
+                out.append(Problem(name, i + 1, cell_info(cell)["grade_id"],
+                                   f"{line.strip()!r} is not a marker; write {want!r}", j + 1))
+    return out
+
+
+def unknown_exercise_refs(nb, name="<notebook>") -> list[Problem]:
+    """Calls such as ``show_choices("s16-a2")`` that name an exercise this lesson does not have."""
+    known = {spec["id"] for _, spec in exercise_specs(nb)}
+    out = []
+    for i, cell in enumerate(nb.get("cells", [])):
+        if cell.get("cell_type") != "code" or cell_info(cell)["kind"] == "key":
+            continue
+        for j, line in enumerate(source_text(cell).split("\n")):
+            if line.lstrip().startswith("#"):
+                continue
+            for m in EXERCISE_CALL.finditer(line):
+                if m[2] not in known:
+                    have = ", ".join(sorted(known)) or "none"
+                    out.append(Problem(name, i + 1, cell_info(cell)["grade_id"],
+                                       f"{m[1]}({m[2]!r}) names no exercise of this lesson "
+                                       f"(its exercises: {have})", j + 1))
+    return out
 
 
 def _regions(lines, begin, end, ctx, i, gid, what):
@@ -134,15 +185,15 @@ def _regions(lines, begin, end, ctx, i, gid, what):
     for j, line in enumerate(lines):
         if begin.match(line):
             if start is not None:
-                _err(ctx, i, gid, f"nested '{what}' markers (line {j + 1})")
+                _err(ctx, i, gid, f"nested '{what}' markers", j + 1)
             start = j
         elif end.match(line):
             if start is None:
-                _err(ctx, i, gid, f"END without BEGIN for '{what}' (line {j + 1})")
+                _err(ctx, i, gid, f"END without BEGIN for '{what}'", j + 1)
             out.append((start, j))
             start = None
     if start is not None:
-        _err(ctx, i, gid, f"BEGIN without END for '{what}' (line {start + 1})")
+        _err(ctx, i, gid, f"BEGIN without END for '{what}'", start + 1)
     return out
 
 
@@ -169,14 +220,20 @@ def _indent(line: str) -> str:
 # ------------------------------------------------------------------------------ transforms
 def validate_metadata(nb, ctx):
     check_notebook(nb, ctx.name, source=True, resolve_refs=ctx.resolve_refs)
+    problems = near_miss_markers(nb, ctx.name) + unknown_exercise_refs(nb, ctx.name)
+    if problems:
+        raise AssignError(problems)
     for i, cell in enumerate(_cells(nb)):
         src = source_text(cell)
         info = cell_info(cell)
         lines = src.split("\n")
-        if not info["solution"] and any(BEGIN_SOLUTION.match(x) for x in lines):
-            _err(ctx, i, info["grade_id"], "solution markers in a cell that is not a solution cell")
-        if cell_role(cell) != "tests" and any(BEGIN_HIDDEN.match(x) for x in lines):
-            _err(ctx, i, info["grade_id"], "HIDDEN TESTS markers outside a tests cell")
+        sol_line = next((j for j, x in enumerate(lines) if BEGIN_SOLUTION.match(x)), None)
+        if not info["solution"] and sol_line is not None:
+            _err(ctx, i, info["grade_id"], "solution markers in a cell that is not a solution cell",
+                 sol_line + 1)
+        hid_line = next((j for j, x in enumerate(lines) if BEGIN_HIDDEN.match(x)), None)
+        if cell_role(cell) != "tests" and hid_line is not None:
+            _err(ctx, i, info["grade_id"], "HIDDEN TESTS markers outside a tests cell", hid_line + 1)
         _regions(lines, BEGIN_SOLUTION, END_SOLUTION, ctx, i, info["grade_id"], "SOLUTION")
         _regions(lines, BEGIN_HIDDEN, END_HIDDEN, ctx, i, info["grade_id"], "HIDDEN TESTS")
     return nb

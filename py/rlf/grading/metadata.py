@@ -46,6 +46,7 @@ demo.ipynb: cell 1 (s3-b1): nbgrader.points must be a non-negative number, got -
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 from .exercises import EXERCISE_KINDS, SECRET_KEYS, Exercise, resolve
@@ -93,6 +94,7 @@ class Problem:
     cell_index: int | None  # 1-based, as shown in JupyterLab's cell counter
     grade_id: str | None
     message: str
+    line: int | None = None  # 1-based line inside the cell's source, when known
 
     def __str__(self) -> str:
         loc = self.notebook
@@ -100,6 +102,8 @@ class Problem:
             loc += f": cell {self.cell_index}"
             if self.grade_id:
                 loc += f" ({self.grade_id})"
+            if self.line is not None:
+                loc += f", line {self.line}"
         return f"{loc}: {self.message}"
 
 
@@ -381,9 +385,10 @@ def find_secrets(nb: dict) -> list[str]:
                 found.append(f"{where}: rlf.{k}")
         if info["kind"] == "hidden-tests":
             found.append(f"{where}: hidden-tests cell")
-        if "BEGIN HIDDEN TESTS" in src:
+        low = src.lower()  # any spelling: a misspelt marker must not hide a leak from this check
+        if re.search(r"(begin|start)[\s_-]*hidden|hidden[\s_-]*tests?[\s_-]*(begin|start)", low):
             found.append(f"{where}: hidden test block")
-        if "BEGIN SOLUTION" in src:
+        if re.search(r"(begin|start)[\s_-]*solutions?\b", low):
             found.append(f"{where}: solution block")
         if info["kind"] == "key" and '"mode": "plain"' in src:
             found.append(f"{where}: plaintext key")

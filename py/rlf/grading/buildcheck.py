@@ -1,0 +1,181 @@
+"""Build-time check: every reference solution earns full marks against its own key.
+
+The instructor build (solutions in place) is graded in CPython by the same code as students'
+submissions (:func:`rlf.grading.autograde.grade_submission`), under a student id that is not
+the author's, so a solution that hard-codes one student's letters or numbers fails too. Every
+auto-graded item (mcq, numeric, array, code, test cells) must earn its full points; rubric
+items are for a human and are skipped.
+
+To take seconds rather than the minutes a full run of the lessons' trainings would take, the
+check first runs only the cells the graded cells depend on (:func:`needed_cells`: a backwards
+liveness pass over the names each cell reads and binds). Slicing is only a shortcut: when the
+sliced run falls short, the whole lesson is run before anything is reported, so a dependency
+the slicer cannot see (an object changed in place by a cell that binds nothing) never fails
+the build by mistake. Results are cached by the hash of the master file, the reference cells
+and the ``rlf`` package sources.
+"""
+
+from __future__ import annotations
+
+import ast
+import copy
+import hashlib
+import json
+import symtable
+from pathlib import Path
+
+from .guard import neutralise_magics
+from .metadata import Problem, cell_info, exercise_specs, source_text
+
+CHECK_STUDENT = "rlf-build-check"
+EXECUTED_ROLES = ("context", "locked")
+
+__all__ = ["cell_names", "needed_cells", "reference_problems", "CHECK_STUDENT"]
+
+
+def cell_names(source: str) -> tuple[set[str], set[str]] | None:
+    """``(bound, free)`` names of one cell: names it binds at module level, and names it reads
+    that must come from an earlier cell. ``None`` if the cell does not parse.
+
+    >>> [sorted(s) for s in cell_names("import numpy as np\\ndef f(x):\\n    return np.sum(x) + k\\ny = f(q)")]
+    [['f', 'np', 'y'], ['k', 'q']]
+    >>> [sorted(s) for s in cell_names("x = x + 1")]
+    [['x'], ['x']]
+    """
+    src, cell_magic = neutralise_magics(source)
+    if cell_magic:
+        return set(), set()
+    try:
+        tree = ast.parse(src)
+        top = symtable.symtable(src, "<cell>", "exec")
+    except (SyntaxError, ValueError):
+        return None
+    bound = {s.get_name() for s in top.get_symbols() if s.is_assigned() or s.is_imported()}
+    refs = {s.get_name() for s in top.get_symbols() if s.is_referenced()}
+
+    def nested(t):
+        for ch in t.get_children():
+            for s in ch.get_symbols():
+                if s.is_global() and s.is_referenced():
+                    refs.add(s.get_name())
+            nested(ch)
+
+    nested(top)
+    # a name bound in this cell is still free if the cell reads it before binding it
+    first_load, first_store = {}, {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            d = first_load if isinstance(node.ctx, ast.Load) else first_store
+            d[node.id] = min(d.get(node.id, 10**9), node.lineno)
+        elif isinstance(node, ast.AugAssign) and isinstance(node.target, ast.Name):
+            first_load[node.target.id] = min(first_load.get(node.target.id, 10**9), node.lineno)
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            first_store[node.name] = min(first_store.get(node.name, 10**9), node.lineno)
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            for a in node.names:
+                n = (a.asname or a.name).split(".")[0]
+                first_store[n] = min(first_store.get(n, 10**9), node.lineno)
+    free = {n for n in refs if n not in bound or first_load.get(n, 10**9) <= first_store.get(n, 10**9)}
+    return bound, free
+
+
+def needed_cells(sources: list[str], roots: set[int]) -> set[int]:
+    """Indices of the cells that the ``roots`` need, found by a backwards liveness pass.
+
+    >>> sorted(needed_cells(["a = 1", "b = 2", "slow = train()", "c = a + 1", "print(c)"], {4}))
+    [0, 3, 4]
+    """
+    keep, need = set(), set()
+    for k in range(len(sources) - 1, -1, -1):
+        names = cell_names(sources[k])
+        if names is None:  # cannot tell: keep it, and it hides nothing it might define
+            keep.add(k)
+            continue
+        bound, free = names
+        if k in roots or bound & need:
+            keep.add(k)
+            need = (need - bound) | free
+    return keep
+
+
+def _rlf_sources_hash() -> str:
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parent.parent
+    for p in sorted(root.rglob("*.py")):
+        h.update(p.relative_to(root).as_posix().encode() + b"\0" + p.read_bytes())
+    return h.hexdigest()
+
+
+def _sliced_master(master: dict, instructor: dict) -> dict:
+    """A copy of the master that runs only the context/locked cells the graded cells need."""
+    inst = {c["id"]: source_text(c) for c in instructor["cells"]}
+    tests = master["secrets"]["tests"]
+    cells = master["cells"]
+    runnable = [k for k, c in enumerate(cells) if c["cell_type"] == "code"]
+    sources, roots = [], set()
+    for j, k in enumerate(runnable):
+        c = cells[k]
+        if c["role"] in ("tests", "hidden-tests"):
+            sources.append(tests.get(c["grade_id"], c["source"]))
+        elif c["role"] in ("answer", "identity"):
+            sources.append(inst.get(c["id"], c["source"]))
+        else:
+            sources.append(c["source"])
+        if c["role"] not in EXECUTED_ROLES:
+            roots.add(j)
+    keep = needed_cells(sources, roots)
+    out = copy.deepcopy(master)
+    for j, k in enumerate(runnable):
+        if j not in keep and out["cells"][k]["role"] in EXECUTED_ROLES:
+            out["cells"][k]["source"] = ""
+    return out
+
+
+def _shortfalls(report) -> list:
+    return [r for r in report.results if r.kind != "rubric" and r.points < r.max_points - 1e-9]
+
+
+def _source_index(nb: dict) -> dict[str, int]:
+    """grade id -> 1-based cell index in the lesson source."""
+    return {cell_info(c)["grade_id"]: i + 1 for i, c in enumerate(nb["cells"]) if cell_info(c)["grade_id"]}
+
+
+def reference_problems(result, source_nb: dict, *, name: str = "<notebook>", cache: Path | None = None,
+                       student: str = CHECK_STUDENT) -> list[Problem]:
+    """Grade ``result`` (an :class:`rlf.grading.assign.AssignResult`)'s instructor build against
+    its master; one :class:`Problem` per auto-graded item short of full marks (or per error
+    verdict). Empty when every reference earns its points."""
+    from .autograde import grade_submission
+
+    key = hashlib.sha256(json.dumps([result.master, [source_text(c) for c in result.instructor["cells"]],
+                                     student, _rlf_sources_hash()], sort_keys=True).encode()).hexdigest()
+    seen = {}
+    if cache is not None and cache.exists():
+        try:
+            seen = json.loads(cache.read_text())
+        except (OSError, ValueError):
+            seen = {}
+        if seen.get(name) == key:
+            return []
+    text = json.dumps(result.instructor)
+    report = grade_submission(_sliced_master(result.master, result.instructor), text, student)
+    if _shortfalls(report) or any(v.severity in ("error", "tamper") for v in report.verdicts):
+        report = grade_submission(result.master, text, student)  # the whole lesson decides
+    where = _source_index(source_nb)
+    specs = {spec["id"]: i + 1 for i, spec in exercise_specs(source_nb)}
+    problems = []
+    for v in report.verdicts:
+        if v.severity in ("error", "tamper"):
+            gid = getattr(v, "grade_id", None)
+            problems.append(Problem(name, where.get(gid), gid, f"grading the reference solution: {v.text()}"))
+    for r in _shortfalls(report):
+        gid = r.grade_id or r.exercise
+        detail = "; ".join(r.feedback)[:300]
+        problems.append(Problem(name, where.get(gid) or specs.get(r.exercise), gid,
+                                f"the reference earns {r.points:g} of {r.max_points:g} points "
+                                f"({r.status}: {detail}); fix the solution or the key"))
+    if not problems and cache is not None:
+        seen[name] = key
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        cache.write_text(json.dumps(seen, indent=1, sort_keys=True) + "\n")
+    return problems

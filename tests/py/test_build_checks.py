@@ -1,0 +1,130 @@
+"""Build-time checks of what an instructor can get wrong (tools/lessons.py check_lessons).
+
+Each slip is made in a copy of a real, quick graded lesson (03-intuition): the check must stop
+it, naming file, line and cell (1-based), and the same lesson without the slip must pass.
+"""
+
+import re
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+from lessons import LessonError, check_lessons, scan_cells  # noqa: E402
+
+LESSON = ROOT / "lessons" / "03-intuition.md"
+TEXT = LESSON.read_text(encoding="utf-8")
+
+
+def _lesson_dir(tmp_path, text=TEXT, name="03-intuition.md", extra=()):
+    d = tmp_path / "lessons"
+    d.mkdir(exist_ok=True)
+    (d / name).write_text(text, encoding="utf-8")
+    for n, t in extra:
+        (d / n).write_text(t, encoding="utf-8")
+    return d
+
+
+def _line_of(text, needle):
+    return next(i + 1 for i, x in enumerate(text.split("\n")) if needle in x)
+
+
+def _error(d, **kw):
+    with pytest.raises(LessonError) as e:
+        check_lessons(d, **kw)
+    return str(e.value)
+
+
+def test_the_unchanged_lesson_passes_every_check(tmp_path):
+    [(path, nb, result)] = check_lessons(_lesson_dir(tmp_path))
+    assert result is not None and result.master["total_points"] == 2.0
+
+
+def _hidden_tests_lesson(marker):
+    """03-intuition with a test cell for s3-b1 whose hidden part is marked by `marker`."""
+    cell = ("```{code-cell} ipython3\n---\nnbgrader:\n  grade_id: s3-b1-tests\n  solution: false\n"
+            "  grade: true\n  points: 1\n  schema_version: 3\nrlf:\n  kind: tests\n---\n"
+            "assert isinstance(ans_b1, float), 'ans_b1 should be a number'\n"
+            f"{marker}\nassert abs(ans_b1 - 3.543) < 0.01\n### END HIDDEN TESTS\n```\n")
+    return TEXT.rstrip("\n") + "\n\n" + cell
+
+
+@pytest.mark.parametrize("marker", ["### BEGIN HIDDEN TEST", "### begin hidden tests", "###BEGIN  HIDDEN-TESTS",
+                                    "BEGIN HIDDEN TESTS"])
+def test_a_near_miss_marker_stops_the_build_naming_file_line_and_cell(tmp_path, marker):
+    text = _hidden_tests_lesson(marker)
+    msg = _error(_lesson_dir(tmp_path, text), reference_check=False)
+    line = _line_of(text, marker)
+    cells = [c for c in scan_cells(text) if c["type"] != "header"]
+    assert f"03-intuition.md:{line}: cell {len(cells)} (s3-b1-tests): {marker!r} is not a marker" in msg
+    assert "### BEGIN HIDDEN TESTS" in msg
+    # the same lesson with the exact marker builds, and its hidden test stays out of the student build
+    [(_, _, result)] = check_lessons(_lesson_dir(tmp_path, _hidden_tests_lesson("### BEGIN HIDDEN TESTS")))
+    assert "3.543" not in str(result.student["cells"])
+
+
+def test_a_misspelt_solution_marker_stops_the_build(tmp_path):
+    text = TEXT.replace("# END SOLUTION\ncheck(\"s3-b1\"", "# END SOLUTIONS\ncheck(\"s3-b1\"", 1)
+    assert text != TEXT
+    msg = _error(_lesson_dir(tmp_path, text), reference_check=False)
+    assert f"03-intuition.md:{_line_of(text, '# END SOLUTIONS')}: cell" in msg
+    assert "'# END SOLUTIONS' is not a marker; write '# END SOLUTION'" in msg
+
+
+def test_a_reference_that_disagrees_with_its_key_stops_the_build_naming_the_exercise(tmp_path):
+    text = TEXT.replace("answer: 3.543", "answer: 3.6", 1)
+    assert text != TEXT
+    msg = _error(_lesson_dir(tmp_path, text))
+    assert "a reference solution does not earn full marks" in msg
+    cell_line = next(c["line"] for c in scan_cells(text) if c["type"] == "code" and c["line"] > _line_of(text, "**s3-b1.**"))
+    assert re.search(rf"03-intuition.md:{cell_line}: cell \d+ \(s3-b1\): the reference earns 0 of 1 points", msg), msg
+    check_lessons(_lesson_dir(tmp_path, TEXT))  # and the right key passes
+
+
+def test_two_lessons_with_one_lesson_id_stop_the_build(tmp_path):
+    other = TEXT  # a copy under another file name keeps `lesson: s3`
+    msg = _error(_lesson_dir(tmp_path, extra=[("03b-copy.md", other)]), reference_check=False)
+    assert "lesson id 's3' is also the id of 03-intuition.md" in msg and "03b-copy.md" in msg
+    fixed = other.replace("lesson: s3\n", "lesson: s31\n", 1).replace('"s3-', '"s31-').replace(" s3-", " s31-")
+    fixed = fixed.replace("grade_id: s3-", "grade_id: s31-")
+    shutil.rmtree(tmp_path / "lessons")
+    assert len(check_lessons(_lesson_dir(tmp_path, extra=[("03b-copy.md", fixed)]), reference_check=False)) == 2
+
+
+def test_a_call_naming_a_missing_exercise_stops_the_build(tmp_path):
+    text = TEXT.replace('show_choices("s3-a1")', 'show_choices("s16-a2")', 1)
+    assert text != TEXT
+    msg = _error(_lesson_dir(tmp_path, text), reference_check=False)
+    line = _line_of(text, 'show_choices("s16-a2")')
+    assert re.search(rf"03-intuition.md:{line}: cell \d+ \(s3-a1-show\): show_choices\('s16-a2'\) names no exercise "
+                     r"of this lesson \(its exercises: s3-a1, s3-b1\)", msg), msg
+
+
+def test_a_yaml_error_in_a_cell_header_is_one_line_with_file_line_and_cell(tmp_path):
+    text = TEXT.replace("  points: 1\n", "  points: [1\n", 1)
+    assert text != TEXT
+    msg = _error(_lesson_dir(tmp_path, text), reference_check=False)
+    cells = [c for c in scan_cells(text) if c["type"] != "header"]
+    bad = next(n for n, c in enumerate(cells, 1) if c["header"] and "  points: [1" in c["header"])
+    assert re.match(rf"^\S*03-intuition.md:\d+: cell {bad}: the YAML header does not parse", msg), msg
+    assert len(msg.splitlines()) == 1 and "Traceback" not in msg
+    line = int(re.match(r"^\S*03-intuition.md:(\d+)", msg)[1])
+    assert cells[bad - 1]["line"] < line <= cells[bad - 1]["line"] + 12
+
+
+def test_build_runs_the_lesson_checks_before_the_wheel_and_pyodide_steps():
+    src = (ROOT / "tools" / "build.py").read_text()
+    assert src.index("check_lessons(") < src.index("build_wheel(") < src.index("assemble(")
+
+
+def test_every_lesson_error_counts_cells_from_one(tmp_path):
+    text = TEXT.replace("# BEGIN SOLUTION\nans_b1", "# BEGIN SOLUTION\n# BEGIN SOLUTION\nans_b1", 1)
+    msg = _error(_lesson_dir(tmp_path, text), reference_check=False)
+    cells = [c for c in scan_cells(text) if c["type"] != "header"]
+    start = next(c["line"] for c in cells if c["type"] == "code" and c["line"] > _line_of(text, "**s3-b1.**"))
+    number = next(n for n, c in enumerate(cells, 1) if c["line"] == start)
+    second = start + text.split("\n")[start:].index("# BEGIN SOLUTION") + 2  # the nested (second) marker
+    assert f"03-intuition.md:{second}: cell {number} (s3-b1): nested 'SOLUTION' markers" in msg, msg
