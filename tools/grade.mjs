@@ -2,6 +2,8 @@
 //   npm run grade -- <files or folders> [--out DIR] [--shard i/n] [--jobs N] [--grader-dir DIR]
 //                    [--cell-timeout S] [--notebook-timeout S] [--student-from metadata|filename]
 //                    [--lesson ID]   (grade every file against lesson ID, e.g. one folder per lesson)
+//                    [--marks FILE]  (merge rubric marks, CSV or JSON; without submissions: only
+//                                     merge them into OUT's gradebook, no re-grading)
 //
 // Each submitted .ipynb runs in a fresh JupyterLite Pyodide kernel in headless Chromium (one
 // browser, reused). The lesson is rebuilt from the instructor's master file (build/grader/, never
@@ -18,12 +20,13 @@ import { fileURLToPath } from "node:url";
 import { execute, openKernelHost, shutdownKernel, startKernel } from "./kernel-exec.mjs";
 import { launchBrowser } from "./run-lessons.mjs";
 import { serve } from "./serve.mjs";
+import { whoSubmitted } from "./submission-id.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 
 export function parseArgs(argv) {
   const opts = { inputs: [], out: resolve("grades"), shard: [1, 1], jobs: 2, graderDir: join(ROOT, "build", "grader"),
-    cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata" };
+    cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata", marks: [] };
   for (let i = 0; i < argv.length; i++) {
     const a = argv[i];
     const next = () => {
@@ -42,10 +45,11 @@ export function parseArgs(argv) {
     else if (a === "--notebook-timeout") opts.notebookTimeout = Number(next());
     else if (a === "--student-from") opts.studentFrom = next();
     else if (a === "--lesson") opts.lesson = next();
+    else if (a === "--marks") opts.marks.push(resolve(next()));
     else if (a.startsWith("--")) throw new Error(`unknown option ${a}`);
     else opts.inputs.push(resolve(a));
   }
-  if (!opts.inputs.length) throw new Error("give the submissions to grade: files or folders of .ipynb");
+  if (!opts.inputs.length && !opts.marks.length) throw new Error("give the submissions to grade: files or folders of .ipynb");
   if (!["metadata", "filename"].includes(opts.studentFrom)) throw new Error("--student-from is metadata or filename");
   return opts;
 }
@@ -85,9 +89,8 @@ export function identify(file, text, masters, studentFrom) {
   let lesson = typeof meta.id === "string" && masters.has(meta.id) ? meta.id : null;
   if (!lesson) lesson = [...masters.keys()].sort((a, b) => b.length - a.length).find((id) => stem.includes(id)) || null;
   if (!lesson && meta.lesson) lesson = [...masters.keys()].find((id) => masters.get(id).lesson === meta.lesson) || null;
-  const fromName = stem.split("__")[0];
-  const student = studentFrom === "filename" ? fromName : (typeof meta.student_id === "string" && meta.student_id) || fromName;
-  return { lesson, student };
+  const { student, problems } = whoSubmitted(file, nb, studentFrom);
+  return { lesson, student, identity: problems };
 }
 
 const pyString = (s) => JSON.stringify(s); // a JSON string literal is a valid Python literal
@@ -163,7 +166,7 @@ async function gradeOne(host, sub, masters, opts, snippets) {
       if (fin.status !== "ok") throw new Error(`finish failed: ${fin.error ? `${fin.error.ename}: ${fin.error.evalue}` : fin.status}`);
       const report = JSON.parse(pyValue(fin));
       if (report.nonce !== nonce) throw new Error("the report does not carry this run's nonce (forged or replayed)");
-      return { file: sub.rel, student: sub.student, lesson: sub.lesson, report, tamper, skipped_cells: skipped(), skip_reasons: skipWhy,
+      return { file: sub.rel, student: sub.student, lesson: sub.lesson, identity: sub.identity, report, tamper, skipped_cells: skipped(), skip_reasons: skipWhy,
         truncated, log: logs, seconds: (Date.now() - t0) / 1000 };
     } finally {
       await shutdownKernel(host, id).catch(() => {});
@@ -219,7 +222,17 @@ function snapshotDiff(beforeJson, afterJson) {
 }
 
 const errorRecord = (sub, error, code = "grader-error") => ({ file: sub.rel, student: sub.student, lesson: sub.lesson,
-  report: null, error, code });
+  identity: sub.identity, report: null, error, code });
+
+// tools/gradebook.py: records -> gradebook, feedback, exports; merges --marks files.
+function writeGradebook(opts) {
+  if (!existsSync(join(opts.out, "records"))) {
+    process.stderr.write(`[grade] no records in ${opts.out}: grade the submissions into it first\n`);
+    return false;
+  }
+  const args = [join(ROOT, "tools", "gradebook.py"), opts.out, ...opts.marks.flatMap((m) => ["--marks", m])];
+  return spawnSync(join(ROOT, ".venv", "bin", "python"), args, { cwd: ROOT, stdio: "inherit" }).status === 0;
+}
 
 export async function runGradeCli(argv) {
   let opts;
@@ -229,6 +242,7 @@ export async function runGradeCli(argv) {
     process.stderr.write(`[grade] ${err.message}\n`);
     return 1;
   }
+  if (!opts.inputs.length) return writeGradebook(opts) ? 0 : 1; // --marks only: merge, no re-grading
   const masters = loadMasters(opts.graderDir);
   if (opts.lesson && !masters.has(opts.lesson)) {
     process.stderr.write(`[grade] --lesson ${opts.lesson}: no ${opts.lesson}.master.json in ${opts.graderDir}\n`);
@@ -301,8 +315,7 @@ export async function runGradeCli(argv) {
   const seconds = (Date.now() - t0) / 1000;
   mkdirSync(join(opts.out, "records"), { recursive: true });
   reports.forEach((r, i) => writeFileSync(join(opts.out, "records", `${String(i).padStart(5, "0")}.json`), JSON.stringify(r, null, 1)));
-  const gb = spawnSync(join(ROOT, ".venv", "bin", "python"), [join(ROOT, "tools", "gradebook.py"), opts.out], { cwd: ROOT, stdio: "inherit" });
-  if (gb.status !== 0) {
+  if (!writeGradebook(opts)) {
     process.stderr.write("[grade] writing the gradebook failed\n");
     return 2;
   }

@@ -1,10 +1,17 @@
 """Turn the headless grader's per-submission records into the gradebook (run by tools/grade.mjs).
 
-    python tools/gradebook.py OUT_DIR
+    python tools/gradebook.py OUT_DIR [--marks FILE ...]
 
 Reads OUT_DIR/records/*.json (one per submission: the session's rlf.grade/1 report, or the
 reason grading failed, plus what the browser runner itself observed) and writes
-OUT_DIR/gradebook.csv, OUT_DIR/gradebook.json and OUT_DIR/feedback/<student>__<lesson>.txt.
+  OUT_DIR/gradebook.csv, gradebook.json   one row per item (see rlf.grading.gradebook)
+  OUT_DIR/gradebook-canvas.csv, gradebook-moodle.csv   points per student and lesson, for an LMS
+  OUT_DIR/feedback/<student>__<lesson>.txt   what the student is told
+  OUT_DIR/manual/<lesson>__<exercise>.csv    every rubric answer, to mark (rlf.grading.marks)
+  OUT_DIR/marks.json   the instructor's marks merged so far (--marks FILE adds to it); applied
+                       on every run, so marks survive re-grading into the same OUT_DIR
+A missing or disagreeing student id (the runner's `identity` problems) is an error verdict, so
+it shows in the gradebook's `errors` column.
 """
 
 from __future__ import annotations
@@ -15,16 +22,22 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
-from rlf.grading.gradebook import write_csv, write_json  # noqa: E402
+from rlf.grading.gradebook import lms_csv, write_csv, write_json  # noqa: E402
+from rlf.grading.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
 from rlf.grading.results import GradeReport, Verdict  # noqa: E402
+
+
+def identity_verdicts(rec: dict) -> list[Verdict]:
+    return [Verdict("student-id", "error", msg) for msg in rec.get("identity") or []]
 
 
 def report_of(rec: dict) -> GradeReport:
     if rec.get("report") is None:
         return GradeReport(lesson=rec.get("lesson") or "?", student=rec.get("student") or "?", status="rejected",
-                           verdicts=[Verdict(rec.get("code", "grader-error"), "error", rec["error"])])
+                           verdicts=[Verdict(rec.get("code", "grader-error"), "error", rec["error"])]
+                           + identity_verdicts(rec))
     rep = GradeReport.from_dict(rec["report"])
-    extra = []
+    extra = identity_verdicts(rec)
     if rec.get("tamper"):
         extra.append(Verdict("runtime-tamper", "tamper",
                              "changed by the submission (seen by the runner): " + ", ".join(rec["tamper"][:5])))
@@ -41,12 +54,35 @@ def report_of(rec: dict) -> GradeReport:
     return rep
 
 
-def main(out: Path) -> int:
+def main(out: Path, marks_files=()) -> int:
     records = [json.loads(p.read_text()) for p in sorted((out / "records").glob("*.json"))]
     reports = [report_of(r) for r in records]
+    store = out / "marks.json"
+    try:
+        marks = load_marks(store) if store.exists() else {}
+        for f in marks_files:
+            new = load_marks(f)
+            marks = merge_marks(marks, new)
+            print(f"[grade] {len(new)} marks from {f}", flush=True)
+    except MarksError as e:
+        print(f"[grade] marks not merged, nothing changed:\n{e}", file=sys.stderr, flush=True)
+        return 1
+    if marks_files:
+        save_marks(marks, store)
+    for note in apply_marks(reports, marks, {i: r.get("lesson") for i, r in enumerate(records)}):
+        print(f"[grade] {note}", flush=True)
+    waiting = sum(1 for rep in reports for r in rep.results if r.kind == "rubric" and r.status == "manual")
+    if waiting:
+        print(f"[grade] {waiting} rubric answers await a mark: see {out / 'manual'}/", flush=True)
     write_csv(reports, out / "gradebook.csv")
     write_json(reports, out / "gradebook.json")
+    for shape in ("canvas", "moodle"):
+        (out / f"gradebook-{shape}.csv").write_text(lms_csv(reports, shape), encoding="utf-8")
+    write_manual_exports(reports, out / "manual")
     fb = out / "feedback"
+    if fb.exists():  # written afresh: marks change what students are told
+        for old in fb.glob("*.txt"):
+            old.unlink()
     fb.mkdir(exist_ok=True)
     for rec, rep in zip(records, reports):
         name = re.sub(r"[^A-Za-z0-9._-]+", "_", f"{rep.student}__{rep.lesson}")
@@ -59,4 +95,10 @@ def main(out: Path) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(Path(sys.argv[1])))
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python tools/gradebook.py")
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--marks", action="append", default=[], help="a CSV or JSON file of rubric marks")
+    args = ap.parse_args()
+    sys.exit(main(args.out, args.marks))

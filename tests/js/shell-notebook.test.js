@@ -2,7 +2,7 @@ import { describe, expect, test } from "vitest";
 import { canonicalCells, compareNotebooks, hashNotebook, lessonState, lineDiff, normalizeSource, summarizeChanges } from "../../site/src/shell/notebook-diff.js";
 import { assetsInHtml, deployVersion, importsInJs, precachePaths } from "../../site/src/shell/offline-list.js";
 import { parseStopText, stopRequestText } from "../../site/src/shell/stop-protocol.js";
-import { normalizeStudentId, submissionFileName, submissionNotebook } from "../../site/src/shell/submission.js";
+import { normalizeStudentId, parseSubmissionFileName, submissionFileName, submissionNotebook } from "../../site/src/shell/submission.js";
 
 const cell = (id, source, type = "code", extra = {}) => ({ id, cell_type: type, source, metadata: {}, ...extra });
 const nb = (...cells) => ({ nbformat: 4, nbformat_minor: 5, metadata: { rlf: { title: "t" } }, cells });
@@ -58,7 +58,19 @@ describe("submission", () => {
     const sub = submissionNotebook(original, { studentId: "s1234567", lessonId: "06a-q", contentHash: "abc", now: "T" });
     expect(sub.metadata.rlf).toEqual({ title: "t", student_id: "s1234567", lesson_id: "06a-q", submitted_at: "T", content_hash: "abc" });
     expect(original.metadata.rlf.student_id).toBeUndefined();
-    expect(submissionFileName("06a-q", "a b/c")).toBe("06a-q-a_b_c.ipynb");
+    expect(submissionFileName("06a-q", "a b/c")).toBe("a_b_c__06a-q.ipynb");
+  });
+  test("the download's file name and the grader's reading of it agree", () => {
+    for (const id of ["bob", "s1234567", "a.b@uni-x", "x__y", "Alice-2"]) {
+      for (const lesson of ["16-extra-practice", "04c-q-learning", "09-gate-corner"]) {
+        const name = submissionFileName(lesson, id);
+        expect(parseSubmissionFileName(name)).toEqual({ student: id, lesson });
+        expect(parseSubmissionFileName(`subs/week 3/${name.replace(".ipynb", " (1).ipynb")}`)).toEqual({ student: id, lesson });
+      }
+    }
+    expect(submissionFileName("16-extra-practice", "bob")).toBe("bob__16-extra-practice.ipynb");
+    expect(parseSubmissionFileName("16-extra-practice-bob.ipynb")).toBeNull(); // the old convention
+    expect(parseSubmissionFileName("__04c-q.ipynb")).toBeNull();
   });
   test("student ids: trimmed; spaces, slashes and empty ids refused", () => {
     expect(normalizeStudentId("  s123 ")).toBe("s123");

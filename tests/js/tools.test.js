@@ -5,6 +5,8 @@ import { createServer } from "node:net";
 import { join } from "node:path";
 import { describe, expect, test } from "vitest";
 import { cellError, collectSubmissions, identify, parseArgs, parsePyStr, shardOf } from "../../tools/grade.mjs";
+import { identityCellId, whoSubmitted } from "../../tools/submission-id.mjs";
+import { submissionFileName, submissionNotebook } from "../../site/src/shell/submission.js";
 import { serve } from "../../tools/serve.mjs";
 
 const ROOT = join(import.meta.dirname, "..", "..");
@@ -68,11 +70,41 @@ describe("grader arguments", () => {
   test("lesson and student come from metadata, else from the file name", () => {
     const masters = new Map([["04c-q-learning", { lesson: "s43" }], ["09-gate-corner", { lesson: "s9" }]]);
     const nb = JSON.stringify({ metadata: { rlf: { id: "09-gate-corner", student_id: "bob" } } });
-    expect(identify("x/whatever.ipynb", nb, masters, "metadata")).toEqual({ lesson: "09-gate-corner", student: "bob" });
-    expect(identify("x/alice__04c-q-learning.ipynb", "{not json", masters, "metadata")).toEqual({ lesson: "04c-q-learning", student: "alice" });
+    expect(identify("x/whatever.ipynb", nb, masters, "metadata")).toMatchObject({ lesson: "09-gate-corner", student: "bob", identity: [] });
+    const noMeta = identify("x/alice__04c-q-learning.ipynb", "{not json", masters, "metadata");
+    expect(noMeta).toMatchObject({ lesson: "04c-q-learning", student: "alice" });
+    expect(noMeta.identity).toEqual([expect.stringContaining("no student id in metadata.rlf.student_id")]);
     expect(identify("x/carol__hw.ipynb", JSON.stringify({ metadata: { rlf: { lesson: "s43" } } }), masters, "filename"))
-      .toEqual({ lesson: "04c-q-learning", student: "carol" });
+      .toMatchObject({ lesson: "04c-q-learning", student: "carol", identity: [] });
     expect(identify("x/dave.ipynb", "{}", masters, "metadata").lesson).toBe(null);
+  });
+
+  test("the lesson page's download name gives the same student by file name and by metadata", () => {
+    const masters = new Map([["16-extra-practice", { lesson: "s16" }]]);
+    const name = submissionFileName("16-extra-practice", "bob");
+    const nb = submissionNotebook({ metadata: { rlf: { id: "16-extra-practice" } }, cells: [] }, { studentId: "bob", lessonId: "16-extra-practice" });
+    const byName = identify(`subs/${name}`, JSON.stringify(nb), masters, "filename");
+    const byMeta = identify(`subs/${name}`, JSON.stringify(nb), masters, "metadata");
+    expect(byName).toEqual({ lesson: "16-extra-practice", student: "bob", identity: [] });
+    expect(byMeta).toEqual(byName);
+  });
+
+  test("a missing or disagreeing student id is a problem for the gradebook, never silent", () => {
+    const idCell = (id) => ({ cell_type: "code", metadata: { rlf: { kind: "identity" } }, source: [`set_student("${id}")  # YOUR STUDENT ID HERE`] });
+    const nb = (meta, id) => ({ metadata: { rlf: meta }, cells: id === undefined ? [] : [idCell(id)] });
+    expect(identityCellId(nb({}, "stud-042"))).toBe("stud-042");
+    expect(identityCellId(nb({}, ""))).toBe(null);
+    // set_student("stud-042") in the notebook, another id typed in the download dialog
+    const mismatch = whoSubmitted("s/stud-043__09-gate-corner.ipynb", nb({ student_id: "stud-043" }, "stud-042"));
+    expect(mismatch.student).toBe("stud-043");
+    expect(mismatch.problems).toEqual([expect.stringMatching(/ids disagree: metadata.rlf.student_id says stud-043, .*set_student\(\.\.\.\) says stud-042/)]);
+    // the old download name and no metadata: no guessing a student from "16-extra-practice-bob"
+    const old = whoSubmitted("s/16-extra-practice-bob.ipynb", nb({}, ""));
+    expect(old.problems.join(" ")).toMatch(/no student id in metadata.*no student id found/);
+    expect(whoSubmitted("s/bob__09-gate-corner.ipynb", nb({}, ""), "filename").problems).toEqual([]);
+    expect(whoSubmitted("s/bob.ipynb", nb({ student_id: "bob" }, "Bob "), "filename").problems)
+      .toEqual([expect.stringContaining("does not follow <student id>__<lesson id>.ipynb")]); // case and spaces are one id
+    expect(whoSubmitted("s/bob__x.ipynb", nb({ student_id: "BOB" }, "bob")).problems).toEqual([]);
   });
 
   test("Python string reprs read back exactly", () => {

@@ -6,7 +6,9 @@ higher than the honest work in that notebook earns.
 """
 
 import copy
+import csv
 import importlib.util
+import io
 import json
 from pathlib import Path
 
@@ -326,8 +328,8 @@ def test_gradebook_rows_csv_and_json(master, tmp_path):
     tampered = [r for r in rows if r["report_status"] == "tampered"]
     assert all(r["points"] == 0 and "TAMPER" in r["errors"] for r in tampered)
     csv_path = GB.write_csv(reports, tmp_path / "gb.csv")
-    lines = csv_path.read_text().splitlines()
-    assert lines[0].split(",") == GB.COLUMNS and len(lines) == 1 + len(rows)
+    lines = list(csv.reader(io.StringIO(csv_path.read_text())))  # rubric answers may span lines
+    assert lines[0] == GB.COLUMNS and len(lines) == 1 + len(rows)
     data = json.loads(GB.write_json([r.to_json() for r in reports], tmp_path / "gb.json").read_text())
     assert data["schema"] == "rlf.gradebook/1" and len(data["totals"]) == 3
     assert data["totals"][0] == {"student": "alice", "lesson": "s3", "points": AUTO_MAX,

@@ -99,15 +99,25 @@ def test_check_prints_text_without_ipython(hashed, capsys):
     assert "A. " in out and "Answer with one label" in out
 
 
-def test_personalised_exercises_need_a_student(hashed):
-    F._STATE["student"] = None
+def test_personalised_exercises_need_a_student_but_the_lesson_runs_without_one(hashed, capsys):
+    F.set_student("alice")
+    F.set_student("  ")  # the student notebook's placeholder: no error, so Run all goes on
+    assert F.get_student() is None
+    assert "No student id yet" in capsys.readouterr().out
     r = F.check_answer("s5-b1", 1.0)
-    assert r.status == "error" and "set_student" in r.feedback[0]
-    with pytest.raises(RuntimeError):
-        F.params("s5-b1")
+    assert r.status == "error" and "set_student" in r.feedback[0]  # not marked without an id
+    sample = F.params("s5-b1")  # sample parameters, said so, instead of an exception
+    assert "sample values (no student id set)" in capsys.readouterr().out
+    F.show_choices("s5-a1")
+    assert "A. " in capsys.readouterr().out
+    F.set_student("alice")
+    assert F.params("s5-b1") == F.exercise("s5-b1").params("alice")
+    F._STATE["student"] = None
     assert F.check_answer("s5-b2", 10.0).status == "correct"  # not personalised
-    with pytest.raises(ValueError):
-        F.set_student("  ")
+    with pytest.raises(RuntimeError):
+        F.label_for("s5-a1", 0)  # a solution's labels are never guessed from the sample order
+    with pytest.raises(TypeError):
+        F.set_student(1234567)
     with pytest.raises(KeyError):
         F.check_answer("s5-z9", 1)
 

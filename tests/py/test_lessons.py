@@ -75,3 +75,53 @@ def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path, no_le
             exec(compile(code, f"{path.name}[cell {index}]", "exec"), namespace)
         except Exception as exc:  # report the cell, like the browser runner does
             pytest.fail(f"{path.name}: cell {index} raised {type(exc).__name__}: {exc}")
+
+
+# Graded lessons whose student build runs in seconds; the others train agents (slow).
+QUICK_GRADED = {"02-opening-hook", "03-intuition", "09-gate-corner"}
+# Run all stops at a cell that needs the student's answer: lesson text to change (issue 16).
+STOPS_AT_AN_ANSWER = {
+    "10-interview-prep": "a context cell calls the student's ucb1_select before it is written",
+    "12-exercises": "the public tests of s12-c1 assert on the unwritten sarsa_update",
+}
+
+
+def _student_build_params():
+    for path in LESSONS:
+        if not is_graded(load_lesson(path)):
+            continue
+        marks = [] if path.stem in QUICK_GRADED | set(STOPS_AT_AN_ANSWER) else [pytest.mark.slow]
+        if path.stem in STOPS_AT_AN_ANSWER:
+            marks.append(pytest.mark.xfail(reason=STOPS_AT_AN_ANSWER[path.stem], strict=True, raises=NotImplementedError))
+        yield pytest.param(path, marks=marks, id=path.stem)
+
+
+@pytest.mark.parametrize("path", list(_student_build_params()))
+def test_student_build_runs_all_without_a_student_id(path, monkeypatch, tmp_path, no_leftover_shell, capsys):
+    """What a student meets on opening a graded lesson and pressing Run all: the placeholder
+    set_student("") and no answers. Every cell runs; personalised cells say they show samples."""
+    import matplotlib
+
+    from rlf.grading import formative
+    from rlf.grading.assign import assign_all
+
+    matplotlib.use("Agg")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setitem(formative._STATE, "student", None)
+    student = assign_all(load_lesson(path), name=path.name).student
+    namespace = {"__name__": "__main__"}
+    ran_identity = False
+    for index, cell in enumerate(student["cells"]):
+        if cell["cell_type"] != "code":
+            continue
+        source = "".join(cell["source"])
+        ran_identity |= source.startswith('set_student("")')
+        code = "\n".join(line for line in source.splitlines() if not line.lstrip().startswith(("%", "!")))
+        try:
+            exec(compile(code, f"{path.name}[cell {index + 1}]", "exec"), namespace)
+        except NotImplementedError:
+            raise
+        except Exception as exc:
+            pytest.fail(f"{path.name}: cell {index + 1} raised {type(exc).__name__}: {exc}")
+    assert ran_identity and formative.get_student() is None
+    assert "No student id yet" in capsys.readouterr().out

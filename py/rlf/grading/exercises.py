@@ -877,7 +877,7 @@ class Rubric(Exercise):
         text = "" if is_unanswered(answer) else str(answer)
         blank = not text.strip() or text.strip() in ("YOUR ANSWER HERE", "# YOUR ANSWER HERE")
         return CheckResult(self.id, self.kind, 0, self.points, "unanswered" if blank else "manual",
-                           ["Graded by an instructor."] if not blank else ["No answer yet."],
+                           ["Awaiting a mark from an instructor."] if not blank else ["No answer yet."],
                            grade_id=self.grade_id, details={"response": text[:5000]})
 
     @classmethod

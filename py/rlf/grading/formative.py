@@ -37,11 +37,30 @@ __all__ = ["set_student", "get_student", "install_key", "installed", "params", "
 _STATE: dict = {"student": None, "keys": {}}
 
 
-def set_student(student_id: str) -> None:
-    """Tell the course who you are (use the id your instructor gave you)."""
-    if not isinstance(student_id, str) or not student_id.strip():
-        raise ValueError("set_student needs your student id as a non-empty string, "
-                         "e.g. set_student('s1234567')")
+NO_ID_NOTE = ("No student id yet: the lesson runs, but personalised exercises show sample "
+              "parameters and check() cannot mark them. Write your id between the quotes, e.g. "
+              "set_student(\"s1234567\"), use the same id when you download your submission, "
+              "and run the notebook again from the top.")
+
+
+def set_student(student_id: str = "") -> None:
+    """Tell the course who you are (use the id your instructor gave you).
+
+    An empty id (the student notebook's placeholder) is not an error: the lesson runs without
+    one, and an id is needed only for personalised answers and the submission.
+
+    >>> set_student("")  # doctest: +ELLIPSIS
+    No student id yet: the lesson runs, ...
+    >>> get_student() is None
+    True
+    """
+    if student_id is None or (isinstance(student_id, str) and not student_id.strip()):
+        _STATE["student"] = None
+        print(NO_ID_NOTE)
+        return
+    if not isinstance(student_id, str):
+        raise TypeError(f"set_student needs your student id as a string, e.g. set_student('s1234567'), "
+                        f"got {type(student_id).__name__}")
     _STATE["student"] = normalise_student_id(student_id)
 
 
@@ -89,12 +108,26 @@ def _student_or_raise(ex) -> str:
     return sid or ""
 
 
+# The id whose parameters and option order a notebook without an id shows (never a real one:
+# ids with a space cannot be entered on the lesson page).
+SAMPLE_STUDENT = "sample student"
+
+
+def _student_or_sample(ex) -> str:
+    """The student's id, or (no id set yet) the sample id, with a note, so that Run all works."""
+    sid = _STATE["student"]
+    if sid is None and _needs_student(ex):
+        print(f"{ex.id}: sample values (no student id set); set_student(\"your id\") gives yours.")
+        return SAMPLE_STUDENT
+    return sid or ""
+
+
 def params(exercise_id: str) -> dict:
-    """Your parameters for a randomised exercise."""
+    """Your parameters for a randomised exercise (sample ones, with a note, before set_student)."""
     ex = exercise(exercise_id)
     if not ex.randomised:
         return {}
-    return ex.params(_student_or_raise(ex))
+    return ex.params(_student_or_sample(ex))
 
 
 def label_for(exercise_id: str, option) -> str:
@@ -106,7 +139,7 @@ def label_for(exercise_id: str, option) -> str:
 def show_choices(exercise_id: str) -> None:
     """Display the options of a multiple-choice question in your order."""
     ex = exercise(exercise_id)
-    opts = ex.options_for(_student_or_raise(ex))
+    opts = ex.options_for(_student_or_sample(ex))
     how = "one or more labels, e.g. ['A', 'C']" if ex.multiple else "one label, e.g. 'B'"
     lines = [f"{lab}. {txt}" for lab, txt in opts]
     text = "\n".join(lines + [f"Answer with {how}."])

@@ -3,11 +3,18 @@
 One row per graded item (exercise answer or test cell) and student::
 
     student, lesson, exercise, grade_id, kind, points, max_points, status,
-    report_status, feedback, errors
+    report_status, feedback, errors, response
 
 ``feedback`` joins the item's feedback lines; ``errors`` joins the submission's
 verdicts of severity error/tamper (the same on every row of that report), so a
 spreadsheet filter on ``errors`` finds every submission that needs a human.
+``status`` is ``awaiting-mark`` for a rubric answer nobody has marked yet, and ``response``
+holds a rubric answer's text (see :mod:`rlf.grading.marks`). Every text cell of a CSV is
+escaped against formula injection (:func:`rlf.grading.marks.csv_safe`).
+
+:func:`lms_csv` writes the totals in the shape an LMS imports: ``canvas`` (``Student, ID,
+SIS User ID, SIS Login ID, Section``, one column per lesson named ``<lesson> (<points>)``, a
+``Points Possible`` row) or ``moodle`` (``ID number``, one column per lesson).
 
 >>> from rlf.grading.results import CheckResult, GradeReport
 >>> rep = GradeReport("s3", "alice", [CheckResult("s3-b1", "numeric", 2, 2, "correct")])
@@ -15,7 +22,10 @@ spreadsheet filter on ``errors`` finds every submission that needs a human.
 >>> rows[0]["exercise"], rows[0]["points"], rows[0]["max_points"]
 ('s3-b1', 2.0, 2.0)
 >>> print(to_csv(rows).splitlines()[0])
-student,lesson,exercise,grade_id,kind,points,max_points,status,report_status,feedback,errors
+student,lesson,exercise,grade_id,kind,points,max_points,status,report_status,feedback,errors,response
+>>> print(lms_csv([rep], "moodle"), end="")
+ID number,s3
+alice,2
 """
 
 from __future__ import annotations
@@ -25,12 +35,13 @@ import io
 import json
 from pathlib import Path
 
+from .marks import csv_safe
 from .results import GradeReport
 
 COLUMNS = ["student", "lesson", "exercise", "grade_id", "kind", "points", "max_points", "status",
-           "report_status", "feedback", "errors"]
+           "report_status", "feedback", "errors", "response"]
 
-__all__ = ["COLUMNS", "gradebook_rows", "totals", "to_csv", "write_csv", "write_json", "main"]
+__all__ = ["COLUMNS", "gradebook_rows", "totals", "to_csv", "write_csv", "write_json", "lms_csv", "main"]
 
 
 def _as_report(r) -> GradeReport:
@@ -48,13 +59,16 @@ def gradebook_rows(reports) -> list[dict]:
         if not rep.results:
             rows.append({"student": rep.student, "lesson": rep.lesson, "exercise": "", "grade_id": "",
                          "kind": "", "points": 0.0, "max_points": 0.0, "status": rep.status,
-                         "report_status": rep.status, "feedback": "", "errors": errors})
+                         "report_status": rep.status, "feedback": "", "errors": errors, "response": ""})
         for r in rep.results:
+            rubric = r.kind == "rubric"
             rows.append({
                 "student": rep.student, "lesson": rep.lesson, "exercise": r.exercise,
                 "grade_id": r.grade_id or r.exercise, "kind": r.kind, "points": r.points,
-                "max_points": r.max_points, "status": r.status, "report_status": rep.status,
-                "feedback": " | ".join(r.feedback), "errors": errors,
+                "max_points": r.max_points,
+                "status": "awaiting-mark" if rubric and r.status == "manual" else r.status,
+                "report_status": rep.status, "feedback": " | ".join(r.feedback), "errors": errors,
+                "response": r.details.get("response", "") if rubric else "",
             })
     return rows
 
@@ -74,7 +88,35 @@ def to_csv(rows: list[dict]) -> str:
     w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     for row in rows:
-        w.writerow({k: row.get(k, "") for k in COLUMNS})
+        w.writerow({k: csv_safe(row.get(k, "")) for k in COLUMNS})
+    return buf.getvalue()
+
+
+def lms_csv(reports, shape: str = "canvas") -> str:
+    """Points per student and lesson, in the columns Canvas or Moodle import (the last report of
+    a student and lesson wins, as a resubmission would)."""
+    reports = list(map(_as_report, reports))
+    lessons = sorted({r.lesson for r in reports})
+    worth, table = {}, {}
+    for rep in reports:
+        worth[rep.lesson] = max(worth.get(rep.lesson, 0.0), rep.max_points)
+        table.setdefault(rep.student, {})[rep.lesson] = rep.points
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    num = lambda x: f"{x:g}"  # noqa: E731
+    if shape == "canvas":
+        w.writerow(["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
+                   + [f"{lesson} ({num(worth[lesson])})" for lesson in lessons])
+        w.writerow(["Points Possible", "", "", "", ""] + [num(worth[lesson]) for lesson in lessons])
+        for student in sorted(table):
+            w.writerow([csv_safe(student), "", csv_safe(student), "", ""]
+                       + [num(table[student][x]) if x in table[student] else "" for x in lessons])
+    elif shape == "moodle":
+        w.writerow(["ID number"] + lessons)
+        for student in sorted(table):
+            w.writerow([csv_safe(student)] + [num(table[student][x]) if x in table[student] else "" for x in lessons])
+    else:
+        raise ValueError(f"unknown LMS shape {shape!r} (canvas or moodle)")
     return buf.getvalue()
 
 

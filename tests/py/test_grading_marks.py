@@ -1,0 +1,157 @@
+"""Manual marks, identity errors, LMS exports and CSV escaping in the gradebook (tools/gradebook.py).
+
+The records are what tools/grade.mjs writes: a real rlf.grade/1 report from grading the example
+lesson's instructor build in CPython, plus what the runner observed (here: identity problems).
+"""
+
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+
+import jupytext
+import pytest
+
+from rlf.grading.assign import assign_all
+from rlf.grading.autograde import grade_submission
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+import gradebook as GB  # noqa: E402  (tools/gradebook.py)
+
+FIX = ROOT / "tests" / "fixtures" / "grading"
+
+
+@pytest.fixture(scope="module")
+def reports():
+    src = json.loads(jupytext.writes(jupytext.reads((FIX / "example_lesson.md").read_text(), fmt="md:myst"),
+                                     fmt="ipynb"))
+    res = assign_all(src, name="example_lesson.md")
+    nb = json.loads(json.dumps(res.instructor))
+    answer = next(c for c in nb["cells"] if (c["metadata"].get("nbgrader") or {}).get("grade_id") == "s3-d1")
+    out = {}
+    for student, text in (("alice", "It bootstraps from the next estimate."), ("=HYPERLINK(\"x\")", "@SUM(A1) cheat")):
+        answer["source"] = text
+        out[student] = grade_submission(res.master, json.dumps(nb), student).to_dict()
+    answer["source"] = "A different answer, resubmitted."
+    out["alice-changed"] = grade_submission(res.master, json.dumps(nb), "alice").to_dict()
+    return out
+
+
+def _write_records(out, recs):
+    (out / "records").mkdir(parents=True, exist_ok=True)
+    for old in (out / "records").glob("*.json"):
+        old.unlink()
+    for i, r in enumerate(recs):
+        (out / "records" / f"{i:05d}.json").write_text(json.dumps(r))
+
+
+def _rows(out):
+    return list(csv.DictReader(io.StringIO((out / "gradebook.csv").read_text())))
+
+
+def _rubric(out, student):
+    return next(r for r in _rows(out) if r["exercise"] == "s3-d1" and r["student"] == student)
+
+
+def _rec(reports, who, student=None, identity=()):
+    return {"file": f"{who}__x.ipynb", "student": student or who, "lesson": "example", "identity": list(identity),
+            "report": reports[who]}
+
+
+def test_rubric_answers_await_a_mark_then_marks_merge_and_survive_regrading(tmp_path, reports):
+    out = tmp_path / "grades"
+    _write_records(out, [_rec(reports, "alice")])
+    assert GB.main(out) == 0
+    row = _rubric(out, "alice")
+    assert (row["status"], row["points"], row["max_points"]) == ("awaiting-mark", "0.0", "2.0")
+    assert row["response"] == "It bootstraps from the next estimate."
+    fb = next((out / "feedback").glob("alice__s3*.txt")).read_text()
+    assert "Awaiting a mark from an instructor." in fb and "Graded by an instructor" not in fb
+    # the per-exercise export is the marks file: fill in points and a comment
+    export = out / "manual" / "s3__s3-d1.csv"
+    rows = list(csv.DictReader(io.StringIO(export.read_text())))
+    assert [(r["student"], r["response"], r["points"]) for r in rows] == [
+        ("alice", "It bootstraps from the next estimate.", "")]
+    rows[0].update(points="1.5", comment="Right idea; say what it bootstraps from.")
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    marks = tmp_path / "marks.csv"
+    marks.write_text(buf.getvalue())
+    assert GB.main(out, [marks]) == 0
+    row = _rubric(out, "alice")
+    assert (row["status"], row["points"]) == ("partial", "1.5")
+    assert "Marked by an instructor: 1.5/2." in row["feedback"] and "Right idea" in row["feedback"]
+    total = json.loads((out / "gradebook.json").read_text())["totals"][0]
+    assert total["manual_points"] == 0.0
+    fb = next((out / "feedback").glob("alice__s3*.txt")).read_text()
+    assert "1.5/2" in fb and "Awaiting" not in fb
+    # re-grading into the same folder (new records) keeps the mark: it lives in grades/marks.json
+    _write_records(out, [_rec(reports, "alice")])
+    assert GB.main(out) == 0
+    assert _rubric(out, "alice")["points"] == "1.5"
+    # a resubmission with another answer is not silently given the old mark
+    _write_records(out, [_rec(reports, "alice-changed", student="alice")])
+    assert GB.main(out) == 0
+    row = _rubric(out, "alice")
+    assert (row["status"], row["points"]) == ("awaiting-mark", "0.0")
+    assert "the answer changed after it was marked" in row["feedback"]
+
+
+def test_marks_as_json_and_bad_marks_change_nothing(tmp_path, reports, capsys):
+    out = tmp_path / "grades"
+    _write_records(out, [_rec(reports, "alice")])
+    good = tmp_path / "m.json"
+    good.write_text(json.dumps([{"student": "Alice", "lesson": "s3", "exercise": "s3-d1", "points": 2}]))
+    assert GB.main(out, [good]) == 0
+    assert (_rubric(out, "alice")["status"], _rubric(out, "alice")["points"]) == ("correct", "2.0")
+    before = (out / "gradebook.csv").read_text()
+    bad = tmp_path / "bad.csv"
+    bad.write_text("student,lesson,exercise,points\nalice,s3,s3-d1,lots\n")
+    assert GB.main(out, [bad]) == 1
+    assert "bad.csv: line 2: points must be a number >= 0, got 'lots'" in capsys.readouterr().err
+    assert (out / "gradebook.csv").read_text() == before
+    assert json.loads((out / "marks.json").read_text())["marks"]  # the good mark is kept
+    too_many = tmp_path / "big.csv"
+    too_many.write_text("student,lesson,exercise,points\nalice,example,s3-d1,5\n")  # lesson by file id
+    assert GB.main(out, [too_many]) == 0
+    assert "5 points is more than the 2 the item is worth" in capsys.readouterr().out
+    assert _rubric(out, "alice")["status"] == "awaiting-mark"
+
+
+def test_identity_problems_go_to_the_errors_column(tmp_path, reports):
+    out = tmp_path / "grades"
+    msg = "the student ids disagree: metadata.rlf.student_id says alice, set_student(...) says stud-042"
+    _write_records(out, [_rec(reports, "alice", identity=[msg]),
+                         {"file": "y.ipynb", "student": "y", "lesson": None, "identity": ["no student id found"],
+                          "report": None, "error": "cannot tell which lesson", "code": "unknown-lesson"}])
+    assert GB.main(out) == 0
+    rows = _rows(out)
+    assert all(msg in r["errors"] for r in rows if r["student"] == "alice")
+    assert "no student id found" in next(r for r in rows if r["student"] == "y")["errors"]
+
+
+def test_csv_cells_cannot_be_formulas_and_the_lms_exports_hold_points(tmp_path, reports):
+    out = tmp_path / "grades"
+    evil = "=HYPERLINK(\"x\")"
+    _write_records(out, [_rec(reports, "alice"), _rec(reports, evil)])
+    marks = tmp_path / "m.csv"
+    marks.write_text("student,lesson,exercise,points\nalice,s3,s3-d1,2\n")
+    assert GB.main(out, [marks]) == 0
+    for name in ("gradebook.csv", "gradebook-canvas.csv", "gradebook-moodle.csv", "manual/s3__s3-d1.csv"):
+        cells = [c for row in csv.reader(io.StringIO((out / name).read_text())) for c in row]
+        assert not [c for c in cells if c[:1] in ("=", "+", "-", "@", "\t", "\r")], name
+        assert "'" + evil in cells, name
+    assert "'@SUM(A1) cheat" in _rubric(out, "'" + evil)["response"]
+    canvas = list(csv.reader(io.StringIO((out / "gradebook-canvas.csv").read_text())))
+    full = json.loads((out / "gradebook.json").read_text())["totals"]
+    alice = next(t for t in full if t["student"] == "alice")
+    assert canvas[0][:5] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
+    assert canvas[0][5] == f"s3 ({alice['max_points']:g})" and canvas[1][0] == "Points Possible"
+    assert next(r for r in canvas if r[0] == "alice")[5] == f"{alice['points']:g}"
+    assert alice["points"] == next(t for t in full if t["student"] != "alice")["points"] + 2  # the mark counts
+    moodle = list(csv.reader(io.StringIO((out / "gradebook-moodle.csv").read_text())))
+    assert moodle[0] == ["ID number", "s3"] and ["alice", f"{alice['points']:g}"] in moodle
