@@ -46,7 +46,7 @@ test("every graded lesson: reference solutions get full marks, the student versi
     expect(stud.points, `${id} untouched student version`).toBe(0);
   }
   const gradebook = readFileSync(join(out, "gradebook.csv"), "utf8").trim().split("\n");
-  expect(gradebook[0]).toBe("student,lesson,exercise,grade_id,kind,points,max_points,status,report_status,feedback,errors");
+  expect(gradebook[0]).toBe("student,lesson,exercise,grade_id,kind,points,max_points,status,report_status,feedback,errors,response");
   expect(gradebook.length).toBeGreaterThan(masters.length * 2);
 });
 

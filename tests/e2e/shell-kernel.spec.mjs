@@ -1,8 +1,11 @@
 // The lesson page with Python running: the Stop control (cooperative via rlf.runtime's flag,
 // then a kernel restart as the last resort), progress reported by formative checks, and the
 // one-click submission with the student id in its metadata.
-import { readFileSync } from "node:fs";
+import { copyFileSync, mkdirSync, mkdtempSync, readFileSync, readdirSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
 import { expect, test } from "@playwright/test";
+import { identify, runGradeCli } from "../../tools/grade.mjs";
 import { cellText, manifest, runNewCell, waitForKernelIdle } from "./shell-helpers.mjs";
 
 const lesson = manifest().lessons[0];
@@ -83,7 +86,9 @@ test("Download submission asks for the student id once and puts it in metadata.r
   await page.getByRole("textbox", { name: "Student id" }).fill("s7654321");
   await page.getByRole("button", { name: "Save and download" }).click();
   let nb = JSON.parse(readFileSync(await (await download).path(), "utf8"));
-  expect((await download).suggestedFilename()).toBe(`${lesson.id}-s7654321.ipynb`);
+  const name = (await download).suggestedFilename();
+  expect(name).toBe(`s7654321__${lesson.id}.ipynb`); // the grader's convention (tools/submission-id.mjs)
+  const saved = await (await download).path();
   expect(nb.metadata.rlf).toMatchObject({ student_id: "s7654321", lesson_id: lesson.id });
   expect(nb.metadata.rlf.content_hash).toMatch(/^[0-9a-f]{64}$/);
   expect(nb.cells.some((c) => [].concat(c.source).join("").includes("print('lost' in globals())"))).toBe(true);
@@ -92,4 +97,23 @@ test("Download submission asks for the student id once and puts it in metadata.r
   await page.getByRole("button", { name: "Download submission" }).click();
   nb = JSON.parse(readFileSync(await (await download).path(), "utf8"));
   expect(nb.metadata.rlf.student_id).toBe("s7654321");
+
+  // the grader reads the same student from the file name and from the metadata, with no problem
+  const root = join(import.meta.dirname, "..", "..");
+  const masters = new Map(readdirSync(join(root, "build", "grader")).filter((f) => f.endsWith(".master.json"))
+    .map((f) => [f.replace(".master.json", ""), JSON.parse(readFileSync(join(root, "build", "grader", f), "utf8"))]));
+  const text = readFileSync(saved, "utf8");
+  const byName = identify(`subs/${name}`, text, masters, "filename");
+  expect(byName).toEqual({ lesson: lesson.id, student: "s7654321", identity: [] });
+  expect(identify(`subs/${name}`, text, masters, "metadata")).toEqual(byName);
+  if (!masters.has(lesson.id)) return;
+  // and grades it as that student: nothing in the errors column
+  test.setTimeout(5 * 60_000);
+  const dir = mkdtempSync(join(tmpdir(), "rlf-download-"));
+  mkdirSync(join(dir, "subs"));
+  copyFileSync(saved, join(dir, "subs", name));
+  expect(await runGradeCli([join(dir, "subs"), "--out", join(dir, "out"), "--student-from", "filename", "--jobs", "1"])).toBe(0);
+  const rows = JSON.parse(readFileSync(join(dir, "out", "gradebook.json"), "utf8")).rows;
+  expect(rows.length).toBeGreaterThan(0);
+  for (const row of rows) expect(row).toMatchObject({ student: "s7654321", errors: "" });
 });

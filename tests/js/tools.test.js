@@ -1,10 +1,12 @@
 // The command-line tools' contracts: clear failures for a missing browser and a busy port,
 // argument checking and sharding for the grader, and reading Python values back.
 import { spawnSync } from "node:child_process";
+import { mkdirSync, mkdtempSync, readFileSync, writeFileSync } from "node:fs";
 import { createServer } from "node:net";
+import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { describe, expect, test } from "vitest";
-import { cellError, collectSubmissions, identify, parseArgs, parsePyStr, shardOf } from "../../tools/grade.mjs";
+import { cellError, collectSubmissions, identify, parseArgs, parsePyStr, runGradeCli, shardOf } from "../../tools/grade.mjs";
 import { identityCellId, whoSubmitted } from "../../tools/submission-id.mjs";
 import { submissionFileName, submissionNotebook } from "../../site/src/shell/submission.js";
 import { serve } from "../../tools/serve.mjs";
@@ -49,6 +51,11 @@ describe("grader arguments", () => {
     expect(() => parseArgs(["x", "--shard", "5/4"])).toThrow("--shard takes i/n");
     expect(() => parseArgs(["x", "--frobnicate"])).toThrow("unknown option --frobnicate");
     expect(() => parseArgs(["x", "--student-from", "email"])).toThrow("--student-from is metadata or filename");
+    // --marks alone merges marks into an existing gradebook (no submissions needed)
+    const m = parseArgs(["--out", "g", "--marks", "a.csv", "--marks", "b.json"]);
+    expect(m.marks.map((f) => f.split("/").pop())).toEqual(["a.csv", "b.json"]);
+    expect(m.inputs).toEqual([]);
+    expect(() => parseArgs(["--out", "g"])).toThrow("give the submissions to grade");
     expect(parseArgs(["--", "x", "--shard", "2/3", "--jobs", "4"]).shard).toEqual([2, 3]);
   });
 
@@ -105,6 +112,21 @@ describe("grader arguments", () => {
     expect(whoSubmitted("s/bob.ipynb", nb({ student_id: "bob" }, "Bob "), "filename").problems)
       .toEqual([expect.stringContaining("does not follow <student id>__<lesson id>.ipynb")]); // case and spaces are one id
     expect(whoSubmitted("s/bob__x.ipynb", nb({ student_id: "BOB" }, "bob")).problems).toEqual([]);
+  });
+
+  test("--marks without submissions merges marks into the gradebook, with no browser", async () => {
+    const out = mkdtempSync(join(tmpdir(), "rlf-marks-"));
+    mkdirSync(join(out, "records"));
+    const report = { schema: "rlf.grade/1", lesson: "s3", student: "alice", status: "graded", verdicts: [],
+      results: [{ exercise: "s3-d1", kind: "rubric", points: 0, max_points: 2, status: "manual", feedback: [], grade_id: "s3-d1",
+        details: { response: "It bootstraps." } }] };
+    writeFileSync(join(out, "records", "00000.json"), JSON.stringify({ file: "alice__03-intuition.ipynb", student: "alice",
+      lesson: "03-intuition", identity: [], report }));
+    writeFileSync(join(out, "m.csv"), "student,lesson,exercise,points\nalice,03-intuition,s3-d1,2\n");
+    expect(await runGradeCli(["--out", out, "--marks", join(out, "m.csv")])).toBe(0);
+    const rows = JSON.parse(readFileSync(join(out, "gradebook.json"), "utf8")).rows;
+    expect(rows).toMatchObject([{ student: "alice", exercise: "s3-d1", points: 2, status: "correct" }]);
+    expect(await runGradeCli(["--out", join(out, "nothing-here"), "--marks", join(out, "m.csv")])).toBe(1);
   });
 
   test("Python string reprs read back exactly", () => {
