@@ -211,18 +211,20 @@ def lesson_sources(src: Path) -> list[Path]:
     return [p for p in sorted(src.glob("*.md")) if p.name.upper() != "README.MD"]
 
 
-def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None = None) -> list:
+def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None = None,
+                  paths: list[Path] | None = None, reference_for: set[Path] | None = None) -> list:
     """Every check an author's slip can fail, for all lessons, before anything is written:
     headers, metadata and markers (rlf.grading.assign), one `lesson:` id per lesson, and every
     reference solution graded against its key in CPython (rlf.grading.buildcheck).
 
     Returns ``[(path, notebook, AssignResult or None)]``; raises :class:`LessonError` naming
-    file, line and cell (1-based) for every problem found."""
+    file, line and cell (1-based) for every problem found. ``paths`` replaces the lessons of
+    ``src``; ``reference_for`` limits the reference check to those files."""
     from rlf.grading.assign import assign_all
     from rlf.grading.metadata import MetadataError
 
     out, errors, owners = [], [], {}
-    for path in lesson_sources(src):
+    for path in (lesson_sources(src) if paths is None else paths):
         try:
             nb = load_lesson(path)
             nb["metadata"]["rlf"]["id"] = path.stem
@@ -247,7 +249,7 @@ def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None
         from rlf.grading.buildcheck import reference_problems
 
         for path, nb, result in out:
-            if result is not None:
+            if result is not None and (reference_for is None or path in reference_for):
                 problems = reference_problems(result, nb, name=path.name, cache=cache)
                 if problems:
                     text = path.read_text(encoding="utf-8")
@@ -292,3 +294,31 @@ def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path, 
         search[path.stem] = search_entry(student)
     return {"schema": "rlf.lessons/1", "lessons": lessons,
             "search": {"schema": "rlf.search/1", "lessons": search}}
+
+
+def main(argv=None) -> int:
+    """``python tools/lessons.py [FILE.md ...]``: the build's lesson checks, without building.
+
+    With files, checks them together with lessons/*.md (so a clashing lesson id is found) and
+    grades only their reference solutions; without, checks every lesson."""
+    import argparse
+
+    root = Path(__file__).resolve().parent.parent
+    ap = argparse.ArgumentParser(prog="python tools/lessons.py", description=main.__doc__.split("\n")[0])
+    ap.add_argument("files", nargs="*", type=Path)
+    args = ap.parse_args(argv)
+    given = [f.resolve() for f in args.files]
+    paths = sorted({p.resolve() for p in lesson_sources(root / "lessons")} | set(given))
+    try:
+        checked = check_lessons(root / "lessons", paths=paths, reference_for=set(given) if given else None,
+                                cache=root / "build" / "reference-check.json")
+    except LessonError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    graded = sum(1 for path, _nb, r in checked if r is not None and (not given or path in given))
+    print(f"ok: {len(checked)} lessons checked; {graded} graded lessons' reference solutions earn full marks")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
