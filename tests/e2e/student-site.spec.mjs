@@ -19,12 +19,19 @@ function* files(dir) {
   }
 }
 
+// Markers in any spelling (case, plural, spacing): a misspelt one must not hide a leak from this
+// test (the build refuses near misses too: rlf.grading.assign.NEAR_MARKER).
+const BEGIN_SOLUTION = /\b(begin|start)[\s_-]*solutions?\b/i;
+const END_SOLUTION = /\b(end|stop)[\s_-]*solutions?\b/i;
+const BEGIN_HIDDEN = /\b(begin|start)[\s_-]*hidden/i;
+const END_HIDDEN = /\b(end|stop)[\s_-]*hidden/i;
+
 function regions(text, begin, end) {
   const out = [];
   let inside = false;
   for (const line of text.split("\n")) {
-    if (line.includes(begin)) inside = true;
-    else if (line.includes(end)) inside = false;
+    if (begin.test(line)) inside = true;
+    else if (end.test(line)) inside = false;
     else if (inside) out.push(line.trim());
   }
   return out;
@@ -43,7 +50,7 @@ function secretLines() {
     const context = new Set(); // lines the lesson shows anyway (outside any secret region)
     for (const cell of inst.cells) {
       const text = src(cell);
-      const hidden = new Set([...regions(text, "BEGIN SOLUTION", "END SOLUTION"), ...regions(text, "BEGIN HIDDEN TESTS", "END HIDDEN TESTS")]);
+      const hidden = new Set([...regions(text, BEGIN_SOLUTION, END_SOLUTION), ...regions(text, BEGIN_HIDDEN, END_HIDDEN)]);
       for (const l of text.split("\n")) if (!hidden.has(l.trim())) context.add(l.trim());
       for (const l of hidden) if (telling(l)) lines.set(l, `${id} cell ${cell.id}`);
     }
@@ -80,8 +87,8 @@ test("student notebooks carry no answer keys and lock what the instructor locked
       const rlf = meta.rlf || {};
       expect(rlf.answer, `${id} cell ${cell.id} carries an answer`).toBeUndefined();
       expect(rlf.hidden_cases, `${id} cell ${cell.id} carries hidden cases`).toBeUndefined();
-      expect(src(cell)).not.toContain("BEGIN SOLUTION");
-      expect(src(cell)).not.toContain("BEGIN HIDDEN TESTS");
+      expect(src(cell)).not.toMatch(BEGIN_SOLUTION);
+      expect(src(cell)).not.toMatch(BEGIN_HIDDEN);
       if (meta.nbgrader && meta.nbgrader.locked) {
         expect(meta.editable, `${id} cell ${cell.id}`).toBe(false);
         expect(meta.deletable, `${id} cell ${cell.id}`).toBe(false);
