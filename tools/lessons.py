@@ -246,18 +246,26 @@ def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None
             owners.setdefault(lesson, path)
         out.append((path, nb, result))
     if not errors and reference_check:
-        from rlf.grading.buildcheck import reference_problems
-
-        for path, nb, result in out:
-            if result is not None and (reference_for is None or path in reference_for):
-                problems = reference_problems(result, nb, name=path.name, cache=cache)
-                if problems:
-                    text = path.read_text(encoding="utf-8")
-                    errors.append("a reference solution does not earn full marks against its key:\n  "
-                                  + where_in_source(path, text, nb, problems))
+        jobs = [(path, nb, result) for path, nb, result in out
+                if result is not None and (reference_for is None or path in reference_for)]
+        for path, nb, problems in _reference_checks(jobs, cache):
+            if problems:
+                text = path.read_text(encoding="utf-8")
+                errors.append("a reference solution does not earn full marks against its key:\n  "
+                              + where_in_source(path, text, nb, problems))
     if errors:
         raise LessonError("\n".join(errors))
     return out
+
+
+def _reference_checks(jobs, cache: Path | None):
+    """Grade each job's reference solutions (rlf.grading.buildcheck), one lesson after another;
+    lessons that passed before with the same inputs (the cache) are skipped. (Worker processes
+    were tried: on two shared cores they saved nothing and a spawned worker re-imports the
+    caller's main module.)"""
+    from rlf.grading.buildcheck import reference_problems
+
+    return [(p, nb, reference_problems(r, nb, name=p.name, cache=cache)) for p, nb, r in jobs]
 
 
 def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path, *,

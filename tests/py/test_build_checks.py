@@ -81,7 +81,10 @@ def test_a_reference_that_disagrees_with_its_key_stops_the_build_naming_the_exer
     assert "a reference solution does not earn full marks" in msg
     cell_line = next(c["line"] for c in scan_cells(text) if c["type"] == "code" and c["line"] > _line_of(text, "**s3-b1.**"))
     assert re.search(rf"03-intuition.md:{cell_line}: cell \d+ \(s3-b1\): the reference earns 0 of 1 points", msg), msg
-    check_lessons(_lesson_dir(tmp_path, TEXT))  # and the right key passes
+    cache = tmp_path / "reference-check.json"
+    check_lessons(_lesson_dir(tmp_path, TEXT), cache=cache)  # the right key passes, and is remembered
+    assert "03-intuition.md" in cache.read_text()
+    assert "the reference earns 0 of 1 points" in _error(_lesson_dir(tmp_path, text), cache=cache)  # a slip is not
 
 
 def test_two_lessons_with_one_lesson_id_stop_the_build(tmp_path):

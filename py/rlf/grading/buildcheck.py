@@ -30,7 +30,7 @@ from .metadata import Problem, cell_info, exercise_specs, source_text
 CHECK_STUDENT = "rlf-build-check"
 EXECUTED_ROLES = ("context", "locked")
 
-__all__ = ["cell_names", "needed_cells", "reference_problems", "CHECK_STUDENT"]
+__all__ = ["cell_names", "needed_cells", "reference_problems", "cache_key", "CHECK_STUDENT"]
 
 
 def cell_names(source: str) -> tuple[set[str], set[str]] | None:
@@ -140,23 +140,39 @@ def _source_index(nb: dict) -> dict[str, int]:
     return {cell_info(c)["grade_id"]: i + 1 for i, c in enumerate(nb["cells"]) if cell_info(c)["grade_id"]}
 
 
+def cache_key(result, name: str, student: str = CHECK_STUDENT) -> str:
+    """What a passing check depends on: the master, the reference cells, the id, ``rlf``."""
+    return hashlib.sha256(json.dumps([name, result.master, [source_text(c) for c in result.instructor["cells"]],
+                                      student, _rlf_sources_hash()], sort_keys=True).encode()).hexdigest()
+
+
+def load_cache(cache: Path | None) -> dict:
+    if cache is None or not cache.exists():
+        return {}
+    try:
+        return json.loads(cache.read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def save_cache(cache: Path | None, seen: dict) -> None:
+    if cache is not None:
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        cache.write_text(json.dumps(seen, indent=1, sort_keys=True) + "\n")
+
+
 def reference_problems(result, source_nb: dict, *, name: str = "<notebook>", cache: Path | None = None,
                        student: str = CHECK_STUDENT) -> list[Problem]:
     """Grade ``result`` (an :class:`rlf.grading.assign.AssignResult`)'s instructor build against
     its master; one :class:`Problem` per auto-graded item short of full marks (or per error
-    verdict). Empty when every reference earns its points."""
+    verdict). Empty when every reference earns its points. With ``cache``, a lesson that passed
+    with the same :func:`cache_key` is not graded again."""
     from .autograde import grade_submission
 
-    key = hashlib.sha256(json.dumps([result.master, [source_text(c) for c in result.instructor["cells"]],
-                                     student, _rlf_sources_hash()], sort_keys=True).encode()).hexdigest()
-    seen = {}
-    if cache is not None and cache.exists():
-        try:
-            seen = json.loads(cache.read_text())
-        except (OSError, ValueError):
-            seen = {}
-        if seen.get(name) == key:
-            return []
+    seen = load_cache(cache)
+    key = cache_key(result, name, student) if cache is not None else None
+    if key is not None and seen.get(name) == key:
+        return []
     text = json.dumps(result.instructor)
     report = grade_submission(_sliced_master(result.master, result.instructor), text, student)
     if _shortfalls(report) or any(v.severity in ("error", "tamper") for v in report.verdicts):
@@ -174,8 +190,7 @@ def reference_problems(result, source_nb: dict, *, name: str = "<notebook>", cac
         problems.append(Problem(name, where.get(gid) or specs.get(r.exercise), gid,
                                 f"the reference earns {r.points:g} of {r.max_points:g} points "
                                 f"({r.status}: {detail}); fix the solution or the key"))
-    if not problems and cache is not None:
+    if not problems and key is not None:
         seen[name] = key
-        cache.parent.mkdir(parents=True, exist_ok=True)
-        cache.write_text(json.dumps(seen, indent=1, sort_keys=True) + "\n")
+        save_cache(cache, seen)
     return problems
