@@ -2,7 +2,12 @@
 
 Each source is `lessons/<id>.md` whose YAML header carries, besides jupytext's own keys,
 a `rlf:` block: `title`, `section` (the chapter's section number it mirrors), `minutes`
-(estimated time) and `bloom` (the Bloom level it aims at).
+(estimated time), `bloom` (the Bloom level it aims at) and, in graded lessons, `lesson` (the
+lesson id, see lessons/README.md).
+
+`check_lessons` runs every check before anything is built (tools/build.py calls it first);
+errors read `file:line: cell N (grade id): message`, cells counted from 1.
+`python tools/lessons.py [FILE.md ...]` runs those checks alone.
 """
 
 from __future__ import annotations

@@ -72,9 +72,9 @@ def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path, no_le
         source = "".join(cell["source"])
         code = "\n".join(line for line in source.splitlines() if not line.lstrip().startswith(("%", "!")))
         try:
-            exec(compile(code, f"{path.name}[cell {index}]", "exec"), namespace)
-        except Exception as exc:  # report the cell, like the browser runner does
-            pytest.fail(f"{path.name}: cell {index} raised {type(exc).__name__}: {exc}")
+            exec(compile(code, f"{path.name}[cell {index + 1}]", "exec"), namespace)
+        except Exception as exc:  # report the cell (from 1, as JupyterLab counts), like the browser runner does
+            pytest.fail(f"{path.name}: cell {index + 1} raised {type(exc).__name__}: {exc}")
 
 
 # Graded lessons whose student build runs in seconds; the others train agents (slow).
