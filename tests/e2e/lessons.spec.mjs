@@ -23,6 +23,19 @@ for (const lesson of builtLessons()) {
   });
 }
 
+// What a student meets: the student version of a graded lesson, opened fresh, no id set, Run all.
+// The placeholder set_student("") must not stop it (the other CPython-quick graded lessons are
+// run the same way in tests/py/test_lessons.py).
+test("a graded lesson's student version runs all its cells with no student id set", async ({ browser, baseURL }) => {
+  const lesson = builtLessons().find((l) => l.name === "03-intuition");
+  const r = await runNotebook(browser, baseURL, { name: lesson.name, path: `lessons/${lesson.name}.ipynb` });
+  expect(r.externalRequests).toEqual([]);
+  expect(r.ok, r.error ? formatFailure(r) : "").toBe(true);
+  const text = r.cells.map((c) => c.text).join("\n");
+  expect(text).toContain("No student id yet");
+  expect(text).toMatch(/s3-a1: sample values \(no student id set\)/);
+});
+
 function checkFrozenLake(r) {
   const text = r.cells.map((c) => c.text).join("\n");
   const rate = Number(/reached the goal in (\d+) of 1000 episodes/.exec(text)?.[1]) / 1000;
