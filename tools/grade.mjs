@@ -9,8 +9,9 @@
 // browser, reused). The lesson is rebuilt from the instructor's master file (build/grader/, never
 // part of the site): locked and test cells restored, only answer cells taken from the student;
 // hidden tests and answer keys enter the kernel only after every student cell has run (see
-// py/rlf/grading/autograde.py). Writes OUT/gradebook.csv, OUT/gradebook.json, OUT/feedback/*.txt
-// and OUT/reports/*.json. Exit 0 when every submission got a grade (whatever the grade), 2 when
+// py/rlf/grading/autograde.py). Writes OUT/records/*.json, then (tools/gradebook.py) OUT/gradebook.csv,
+// OUT/gradebook.json, the LMS CSVs, OUT/feedback/*.txt, OUT/manual/*.csv
+// and OUT/summary.json (all in py/rlf/grading/AUTHORING.md). Exit 0 when every submission got a grade (whatever the grade), 2 when
 // grading itself failed for some submission, 1 on bad arguments.
 import { randomBytes } from "node:crypto";
 import { spawnSync } from "node:child_process";
