@@ -1,10 +1,14 @@
 // The command-line tools' contracts: clear failures for a missing browser and a busy port,
 // argument checking and sharding for the grader, and reading Python values back.
 import { spawnSync } from "node:child_process";
+import { mkdirSync, mkdtempSync, readFileSync, writeFileSync } from "node:fs";
 import { createServer } from "node:net";
+import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { describe, expect, test } from "vitest";
-import { cellError, collectSubmissions, identify, parseArgs, parsePyStr, shardOf } from "../../tools/grade.mjs";
+import { cellError, collectSubmissions, identify, parseArgs, parsePyStr, runGradeCli, shardOf } from "../../tools/grade.mjs";
+import { identityCellId, whoSubmitted } from "../../tools/submission-id.mjs";
+import { submissionFileName, submissionNotebook } from "../../site/src/shell/submission.js";
 import { serve } from "../../tools/serve.mjs";
 
 const ROOT = join(import.meta.dirname, "..", "..");
@@ -47,6 +51,11 @@ describe("grader arguments", () => {
     expect(() => parseArgs(["x", "--shard", "5/4"])).toThrow("--shard takes i/n");
     expect(() => parseArgs(["x", "--frobnicate"])).toThrow("unknown option --frobnicate");
     expect(() => parseArgs(["x", "--student-from", "email"])).toThrow("--student-from is metadata or filename");
+    // --marks alone merges marks into an existing gradebook (no submissions needed)
+    const m = parseArgs(["--out", "g", "--marks", "a.csv", "--marks", "b.json"]);
+    expect(m.marks.map((f) => f.split("/").pop())).toEqual(["a.csv", "b.json"]);
+    expect(m.inputs).toEqual([]);
+    expect(() => parseArgs(["--out", "g"])).toThrow("give the submissions to grade");
     expect(parseArgs(["--", "x", "--shard", "2/3", "--jobs", "4"]).shard).toEqual([2, 3]);
   });
 
@@ -68,11 +77,56 @@ describe("grader arguments", () => {
   test("lesson and student come from metadata, else from the file name", () => {
     const masters = new Map([["04c-q-learning", { lesson: "s43" }], ["09-gate-corner", { lesson: "s9" }]]);
     const nb = JSON.stringify({ metadata: { rlf: { id: "09-gate-corner", student_id: "bob" } } });
-    expect(identify("x/whatever.ipynb", nb, masters, "metadata")).toEqual({ lesson: "09-gate-corner", student: "bob" });
-    expect(identify("x/alice__04c-q-learning.ipynb", "{not json", masters, "metadata")).toEqual({ lesson: "04c-q-learning", student: "alice" });
+    expect(identify("x/whatever.ipynb", nb, masters, "metadata")).toMatchObject({ lesson: "09-gate-corner", student: "bob", identity: [] });
+    const noMeta = identify("x/alice__04c-q-learning.ipynb", "{not json", masters, "metadata");
+    expect(noMeta).toMatchObject({ lesson: "04c-q-learning", student: "alice" });
+    expect(noMeta.identity).toEqual([expect.stringContaining("no student id in metadata.rlf.student_id")]);
     expect(identify("x/carol__hw.ipynb", JSON.stringify({ metadata: { rlf: { lesson: "s43" } } }), masters, "filename"))
-      .toEqual({ lesson: "04c-q-learning", student: "carol" });
+      .toMatchObject({ lesson: "04c-q-learning", student: "carol", identity: [] });
     expect(identify("x/dave.ipynb", "{}", masters, "metadata").lesson).toBe(null);
+  });
+
+  test("the lesson page's download name gives the same student by file name and by metadata", () => {
+    const masters = new Map([["16-extra-practice", { lesson: "s16" }]]);
+    const name = submissionFileName("16-extra-practice", "bob");
+    const nb = submissionNotebook({ metadata: { rlf: { id: "16-extra-practice" } }, cells: [] }, { studentId: "bob", lessonId: "16-extra-practice" });
+    const byName = identify(`subs/${name}`, JSON.stringify(nb), masters, "filename");
+    const byMeta = identify(`subs/${name}`, JSON.stringify(nb), masters, "metadata");
+    expect(byName).toEqual({ lesson: "16-extra-practice", student: "bob", identity: [] });
+    expect(byMeta).toEqual(byName);
+  });
+
+  test("a missing or disagreeing student id is a problem for the gradebook, never silent", () => {
+    const idCell = (id) => ({ cell_type: "code", metadata: { rlf: { kind: "identity" } }, source: [`set_student("${id}")  # YOUR STUDENT ID HERE`] });
+    const nb = (meta, id) => ({ metadata: { rlf: meta }, cells: id === undefined ? [] : [idCell(id)] });
+    expect(identityCellId(nb({}, "stud-042"))).toBe("stud-042");
+    expect(identityCellId(nb({}, ""))).toBe(null);
+    // set_student("stud-042") in the notebook, another id typed in the download dialog
+    const mismatch = whoSubmitted("s/stud-043__09-gate-corner.ipynb", nb({ student_id: "stud-043" }, "stud-042"));
+    expect(mismatch.student).toBe("stud-043");
+    expect(mismatch.problems).toEqual([expect.stringMatching(/ids disagree: metadata.rlf.student_id says stud-043, .*set_student\(\.\.\.\) says stud-042/)]);
+    // the old download name and no metadata: no guessing a student from "16-extra-practice-bob"
+    const old = whoSubmitted("s/16-extra-practice-bob.ipynb", nb({}, ""));
+    expect(old.problems.join(" ")).toMatch(/no student id in metadata.*no student id found/);
+    expect(whoSubmitted("s/bob__09-gate-corner.ipynb", nb({}, ""), "filename").problems).toEqual([]);
+    expect(whoSubmitted("s/bob.ipynb", nb({ student_id: "bob" }, "Bob "), "filename").problems)
+      .toEqual([expect.stringContaining("does not follow <student id>__<lesson id>.ipynb")]); // case and spaces are one id
+    expect(whoSubmitted("s/bob__x.ipynb", nb({ student_id: "BOB" }, "bob")).problems).toEqual([]);
+  });
+
+  test("--marks without submissions merges marks into the gradebook, with no browser", async () => {
+    const out = mkdtempSync(join(tmpdir(), "rlf-marks-"));
+    mkdirSync(join(out, "records"));
+    const report = { schema: "rlf.grade/1", lesson: "s3", student: "alice", status: "graded", verdicts: [],
+      results: [{ exercise: "s3-d1", kind: "rubric", points: 0, max_points: 2, status: "manual", feedback: [], grade_id: "s3-d1",
+        details: { response: "It bootstraps." } }] };
+    writeFileSync(join(out, "records", "00000.json"), JSON.stringify({ file: "alice__03-intuition.ipynb", student: "alice",
+      lesson: "03-intuition", identity: [], report }));
+    writeFileSync(join(out, "m.csv"), "student,lesson,exercise,points\nalice,03-intuition,s3-d1,2\n");
+    expect(await runGradeCli(["--out", out, "--marks", join(out, "m.csv")])).toBe(0);
+    const rows = JSON.parse(readFileSync(join(out, "gradebook.json"), "utf8")).rows;
+    expect(rows).toMatchObject([{ student: "alice", exercise: "s3-d1", points: 2, status: "correct" }]);
+    expect(await runGradeCli(["--out", join(out, "nothing-here"), "--marks", join(out, "m.csv")])).toBe(1);
   });
 
   test("Python string reprs read back exactly", () => {
