@@ -18,10 +18,17 @@ from training_claims import BUG_VARIANTS, run_bug_variant, summary
 
 # ── 06b: which of the chapter's listed bugs matter ───────────────────────────
 # 15,000 steps is thousands of updates, so the exact returns may differ between CPUs: each
-# claim is asserted over seeds 0-2, on medians or on every seed where the measured margin is
-# wide (tests/fixtures/training-spread.jsonl, claims "bug:*": the figures below are its range).
-BUG_SEEDS = [0, 1, 2]
-# the four tests share one module fixture (15 runs): keep them on one pytest-xdist process
+# claim is asserted over seeds 0-5 (30 runs of ~1 s), on every seed where the measured margin is
+# wide and on medians where it is not. Measured (tests/fixtures/training-spread.jsonl, claims
+# "bug:*", seeds 0-5, AMD EPYC with the Haswell and Prescott kernels, which agreed exactly):
+#   online_target  best 100-episode mean 19.7-22.4     chapter (all three bugs)  19.4-22.5
+#   correct        mean of the last 100  110.7-126.1   no_zero_grad              86.8-107.9
+#   online_and_through                   112.8-120.1   (a random policy scores ~22)
+# "< 30" on every seed leaves 7.5 points over 12 runs whose sd is ~1; the medians of six seeds
+# differ by ~17 (no_zero_grad vs correct) against a standard error of the difference of ~4.5,
+# so a false failure (z ~ 3.8) is rarer than 1 in 10,000.
+BUG_SEEDS = list(range(6))
+# the tests share one module fixture (30 runs): keep them on one pytest-xdist process
 pytestmark = pytest.mark.xdist_group("dqn-bug-runs")
 
 
@@ -38,8 +45,7 @@ def _median(runs, key="mean_last100"):
 def test_online_target_alone_stops_learning(dqn_bug_runs):
     """06b: "the online-network target alone is enough to stop learning".
 
-    Measured: best 100-episode mean of the online-target runs 14-22 (random policy: ~22), of the
-    correct DQN's last 100 episodes 90-140."""
+    Every seed stays below 30 (a random policy: ~22); the correct DQN's median is above 80."""
     assert max(r["best_mean100"] for r in dqn_bug_runs["online_target"]) < 30, dqn_bug_runs["online_target"]
     assert _median(dqn_bug_runs["correct"]) > 80, dqn_bug_runs["correct"]
 

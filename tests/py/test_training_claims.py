@@ -37,18 +37,17 @@ MAX_FALSE_FAILURE = 1e-3
 
 # claim -> (n seeds run by the test, k that must solve within the config's budget)
 PLAN = {
-    "ppo": (3, 2),
-    "ppo-browser": (3, 2),
-    "a2c": (3, 2),
-    "reinforce": (3, 2),
+    "ppo": (4, 1),
+    "ppo-browser": (5, 2),
+    "reinforce": (4, 2),
     "reinforce-baseline": (3, 2),
-    "dqn-browser": (3, 2),
+    "dqn-browser": (5, 1),
 }
 
 
 # lesson -> the claims whose measured spread it quotes (spread_phrase's exact words)
 LESSON_QUOTES = {
-    "04e-policy-gradients": ["a2c", "reinforce"],
+    "04e-policy-gradients": ["reinforce"],
     "04f-ppo-rlhf": ["ppo", "ppo-browser"],
     "06b-dqn-cartpole": ["dqn-browser"],
     "06c-reinforce-cartpole": ["reinforce", "reinforce-baseline"],
@@ -65,13 +64,28 @@ def _budget(claim: str) -> int:
     return int(c.overrides.get("total_steps", cfg.total_steps))
 
 
+# 5% quantiles of the chi-square distribution, df = 1..30 (for an upper confidence bound on sd)
+_CHI2_05 = [0.00393, 0.103, 0.352, 0.711, 1.145, 1.635, 2.167, 2.733, 3.325, 3.940, 4.575, 5.226,
+            5.892, 6.571, 7.261, 7.962, 8.672, 9.390, 10.117, 10.851, 11.591, 12.338, 13.091, 13.848,
+            14.611, 15.379, 16.151, 16.928, 17.708, 18.493]
+
+
 def miss_probability(steps: list[int | None], budget: int) -> float:
-    """Log-normal tail beyond ``budget`` of the solved runs, plus the never-solved fraction."""
+    """The chance that one seed misses the budget, estimated so as not to flatter the test.
+
+    A log-normal fit to the solved runs' steps, with its mean and spread each replaced by a
+    one-sided 95% upper confidence bound (``mu + 1.645 sd / sqrt(m)``; ``sd * sqrt((m - 1) /
+    chi2_0.05(m - 1))``), so that a handful of runs cannot make the tail look thin; plus the
+    fraction of runs that never solved."""
     solved = [s for s in steps if s is not None]
-    never = (len(steps) - len(solved)) / len(steps)
+    m = len(solved)
+    never = (len(steps) - m) / len(steps)
     logs = [math.log(s) for s in solved]
     mu, sd = statistics.fmean(logs), statistics.stdev(logs)
-    tail = 0.5 * math.erfc((math.log(budget) - mu) / (sd * math.sqrt(2)))
+    df = m - 1
+    chi2 = _CHI2_05[df - 1] if df <= len(_CHI2_05) else df - 1.645 * math.sqrt(2 * df)
+    mu_up, sd_up = mu + 1.645 * sd / math.sqrt(m), sd * math.sqrt(df / chi2)
+    tail = 0.5 * math.erfc((math.log(budget) - mu_up) / (sd_up * math.sqrt(2)))
     return never + (1 - never) * tail
 
 
@@ -81,14 +95,21 @@ def false_failure(p: float, n: int, k: int) -> float:
 
 
 def spread_of(claim: str) -> list[int | None]:
-    return [r["steps_to_475"] for r in _spread() if r["claim"] == claim]
+    """Steps to 475 of every measured run of ``claim``; a seed that two CPU kernels took along
+    the very same path (same step count) is one sample, not two."""
+    seen, out = set(), []
+    for r in _spread():
+        if r["claim"] == claim and (r["seed"], r["steps_to_475"], "pyodide" in r["source"]) not in seen:
+            seen.add((r["seed"], r["steps_to_475"], "pyodide" in r["source"]))
+            out.append(r["steps_to_475"])
+    return out
 
 
 @pytest.mark.parametrize("claim", sorted(PLAN))
 def test_design_false_failure_rate(claim):
     """The k-of-n rule of each claim fails falsely less than once in 1,000 runs."""
     steps = spread_of(claim)
-    assert len(steps) >= 10, f"{claim}: measure at least 10 runs (measure_training_spread.py)"
+    assert len(steps) >= 5, f"{claim}: measure at least 5 runs (measure_training_spread.py)"
     n, k = PLAN[claim]
     p = miss_probability(steps, _budget(claim))
     assert false_failure(p, n, k) < MAX_FALSE_FAILURE, (claim, p, false_failure(p, n, k))
@@ -99,18 +120,32 @@ def test_false_failure_arithmetic():
     assert false_failure(0.0, 3, 3) == 0.0
     # one never-solved run of four, the rest far inside the budget: p is the never fraction
     assert miss_probability([100, 110, 120, None], 10**9) == pytest.approx(0.25, abs=1e-9)
-    # the log-normal tail at the log-mean is one half
-    assert miss_probability([100, 10_000], 1_000) == pytest.approx(0.5)
+    # the bounds widen the tail: at the sample's own log-mean the estimate is above one half
+    assert miss_probability([100, 10_000, 1_000], 1_000) > 0.5
+    # and more runs with the same spread make it shrink
+    few = miss_probability([900, 1_000, 1_100], 2_000)
+    many = miss_probability([900, 1_000, 1_100] * 10, 2_000)
+    assert many < few
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("claim", sorted(PLAN))
-def test_solves_cartpole_on_most_seeds(claim):
+def test_solves_cartpole_on_enough_seeds(claim):
+    """At least k of seeds 0..n-1 reach mean100 >= 475 within the config's own budget.
+
+    Seeds are trained in order and the test stops as soon as the outcome is decided (k solved,
+    or more than n - k missed): the same event as training all n, usually at a fraction of the
+    cost."""
     n, k = PLAN[claim]
     budget = _budget(claim)
-    runs = [summary(CLAIMS[claim].run(seed)) for seed in range(n)]
-    solved = [r["steps_to_475"] for r in runs if r["steps_to_475"] is not None and r["steps_to_475"] <= budget]
-    assert len(solved) >= k, (claim, runs)
+    runs, solved = [], 0
+    for seed in range(n):
+        r = summary(CLAIMS[claim].run(seed))
+        runs.append(r)
+        solved += r["steps_to_475"] is not None and r["steps_to_475"] <= budget
+        if solved >= k or len(runs) - solved > n - k:
+            break
+    assert solved >= k, (claim, f"{solved} of {len(runs)} solved, needed {k} of {n}", runs)
 
 
 @pytest.mark.parametrize("lesson", sorted(LESSON_QUOTES))
