@@ -59,25 +59,78 @@ const TYPES = {
   ".webmanifest": "application/manifest+json",
 };
 
-export function resolvePath(root, urlPath) {
-  let p = decodeURIComponent(urlPath.split("?")[0].split("#")[0]);
-  p = normalize(join(root, p));
-  if (p !== root && !p.startsWith(root + sep)) return null; // no escaping the site root
-  if (existsSync(p) && statSync(p).isDirectory()) p = join(p, "index.html");
-  return existsSync(p) ? p : null;
+// Why a request line cannot be served, as [status, reason], or null when it can.
+const MAX_URL = 4096;
+export function badRequest(req) {
+  if (req.method !== "GET" && req.method !== "HEAD") return [405, "only GET and HEAD"];
+  const url = req.url || "";
+  if (url.length > MAX_URL) return [414, "URL too long"];
+  if (!url.startsWith("/")) return [400, "bad request target"];
+  return null;
 }
 
-export function serve({ root, port = 8000, host = "127.0.0.1", announce = false, quiet = true }) {
+// A request in absolute form (`GET http://host:port/path`, as a browser sends to its proxy) is
+// served only when it names this server's own origin; anything else is refused (403). The
+// grader makes this server the browser's proxy for every URL, loopback included, so a request
+// for another origin, port or scheme from student code ends here.
+export function ownPath(url, origin) {
+  if (url.startsWith("/")) return url;
+  let u;
+  try {
+    u = new URL(url);
+  } catch {
+    return null;
+  }
+  return origin && u.origin === origin ? u.pathname + u.search : null;
+}
+
+// The file for a URL path, or null (not found, outside the root, or not a valid path: a bad %
+// escape, a NUL byte). Never throws: the server answers every request, whatever it is.
+export function resolvePath(root, urlPath) {
+  let p;
+  try {
+    p = decodeURIComponent(String(urlPath).split("?")[0].split("#")[0]);
+  } catch {
+    return null; // URIError: a malformed % escape
+  }
+  if (p.includes("\0") || p.includes("\\")) return null; // NUL, or a Windows separator spelling of ..
+  p = normalize(join(root, p));
+  if (p !== root && !p.startsWith(root + sep)) return null; // no escaping the site root
+  try {
+    if (existsSync(p) && statSync(p).isDirectory()) p = join(p, "index.html");
+    return existsSync(p) && statSync(p).isFile() ? p : null;
+  } catch {
+    return null; // ENAMETOOLONG and friends
+  }
+}
+
+export function serve({ root, port = 8000, host = "127.0.0.1", announce = false, quiet = true, onRefused = null }) {
+  let origin = null; // known once listening
+  const refused = (what) => {
+    if (onRefused) onRefused(what);
+    if (!quiet) console.log(`403 ${what}`);
+  };
   if (!existsSync(join(root, "index.html"))) {
     throw new Error(`${root} has no index.html: build the site first (npm run build)`);
   }
-  const server = createServer((req, res) => {
-    const file = resolvePath(root, req.url || "/");
+  const fail = (res, status, why) => {
+    if (res.headersSent) return res.destroy();
+    res.writeHead(status, { "content-type": "text/plain; charset=utf-8", connection: "close" });
+    res.end(why);
+  };
+  const handle = (req, res) => {
+    const path = ownPath(req.url || "", origin);
+    if (path === null) {
+      refused(`${req.method} ${String(req.url).slice(0, 200)}`);
+      return fail(res, 403, "only this site is served");
+    }
+    req.url = path;
+    const bad = badRequest(req);
+    if (bad) return fail(res, ...bad);
+    const file = resolvePath(root, req.url);
     if (!file) {
-      res.writeHead(404, { "content-type": "text/plain" });
-      res.end("not found");
       if (!quiet) console.log(`404 ${req.url}`);
-      return;
+      return fail(res, 404, "not found");
     }
     const info = fileInfo(file);
     const headers = {
@@ -103,11 +156,33 @@ export function serve({ root, port = 8000, host = "127.0.0.1", announce = false,
       res.setHeader("content-length", info.size);
       res.writeHead(200);
       if (req.method === "HEAD") return res.end();
-      createReadStream(file).pipe(res);
+      createReadStream(file).on("error", () => res.destroy()).pipe(res);
     };
-    if (wantsGzip) info.gz.then(send);
+    if (wantsGzip) info.gz.then(send).catch(() => fail(res, 500, "cannot read"));
     else send(null);
+  };
+  // Whatever a client sends, the server answers it (4xx) and goes on: a grading batch shares
+  // this server with student code, which can send anything a browser lets it send.
+  const server = createServer((req, res) => {
+    try {
+      handle(req, res);
+    } catch (err) {
+      if (!quiet) console.log(`500 ${req.url}: ${err.message}`);
+      fail(res, 500, "server error");
+    }
   });
+  server.on("clientError", (err, socket) => {
+    if (socket.writable && !socket.writableEnded) socket.end("HTTP/1.1 400 Bad Request\r\nconnection: close\r\n\r\n");
+    else socket.destroy();
+  });
+  // A proxy tunnel (CONNECT) or an upgrade (WebSocket) is never granted.
+  const refuse = (req, socket) => {
+    refused(`${req.method} ${String(req.url).slice(0, 200)}`);
+    socket.on("error", () => {});
+    socket.end("HTTP/1.1 403 Forbidden\r\nconnection: close\r\n\r\n");
+  };
+  server.on("connect", refuse);
+  server.on("upgrade", refuse);
   return new Promise((resolve, reject) => {
     server.once("error", (err) => {
       if (err.code === "EADDRINUSE") {
@@ -123,6 +198,8 @@ export function serve({ root, port = 8000, host = "127.0.0.1", announce = false,
     });
     server.listen(port, host, () => {
       const actual = server.address().port;
+      origin = `http://${host}:${actual}`;
+      server.on("error", (err) => process.stderr.write(`[serve] ${err.message}\n`)); // keep serving
       if (announce) {
         process.stdout.write(`\n[rlf] The course is served at http://${host}:${actual}/  (Ctrl+C to stop)\n\n`);
       }
