@@ -3,27 +3,29 @@
 //                    [--cell-timeout S] [--notebook-timeout S] [--student-from metadata|filename]
 //                    [--lesson ID]   (grade every file against lesson ID, e.g. one folder per lesson)
 //
-// Each submitted .ipynb runs in a fresh JupyterLite Pyodide kernel in headless Chromium (one
-// browser, reused). The lesson is rebuilt from the instructor's master file (build/grader/, never
+// Each submitted .ipynb runs in a fresh JupyterLite Pyodide kernel in a fresh browser context
+// of headless Chromium (one browser, reused; a new context for every attempt). The lesson is rebuilt from the instructor's master file (build/grader/, never
 // part of the site): locked and test cells restored, only answer cells taken from the student;
 // hidden tests and answer keys enter the kernel only after every student cell has run (see
 // py/rlf/grading/autograde.py). Writes OUT/gradebook.csv, OUT/gradebook.json, OUT/feedback/*.txt
 // and OUT/reports/*.json. Exit 0 when every submission got a grade (whatever the grade), 2 when
-// grading itself failed for some submission, 1 on bad arguments.
-import { randomBytes } from "node:crypto";
+// grading itself failed for some submission, 1 on bad arguments. Each record is written as its
+// submission finishes; a rerun into the same OUT keeps those (same file content) and grades the
+// rest (--no-resume grades everything again).
+import { createHash, randomBytes } from "node:crypto";
 import { spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, readFileSync, readdirSync, statSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, readFileSync, readdirSync, renameSync, statSync, writeFileSync } from "node:fs";
 import { basename, dirname, join, relative, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
-import { execute, openKernelHost, shutdownKernel, startKernel } from "./kernel-exec.mjs";
-import { launchBrowser } from "./run-lessons.mjs";
+import { execute, openKernelHost, startKernel } from "./kernel-exec.mjs";
+import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 
 export function parseArgs(argv) {
   const opts = { inputs: [], out: resolve("grades"), shard: [1, 1], jobs: 2, graderDir: join(ROOT, "build", "grader"),
-    cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata" };
+    cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata", resume: true };
   for (let i = 0; i < argv.length; i++) {
     const a = argv[i];
     const next = () => {
@@ -42,6 +44,7 @@ export function parseArgs(argv) {
     else if (a === "--notebook-timeout") opts.notebookTimeout = Number(next());
     else if (a === "--student-from") opts.studentFrom = next();
     else if (a === "--lesson") opts.lesson = next();
+    else if (a === "--no-resume") opts.resume = false;
     else if (a.startsWith("--")) throw new Error(`unknown option ${a}`);
     else opts.inputs.push(resolve(a));
   }
@@ -90,7 +93,19 @@ export function identify(file, text, masters, studentFrom) {
   return { lesson, student };
 }
 
-const pyString = (s) => JSON.stringify(s); // a JSON string literal is a valid Python literal
+// A Python string literal for any text, in printable ASCII only (every other character an
+// escape), so that no value can end the literal, start a new line or be read as code.
+export function pyString(text) {
+  let out = '"';
+  for (const ch of String(text)) {
+    const c = ch.codePointAt(0);
+    if (c >= 0x20 && c < 0x7f && ch !== '"' && ch !== "\\") out += ch;
+    else if (c < 0x100) out += `\\x${c.toString(16).padStart(2, "0")}`;
+    else if (c < 0x10000) out += `\\u${c.toString(16).padStart(4, "0")}`;
+    else out += `\\U${c.toString(16).padStart(8, "0")}`;
+  }
+  return `${out}"`;
+}
 
 function cellSources(text) {
   try {
@@ -100,13 +115,29 @@ function cellSources(text) {
   }
 }
 
-function fill(snippet, values) {
-  let out = snippet;
-  for (const [k, v] of Object.entries(values)) out = out.split(k).join(v);
-  return out;
+// Put values into a runner snippet: one pass over the snippet's own text, so a value that
+// contains another placeholder's name (a submission can contain anything) is never rescanned.
+export function fill(snippet, values) {
+  const names = Object.keys(values).sort((a, b) => b.length - a.length);
+  if (!names.length) return snippet;
+  const re = new RegExp(`\\b(?:${names.join("|")})\\b`, "g");
+  return snippet.replace(re, (m) => values[m]);
 }
 
-async function gradeOne(host, sub, masters, opts, snippets) {
+// A submission's own doing that the runner caught: it earns nothing, but grading worked.
+class StudentFault extends Error {
+  constructor(code, message) {
+    super(message);
+    this.code = code;
+  }
+}
+
+const MAX_REPLAYS = 3; // restarts without a failing cell before the rest is not run at all
+const NOT_RUN = "was not run: earlier cells kept hitting the limits";
+
+// One submission: each attempt in a fresh browser context (its own drive, storage and
+// kernel), so nothing a student writes outlives the attempt or reaches another submission.
+async function gradeOne(openHost, sub, masters, opts, snippets) {
   const master = masters.get(sub.lesson);
   const { secrets, ...pub } = master;
   const t0 = Date.now();
@@ -115,11 +146,12 @@ async function gradeOne(host, sub, masters, opts, snippets) {
   const skipped = () => Object.keys(skipWhy).map(Number);
   const logs = [];
   let truncated = false;
-  for (let attempt = 0; attempt < 4; attempt++) {
-    const id = await startKernel(host);
+  for (let attempt = 0; attempt <= MAX_REPLAYS + 1; attempt++) {
+    const host = await openHost();
     try {
+      const id = await startKernel(host);
       const values = { MASTER_PUBLIC_JSON: pyString(JSON.stringify(pub)), SUBMISSION_TEXT: pyString(sub.text),
-        STUDENT_ID: pyString(sub.student), SKIP_LIST: JSON.stringify(skipWhy) }; // {"k": reason}: a JSON object is a Python dict
+        STUDENT_ID: pyString(sub.student), SKIP_LIST: `__import__("json").loads(${pyString(JSON.stringify(skipWhy))})` };
       // Student cells run through the session (exec), which the kernel's import scanner never
       // sees: load the packages that the lesson and the submission import before anything runs.
       const sources = [...pub.cells.map((c) => c.source || ""), ...cellSources(sub.text)].join("\n");
@@ -130,50 +162,69 @@ async function gradeOne(host, sub, masters, opts, snippets) {
       const start = await execute(host, id, fill(snippets.start, values), { timeoutMs: 120_000 });
       if (start.status !== "ok") throw new Error(`session start failed: ${start.error ? start.error.evalue : start.status}`);
       const info = JSON.parse(pyValue(start));
-      let timedOut = null;
+      let failed = null;
       for (let k = 0; k < info.n_cells; k++) {
         // a skipped cell still goes through the session, which records it (no code runs)
         const left = deadline - Date.now();
         const limit = Math.min(opts.cellTimeout * 1000, Math.max(1000, left));
         const r = await execute(host, id, fill(snippets.cell, { K: String(k) }), { timeoutMs: limit });
         if (r.status === "timeout" || r.status === "dead") {
-          timedOut = { k, why: r.status === "timeout" ? "time limit" : "the kernel died" };
+          failed = { k, why: r.status === "timeout" ? "time limit" : "the kernel died" };
           break;
         }
         if (r.truncated) truncated = true;
         // A cell that ran out of memory leaves whatever it hoarded in the namespace, and every
         // later checkpoint copy and hidden test then crawls or fails: replay without it, as
-        // for a time limit, so the rest of the notebook is graded in a healthy kernel.
+        // for a time limit, so the rest of the notebook is graded in a healthy kernel. (Student
+        // code can forge this report; it then only loses its own cell.)
         if (cellError(r) === "MemoryError") {
-          timedOut = { k, why: "out of memory" };
+          failed = { k, why: "out of memory" };
           break;
         }
       }
-      if (timedOut !== null) {
-        logs.push(`cell ${timedOut.k}: ${timedOut.why}; kernel restarted, replaying without it`);
-        skipWhy[timedOut.k] = timedOut.why;
-        continue; // replay in a new kernel (the finally block shuts this one down)
+      if (failed !== null) {
+        if (attempt > MAX_REPLAYS) throw new StudentFault("cell-limits", `cell ${failed.k} hit a limit even with every cell from `
+          + `${Math.min(...skipped())} on left out (${failed.why})`);
+        logs.push(`cell ${failed.k}: ${failed.why}; kernel restarted, replaying without it`);
+        skipWhy[failed.k] = failed.why;
+        // Still failing after the replays: leave out every cell from this one on, once.
+        if (attempt === MAX_REPLAYS) for (let j = failed.k + 1; j < info.n_cells; j++) skipWhy[j] ??= NOT_RUN;
+        continue; // replay in a new context (the finally block closes this one)
       }
       await execute(host, id, snippets.collect, { timeoutMs: 60_000 });
       const after = await execute(host, id, snippets.snapshot, { timeoutMs: 60_000 });
+      if (after.outputs.filter((o) => o.output_type === "execute_result").length !== 1) {
+        throw new StudentFault("fake-grader-output", "the runner's own check returned more than one result: the submission printed results of its own");
+      }
       const tamper = snapshotDiff(pyValue(before), pyValue(after));
       const nonce = randomBytes(16).toString("hex");
       const fin = await execute(host, id, fill(snippets.finish, { SECRETS_JSON: pyString(JSON.stringify(secrets)),
         NONCE: pyString(nonce) }), { timeoutMs: 300_000 });
       if (fin.status !== "ok") throw new Error(`finish failed: ${fin.error ? `${fin.error.ename}: ${fin.error.evalue}` : fin.status}`);
-      const report = JSON.parse(pyValue(fin));
-      if (report.nonce !== nonce) throw new Error("the report does not carry this run's nonce (forged or replayed)");
+      // Only the grading call itself returns a value; student code that emits results of its
+      // own (a displayhook call, an IPython event hook) has forged one.
+      const results = fin.outputs.filter((o) => o.output_type === "execute_result");
+      if (results.length !== 1) throw new StudentFault("fake-grader-output", `${results.length} results came back from the grading call, not one: the submission printed a result of its own`);
+      let report;
+      try {
+        report = JSON.parse(pyValue(fin));
+      } catch {
+        throw new StudentFault("fake-grader-output", "the grading call returned something that is not a report");
+      }
+      if (report.nonce !== nonce) throw new StudentFault("fake-grader-output", "the report does not carry this run's nonce (forged or replayed)");
       return { file: sub.rel, student: sub.student, lesson: sub.lesson, report, tamper, skipped_cells: skipped(), skip_reasons: skipWhy,
         truncated, log: logs, seconds: (Date.now() - t0) / 1000 };
     } finally {
-      await shutdownKernel(host, id).catch(() => {});
+      await host.close().catch(() => {});
     }
   }
-  throw new Error(`gave up after skipping ${skipped().length} cells (time limit, memory or a dead kernel)`);
+  throw new Error("unreachable: the last attempt either grades or gives a verdict");
 }
 
-// The exception name a session cell recorded (run_cell_json), or null.
+// The exception name a session cell recorded (run_cell_json), or null. Several results mean
+// the student's code emitted some of its own: none of them is believed.
 export function cellError(r) {
+  if (r.outputs.filter((o) => o.output_type === "execute_result").length !== 1) return null;
   try {
     return JSON.parse(pyValue(r)).error || null;
   } catch {
@@ -181,9 +232,11 @@ export function cellError(r) {
   }
 }
 
-// A Python str's repr from text/plain, as produced by an expression statement: '...'.
+// A Python str's repr from text/plain, as produced by an expression statement: '...'. When
+// there are several results (student code can emit its own) the last is the snippet's: it is
+// displayed when the snippet's final expression has run.
 function pyValue(r) {
-  const res = r.outputs.find((o) => o.output_type === "execute_result");
+  const res = r.outputs.filter((o) => o.output_type === "execute_result").pop();
   if (!res) throw new Error(`no value returned${r.error ? ` (${r.error.ename}: ${r.error.evalue})` : ""}`);
   return parsePyStr(res.data["text/plain"]);
 }
@@ -221,6 +274,55 @@ function snapshotDiff(beforeJson, afterJson) {
 const errorRecord = (sub, error, code = "grader-error") => ({ file: sub.rel, student: sub.student, lesson: sub.lesson,
   report: null, error, code });
 
+// Where a submission's record lives: named after its path (stable across runs, whatever order
+// the jobs finish in), so a rerun finds what an earlier, interrupted run already graded.
+export function recordName(rel) {
+  const tag = createHash("sha256").update(rel).digest("hex").slice(0, 10);
+  return `${rel.replace(/[^A-Za-z0-9._-]+/g, "_").slice(-80)}-${tag}.json`;
+}
+const sha256 = (text) => createHash("sha256").update(text).digest("hex");
+
+// A record from an earlier run that can stand: the same file content, graded to the end (not a
+// failure of the grader, which is tried again).
+function previousRecord(file, text) {
+  if (!existsSync(file)) return null;
+  try {
+    const rec = JSON.parse(readFileSync(file, "utf8"));
+    return rec.sha256 === sha256(text) && rec.code !== "grader-error" ? rec : null;
+  } catch {
+    return null;
+  }
+}
+
+function writeAtomic(file, text) {
+  writeFileSync(`${file}.tmp`, text);
+  renameSync(`${file}.tmp`, file);
+}
+
+// Chromium with its sandbox where the system allows it (not as root, not where user
+// namespaces are off: then it says so and runs without), every request sent through the
+// course's own server as proxy (loopback included), which serves only its own origin, and
+// WebRTC kept to proxied connections (none).
+export async function launchGradingBrowser(proxyUrl) {
+  const { chromium } = await import("playwright-core");
+  const executablePath = findBrowser({ required: true });
+  const base = CHROMIUM_ARGS.filter((a) => a !== "--no-sandbox").concat([
+    "--force-webrtc-ip-handling-policy=disable_non_proxied_udp", "--webrtc-ip-handling-policy=disable_non_proxied_udp"]);
+  const launch = (args, sandbox) => chromium.launch({ executablePath, headless: true, args, chromiumSandbox: sandbox,
+    proxy: { server: proxyUrl.replace(/\/$/, "") } });
+  const root = typeof process.getuid === "function" && process.getuid() === 0;
+  if (!root && process.env.RLF_NO_SANDBOX !== "1") {
+    try {
+      return { browser: await launch(base, true), sandbox: true };
+    } catch (err) {
+      process.stderr.write(`[grade] Chromium's sandbox is not available here (${err.message.split("\n")[0]}); grading without it\n`);
+    }
+  } else {
+    process.stderr.write(`[grade] Chromium's sandbox is off: ${root ? "running as root" : "RLF_NO_SANDBOX=1"}\n`);
+  }
+  return { browser: await launch(base.concat(["--no-sandbox"]), false), sandbox: false };
+}
+
 export async function runGradeCli(argv) {
   let opts;
   try {
@@ -248,67 +350,82 @@ export async function runGradeCli(argv) {
     if (opts.lesson) who.lesson = opts.lesson;
     return { file: f, rel: relative(base, f), text, ...who };
   });
-  console.log(`[grade] ${subs.length} submissions (shard ${opts.shard.join("/")}), ${opts.jobs} in parallel`);
+  const recDir = join(opts.out, "records");
+  mkdirSync(recDir, { recursive: true });
+  const names = subs.map((sub) => recordName(sub.rel));
+  const todo = subs.map((sub, i) => ({ sub, name: names[i] }))
+    .filter(({ sub, name }) => !(opts.resume && previousRecord(join(recDir, name), sub.text)));
+  console.log(`[grade] ${subs.length} submissions (shard ${opts.shard.join("/")}), ${opts.jobs} in parallel`
+    + (todo.length < subs.length ? `; ${subs.length - todo.length} already graded in ${opts.out}, kept` : ""));
   const py = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c",
     "import json, sys; sys.path.insert(0, 'py'); from rlf.grading.autograde import runner_snippets; print(json.dumps(runner_snippets()))"],
     { cwd: ROOT, encoding: "utf8" });
   if (py.status !== 0) throw new Error(`cannot read the runner snippets: ${py.stderr}`);
   const snippets = JSON.parse(py.stdout);
 
-  const { server, url } = await serve({ root: join(ROOT, "dist"), port: 0 });
-  const browser = await launchBrowser();
-  const reports = [];
+  const refused = [];
+  const { server, url } = await serve({ root: join(ROOT, "dist"), port: 0, onRefused: (what) => refused.push(what) });
   let failures = 0;
   const t0 = Date.now();
-  try {
-    let next = 0;
-    const worker = async () => {
-      let host = await openKernelHost(browser, url);
-      while (next < subs.length) {
-        const sub = subs[next++];
-        let rec;
-        if (!sub.lesson) {
-          rec = errorRecord(sub, "cannot tell which lesson this is (no metadata.rlf.id and no lesson id in the file name)",
-            "unknown-lesson");
-        } else {
-          // A failure of the grader itself (a crashed page, a site rebuilt under it) gets one
-          // more try on a fresh page before it is recorded; a student's code cannot cause one.
-          for (let attempt = 1; attempt <= 2 && !rec; attempt++) {
-            try {
-              rec = await gradeOne(host, sub, masters, opts, snippets);
-            } catch (err) {
-              if (attempt === 2) {
-                failures += 1;
-                rec = errorRecord(sub, err.message.split("\n")[0]);
+  let graded = 0;
+  if (todo.length) {
+    const { browser, sandbox } = await launchGradingBrowser(url);
+    console.log(`[grade] Chromium sandbox ${sandbox ? "on" : "off"}; every request goes through the site's own server`);
+    const openHost = () => openKernelHost(browser, url);
+    try {
+      let next = 0;
+      const worker = async () => {
+        while (next < todo.length) {
+          const { sub, name } = todo[next++];
+          let rec;
+          if (!sub.lesson) {
+            rec = errorRecord(sub, "cannot tell which lesson this is (no metadata.rlf.id and no lesson id in the file name)",
+              "unknown-lesson");
+          } else {
+            // A failure of the grader itself (a crashed page, a site rebuilt under it) gets one
+            // more try before it is recorded; what the student's code caused is a verdict.
+            for (let attempt = 1; attempt <= 2 && !rec; attempt++) {
+              try {
+                rec = await gradeOne(openHost, sub, masters, opts, snippets);
+              } catch (err) {
+                if (err instanceof StudentFault) rec = errorRecord(sub, err.message, err.code);
+                else if (attempt === 2) {
+                  failures += 1;
+                  rec = errorRecord(sub, String(err.message || err).split("\n")[0]);
+                }
               }
-              await host.close().catch(() => {});
-              host = await openKernelHost(browser, url);
             }
           }
+          rec.sha256 = sha256(sub.text);
+          writeAtomic(join(recDir, name), JSON.stringify(rec, null, 1)); // now, so a crash later loses nothing
+          graded += 1;
+          const r = rec.report;
+          console.log(`[grade] ${sub.rel}: ${sub.student} ${sub.lesson || "?"} `
+            + (r ? `${r.points}/${r.max_points} (${r.status})` : `not graded: ${rec.error}`));
         }
-        reports.push(rec);
-        const r = rec.report;
-        console.log(`[grade] ${sub.rel}: ${sub.student} ${sub.lesson || "?"} `
-          + (r ? `${r.points}/${r.max_points} (${r.status})` : `not graded: ${rec.error}`));
-      }
-      await host.close();
-    };
-    await Promise.all(Array.from({ length: Math.min(opts.jobs, subs.length || 1) }, worker));
-  } finally {
-    await browser.close();
-    server.close();
+      };
+      await Promise.all(Array.from({ length: Math.min(opts.jobs, todo.length) }, worker));
+    } finally {
+      await browser.close().catch(() => {});
+    }
   }
+  server.close();
+  if (refused.length) console.log(`[grade] ${refused.length} requests for other origins were refused (first: ${refused[0]})`);
   const seconds = (Date.now() - t0) / 1000;
-  mkdirSync(join(opts.out, "records"), { recursive: true });
-  reports.forEach((r, i) => writeFileSync(join(opts.out, "records", `${String(i).padStart(5, "0")}.json`), JSON.stringify(r, null, 1)));
+  // The gradebook is made from this batch's records only (an earlier batch in the same folder
+  // may have left others).
+  writeFileSync(join(opts.out, "batch.json"), JSON.stringify({ records: names }, null, 1));
   const gb = spawnSync(join(ROOT, ".venv", "bin", "python"), [join(ROOT, "tools", "gradebook.py"), opts.out], { cwd: ROOT, stdio: "inherit" });
   if (gb.status !== 0) {
     process.stderr.write("[grade] writing the gradebook failed\n");
     return 2;
   }
-  const summary = { submissions: subs.length, grader_failures: failures, seconds, per_minute: subs.length / (seconds / 60) };
+  const summary = { submissions: subs.length, graded_now: graded, grader_failures: failures, seconds,
+    per_minute: graded ? graded / (seconds / 60) : 0, refused_requests: refused.length };
   writeFileSync(join(opts.out, "summary.json"), JSON.stringify(summary, null, 1));
-  console.log(`[grade] ${subs.length} graded in ${seconds.toFixed(1)} s (${summary.per_minute.toFixed(1)}/min); gradebook in ${opts.out}`);
+  console.log(`[grade] ${graded} graded in ${seconds.toFixed(1)} s (${summary.per_minute.toFixed(1)}/min); gradebook in ${opts.out}`);
   if (failures) process.stderr.write(`[grade] grading itself failed for ${failures} submission(s): see gradebook errors\n`);
-  return failures ? 2 : 0;
+  // A rerun counts the failures the kept records hold too.
+  const kept = names.map((n) => JSON.parse(readFileSync(join(recDir, n), "utf8")));
+  return kept.some((r) => r.code === "grader-error") ? 2 : 0;
 }

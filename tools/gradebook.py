@@ -21,8 +21,11 @@ from rlf.grading.results import GradeReport, Verdict  # noqa: E402
 
 def report_of(rec: dict) -> GradeReport:
     if rec.get("report") is None:
-        return GradeReport(lesson=rec.get("lesson") or "?", student=rec.get("student") or "?", status="rejected",
-                           verdicts=[Verdict(rec.get("code", "grader-error"), "error", rec["error"])])
+        # the runner caught the submission forging its own results: flagged, not just rejected
+        forged = rec.get("code") == "fake-grader-output"
+        return GradeReport(lesson=rec.get("lesson") or "?", student=rec.get("student") or "?",
+                           status="tampered" if forged else "rejected",
+                           verdicts=[Verdict(rec.get("code", "grader-error"), "tamper" if forged else "error", rec["error"])])
     rep = GradeReport.from_dict(rec["report"])
     extra = []
     if rec.get("tamper"):
@@ -42,18 +45,25 @@ def report_of(rec: dict) -> GradeReport:
 
 
 def main(out: Path) -> int:
-    records = [json.loads(p.read_text()) for p in sorted((out / "records").glob("*.json"))]
+    batch = out / "batch.json"  # this batch's records (an earlier batch may have left others)
+    if batch.exists():
+        paths = [out / "records" / n for n in json.loads(batch.read_text())["records"]]
+    else:
+        paths = sorted((out / "records").glob("*.json"))
+    records = [json.loads(p.read_text()) for p in paths]
     reports = [report_of(r) for r in records]
     write_csv(reports, out / "gradebook.csv")
     write_json(reports, out / "gradebook.json")
     fb = out / "feedback"
     fb.mkdir(exist_ok=True)
+    used: set[Path] = set()  # (not what is on disk: a rerun writes the same files again)
     for rec, rep in zip(records, reports):
         name = re.sub(r"[^A-Za-z0-9._-]+", "_", f"{rep.student}__{rep.lesson}")
         path, n = fb / f"{name}.txt", 1
-        while path.exists():  # the same student and lesson twice in one batch: keep both
+        while path in used:  # the same student and lesson twice in one batch: keep both
             n += 1
             path = fb / f"{name}-{n}.txt"
+        used.add(path)
         path.write_text(rep.text() + f"\n(file: {rec.get('file')})\n")
     return 0
 

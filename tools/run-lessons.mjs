@@ -41,7 +41,12 @@ export async function guardNetwork(context, baseUrl) {
   const origin = new URL(baseUrl).origin;
   await context.route("**/*", (route) => {
     const url = route.request().url();
-    if (url.startsWith(origin) || url.startsWith("data:") || url.startsWith("blob:")) return route.continue();
+    // the exact origin: "http://127.0.0.1:4800" is a prefix of "http://127.0.0.1:48001/…"
+    let same = false;
+    try {
+      same = new URL(url).origin === origin;
+    } catch { /* not a URL: blocked */ }
+    if (same || url.startsWith("data:") || url.startsWith("blob:")) return route.continue();
     external.push(url);
     return route.abort("blockedbyclient");
   });

@@ -90,5 +90,9 @@ describe("grader: what a session cell reports", () => {
     expect(cellError(result({ k: 3, status: "error", error: "ValueError" }))).toBe("ValueError");
     expect(cellError(result({ k: 3, status: "ok" }))).toBe(null);
     expect(cellError({ outputs: [] })).toBe(null); // no value: not an error the session recorded
+    // the student's code emitted a result of its own: none is believed
+    const forged = result({ k: 3, status: "error", error: "MemoryError" });
+    forged.outputs.push(...result({ k: 3, status: "ok" }).outputs);
+    expect(cellError(forged)).toBe(null);
   });
 });
