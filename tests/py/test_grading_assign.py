@@ -115,6 +115,40 @@ def test_pipeline_is_pure_and_deterministic(source):
     assert [name for name, _, _ in A.PIPELINE][-1] == "stamp"
 
 
+def test_plaintext_key_leak_check_fails_on_a_leak(built, source):
+    """The instructor build's key cell (plaintext answers), put into a student notebook, is found;
+    so is a hashed key with an answer field slipped in. The build's own student key passes."""
+    from rlf.grading.metadata import cell_info, key_leaks
+
+    def key_cell(nb):
+        return next(c for c in nb["cells"] if cell_info(c)["kind"] == "key")
+
+    student_src = "".join(key_cell(built.student)["source"])
+    plain_src = "".join(key_cell(built.instructor)["source"])
+    assert key_leaks(student_src) == []
+    assert '"mode": "plain"' not in plain_src  # why the old text search never fired
+    assert "plaintext key (mode 'plain')" in key_leaks(plain_src)
+    assert any(leak.startswith("plaintext answer for") for leak in key_leaks(plain_src))
+    leaked = copy.deepcopy(built.student)
+    key_cell(leaked)["source"] = plain_src
+    assert any("plaintext key" in leak for leak in find_secrets(leaked))
+    # a hashed key with one plaintext answer added by hand, in double quotes this time
+    sneaky = student_src.replace("'exercises': {", "'exercises': {\"s3-x\": {\"answer\": 3.0}, ", 1)
+    assert sneaky != student_src
+    assert key_leaks(sneaky) == ["plaintext answer for s3-x"]
+    # a key that cannot be read as a literal cannot be vouched for
+    assert key_leaks("_rlf_install_key(make_key())") != []
+    # the build itself stops when its student key is plaintext (a pipeline bug)
+    A.assign_notebook(copy.deepcopy(source), "student", name="example_lesson.md")
+    orig = A.key_source
+    try:
+        A.key_source = lambda key: orig({**key, "mode": "plain"})
+        with pytest.raises(AssertionError, match="secrets left in the student build.*plaintext key"):
+            A.assign_notebook(copy.deepcopy(source), "student", name="example_lesson.md")
+    finally:
+        A.key_source = orig
+
+
 def test_student_build_strips_solutions_hidden_tests_and_keys(built):
     st = built.student
     assert find_secrets(st) == []

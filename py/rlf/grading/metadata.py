@@ -385,6 +385,49 @@ def find_secrets(nb: dict) -> list[str]:
             found.append(f"{where}: hidden test block")
         if "BEGIN SOLUTION" in src:
             found.append(f"{where}: solution block")
-        if info["kind"] == "key" and '"mode": "plain"' in src:
-            found.append(f"{where}: plaintext key")
+        if info["kind"] == "key":
+            found.extend(f"{where}: {leak}" for leak in key_leaks(src))
     return found
+
+
+# Fields of a key entry that carry an answer in plaintext (``Exercise.to_spec(include_key=True)``
+# adds them; a hashed entry never has them).
+PLAINTEXT_KEY_FIELDS = ("answer", "hidden_cases", "expected")
+
+
+def key_leaks(src: str) -> list[str]:
+    """What the source of a key cell gives away: a key whose mode is not ``hashed``, an entry with
+    a plaintext answer field, or a key that is not a plain literal (and so cannot be checked).
+
+    Reads the ``install_key(...)`` argument as a Python literal (``assign.key_source`` writes it
+    with ``pprint``, so in single quotes: a text search for ``"mode": "plain"`` never matched).
+    """
+    import ast
+
+    try:
+        tree = ast.parse(src)
+    except SyntaxError:
+        return ["key cell that is not valid Python (cannot be checked for plaintext answers)"]
+    leaks = []
+    for node in ast.walk(tree):
+        if not (isinstance(node, ast.Call) and node.args):
+            continue
+        f = node.func
+        name = f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else ""
+        if not name.endswith("install_key"):
+            continue
+        try:
+            key = ast.literal_eval(node.args[0])
+        except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+            leaks.append("key that is not a plain literal (cannot be checked for plaintext answers)")
+            continue
+        if not isinstance(key, dict):
+            leaks.append("key that is not a dict")
+            continue
+        if key.get("mode") != "hashed":
+            leaks.append(f"plaintext key (mode {key.get('mode')!r})")
+        for eid, entry in (key.get("exercises") or {}).items():
+            for field in PLAINTEXT_KEY_FIELDS:
+                if isinstance(entry, dict) and field in entry:
+                    leaks.append(f"plaintext {field} for {eid}")
+    return leaks
