@@ -23,10 +23,10 @@ const PEERS_DIR = join(ROOT, "bench", "peers");
 
 const load = () => loadavg().map((x) => +x.toFixed(2));
 
-function cpythonRun(file, kwargs) {
+function cpythonRun(file, kwargs, fn = "run_benchmarks") {
   const code = `import json, runpy, sys; sys.path.insert(0, "py"); m = runpy.run_path(sys.argv[1], run_name="bench");`
-    + ` print("@@RESULT@@" + json.dumps(m["run_benchmarks"](**json.loads(sys.argv[2]))))`;
-  const r = spawnSync(PY, ["-c", code, file, JSON.stringify(kwargs)], { cwd: ROOT, encoding: "utf8",
+    + ` print("@@RESULT@@" + json.dumps(m[sys.argv[3]](**json.loads(sys.argv[2]))))`;
+  const r = spawnSync(PY, ["-c", code, file, JSON.stringify(kwargs), fn], { cwd: ROOT, encoding: "utf8",
     env: { ...process.env, OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1" }, maxBuffer: 1 << 26 });
   const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
   if (r.status !== 0 || !line) throw new Error(`${basename(file)} failed in CPython:\n${(r.stderr || "").slice(-3000)}`);
@@ -73,6 +73,73 @@ function peerRun(python, file, kwargs) {
   const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
   if (r.status !== 0 || !line) throw new Error(`${basename(file)} failed in .venv-peers (exit ${r.status}; its traceback is above)`);
   return JSON.parse(line.slice("@@RESULT@@".length));
+}
+
+// One Pyodide kept open for many calls (the interleaved deep-RL rounds): loaded once, then
+// run(kwargs) calls run_benchmarks(**kwargs) of `file` in it.
+async function pyodideSession(browser, baseUrl, file, packages) {
+  const context = await browser.newContext();
+  const page = await context.newPage();
+  await page.goto(`${baseUrl}index.html`);
+  await page.evaluate(async ({ source, packages, name }) => {
+    const { loadPyodide } = await import("./lite/static/pyodide/pyodide.mjs");
+    const pyodide = await loadPyodide({ indexURL: new URL("./lite/static/pyodide/", location.href).href });
+    await pyodide.loadPackage(packages);
+    pyodide.FS.writeFile(`/tmp/${name}`, source);
+    await pyodide.runPythonAsync(`import json, runpy\nBENCH = runpy.run_path("/tmp/${name}", run_name="bench")`);
+    self.rlfBenchPyodide = pyodide;
+  }, { source: readFileSync(file, "utf8"), packages, name: basename(file) });
+  return {
+    run: (kwargs) => page.evaluate(async (kw) => {
+      const pyodide = self.rlfBenchPyodide;
+      pyodide.globals.set("KWARGS", JSON.stringify(kw));
+      return JSON.parse(await pyodide.runPythonAsync(`json.dumps(BENCH["run_benchmarks"](**json.loads(KWARGS)))`));
+    }, kwargs),
+    close: () => context.close(),
+  };
+}
+
+// bench/deep_bench.py with its peers, interleaved seed by seed so that the machine's load (it is
+// shared) hits ours and the peers alike: for each held-out seed, our agents in Pyodide, then in
+// CPython, then each peer on that seed (the peers on the first `peer_seeds` seeds only). The
+// seeds are deep_bench.held_out_seeds(): none is a seed a preset was tuned on.
+async function deepInterleaved({ file, spec, browser, url, python, opts, results, peerErrors }) {
+  const nSeeds = opts.seeds ?? spec.seeds ?? 10;
+  const seeds = cpythonRun(file, { n: nSeeds }, "held_out_seeds");
+  const agents = opts.agents ?? spec.agents;
+  const hold = spec.hold ?? 20;
+  const peers = python ? Object.entries(spec.peers || {}).filter(([name]) => !opts.peer || name.includes(opts.peer)) : [];
+  const nPeer = opts.peerSeeds ?? spec.peer_seeds ?? 3;
+  console.log(`[bench] deep RL, interleaved: agents ${agents.join(", ")} on held-out seeds ${seeds.join(", ")}`
+    + (peers.length ? `; peers ${peers.map(([n]) => n).join(", ")} on seeds ${seeds.slice(0, nPeer).join(", ")}` : ""));
+  const session = browser ? await pyodideSession(browser, url, file, spec.packages || ["numpy"]) : null;
+  const tag = (row, runtime, l0) => ({ ...row, runtime, file: basename(file), load_start: l0, load_end: load() });
+  try {
+    for (const [i, seed] of seeds.entries()) {
+      const kwargs = { agents, seeds: [seed], hold, verbose: false, ...(opts.budget ? { budget: opts.budget } : {}) };
+      if (session) {
+        const l0 = load();
+        for (const row of await session.run(kwargs)) results.push(tag(row, "pyodide", l0));
+      }
+      const l0 = load();
+      for (const row of cpythonRun(file, kwargs)) results.push(tag(row, "cpython", l0));
+      for (const [name, peerSpec] of i < nPeer ? peers : []) {
+        try {
+          const pk = { ...(peerSpec.kwargs || {}), seeds: [seed], ...(opts.peerAgents && "agents" in (peerSpec.kwargs || {}) ? { agents: opts.peerAgents } : {}) };
+          for (const row of peerRun(python, join(PEERS_DIR, name), pk)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
+        } catch (err) {
+          console.error(`[bench] ${err.message}`);
+          peerErrors.push({ file: `peers/${name}`, seed, error: err.message });
+        }
+      }
+      const mine = results.filter((r) => r.file === basename(file) && r.seed === seed);
+      console.log(`[bench]   seed ${seed} (${i + 1}/${seeds.length}), load ${load().join(" ")}: `
+        + mine.map((r) => `${r.agent}/${r.runtime} ${r.seconds_to_475 ?? "FAILED"}`).join(", "));
+    }
+  } finally {
+    if (session) await session.close();
+  }
+  return peers.map(([name]) => name);
 }
 
 async function pyodideRun(browser, baseUrl, file, kwargs, packages) {
@@ -232,6 +299,10 @@ export async function runBenchCli(argv) {
     else if (argv[i] === "--peers") opts.peers = true;
     else if (argv[i] === "--peer") opts.peer = argv[++i]; // only peer files whose name contains this
     else if (argv[i] === "--peer-agents") opts.peerAgents = argv[++i].split(","); // e.g. ppo
+    else if (argv[i] === "--seeds") opts.seeds = Number(argv[++i]); // held-out seeds for ours (deep_bench)
+    else if (argv[i] === "--peer-seeds") opts.peerSeeds = Number(argv[++i]); // of those, how many the peers run
+    else if (argv[i] === "--budget") opts.budget = Number(argv[++i]); // override our step budget (smoke runs)
+    else if (argv[i] === "--agents") opts.agents = argv[++i].split(","); // deep_bench agents, e.g. dqn,ppo
   }
   const dir = join(ROOT, "bench");
   const files = (existsSync(dir) ? readdirSync(dir) : []).filter((f) => f.endsWith(".py") && !f.startsWith("_"))
@@ -243,10 +314,18 @@ export async function runBenchCli(argv) {
   const log = recordServer(server);
   await precompress(join(ROOT, "dist")); // the server's gzip and ETags are made before any visit
   const browser = opts.pyodide ? await launchBrowser() : null;
+  const machine = { cpus: cpus().length, cpu: cpus()[0]?.model, memory_gb: +(totalmem() / 2 ** 30).toFixed(1), load_start: loadStart };
+  console.log(`[bench] machine: ${machine.cpu}, ${machine.cpus} cpus, ${machine.memory_gb} GB; load average ${loadStart.join(" ")}`);
+  const peersDone = new Set();
   try {
+    const python = opts.peers ? ensurePeersVenv() : null;
     for (const file of files) {
       const specFile = file.replace(/\.py$/, ".json");
       const spec = existsSync(specFile) ? JSON.parse(readFileSync(specFile, "utf8")) : {};
+      if (spec.interleave) {
+        for (const name of await deepInterleaved({ file, spec, browser, url, python, opts, results, peerErrors })) peersDone.add(name);
+        continue;
+      }
       console.log(`[bench] ${basename(file)}: CPython`);
       let l0 = load();
       for (const row of cpythonRun(file, spec.kwargs || {})) results.push({ ...row, runtime: "cpython", file: basename(file), load_start: l0 });
@@ -258,9 +337,8 @@ export async function runBenchCli(argv) {
         }
       }
     }
-    const python = opts.peers ? ensurePeersVenv() : null;
     const peerFiles = python ? readdirSync(PEERS_DIR).filter((f) => f.endsWith(".py") && !f.startsWith("_")
-      && (!opts.peer || f.includes(opts.peer))).sort() : [];
+      && !peersDone.has(f) && (!opts.peer || f.includes(opts.peer))).sort() : [];
     for (const name of peerFiles) {
       const file = join(PEERS_DIR, name);
       const specFile = file.replace(/\.py$/, ".json");
@@ -282,10 +360,9 @@ export async function runBenchCli(argv) {
     if (browser) await browser.close();
     server.close();
   }
-  const summary = deepSummary(results);
-  const report = { schema: "rlf.bench/1", date: new Date().toISOString(),
-    machine: { cpus: cpus().length, cpu: cpus()[0]?.model, memory_gb: +(totalmem() / 2 ** 30).toFixed(1),
-      load_start: loadStart, load_end: load() },
+  machine.load_end = load();
+  const summary = deepSummary(results, machine);
+  const report = { schema: "rlf.bench/1", date: new Date().toISOString(), machine,
     results, deep_summary: summary, ...(opts.peers ? { peers: { ran: results.some((r) => r.peer), skipped: peersSkipped, errors: peerErrors } } : {}) };
   mkdirSync(dirname(opts.out), { recursive: true });
   writeFileSync(opts.out, JSON.stringify(report, null, 1) + "\n");

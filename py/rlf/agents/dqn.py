@@ -26,7 +26,7 @@ from ..nn.layers import ReLU, Sequential
 from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
 from .replay import Batch, PrioritizedReplayBuffer, ReplayBuffer
 
-__all__ = ["DQNConfig", "DQN_CARTPOLE", "DuelingQNet", "DQNAgent", "td_targets", "train_dqn", "BUGS"]
+__all__ = ["DQNConfig", "DQN_CARTPOLE", "DQN_CARTPOLE_TUNING_SEEDS", "DuelingQNet", "DQNAgent", "td_targets", "train_dqn", "BUGS"]
 
 BUGS = {
     "online_target": "next-state values come from the online net instead of the target net",
@@ -160,6 +160,11 @@ trajectories from the same seeds (``npm run bench`` reports them). What did not 
 315), a 50k replay buffer (seeds 0/1: 354/383), Huber loss with Adam 1e-3 and gradient clipping
 (peaks at 150-280), RL Zoo's 128 gradient steps every 256 env steps (below 300).
 """
+
+DQN_CARTPOLE_TUNING_SEEDS: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
+"""The seeds :data:`DQN_CARTPOLE` was chosen on (every experiment above ran on these). A
+benchmark that wants to know how the preset does on a seed it has never seen must use others
+(``bench/deep_bench.py`` does: held-out seeds from 100 upward)."""
 
 
 class DuelingQNet(Module):

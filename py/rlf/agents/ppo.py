@@ -20,7 +20,7 @@ from .advantages import compute_gae
 from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
 from .rollout import ActorCritic, Rollout, collect_rollout
 
-__all__ = ["PPOConfig", "PPO_CARTPOLE", "PPOAgent", "clipped_surrogate", "train_ppo"]
+__all__ = ["PPOConfig", "PPO_CARTPOLE", "PPO_CARTPOLE_TUNING_SEEDS", "PPOAgent", "clipped_surrogate", "train_ppo"]
 
 
 @dataclass
@@ -85,6 +85,10 @@ rounding, so other trajectories): 119k, 74k, 96k, 145k, 78k, 132k. What did not 
 (same 12 runs): the Zoo's 20 epochs with one layer and a 150k budget (one run never solves:
 the step size anneals to zero first); 10 epochs at the Zoo's step size (two never solve).
 """
+
+PPO_CARTPOLE_TUNING_SEEDS: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
+"""The seeds :data:`PPO_CARTPOLE` was chosen on (the 12 runs above). Benchmarks of how the
+preset does on unseen seeds use others (``bench/deep_bench.py``: held-out seeds from 100 up)."""
 
 
 def clipped_surrogate(
