@@ -210,6 +210,10 @@ async function grade(args) {
 }
 
 async function bench(args) {
+  if (args.includes("--readme")) { // README's figures from the committed report: no build, no run
+    const { runReadmeCli } = await import("./bench-readme.mjs");
+    process.exit(runReadmeCli(args));
+  }
   setup();
   build();
   const { runBenchCli } = await import("./bench.mjs");

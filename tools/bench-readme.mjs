@@ -1,0 +1,141 @@
+// The README's performance figures, generated from a committed bench report so that no figure is
+// typed by hand: `npm run bench -- --readme` (or `node tools/bench-readme.mjs`) rewrites the
+// generated blocks of README.md from bench/reports/bench.json; `--from reports/bench.json` first
+// copies a fresh report there; `--check` only says whether README.md is up to date (exit 1 if not).
+// tests/js/bench-readme.test.js fails when README.md and this script's output disagree.
+//
+// A block is everything between `<!-- bench:NAME -->` and `<!-- /bench:NAME -->`; NAME is one of
+// BLOCKS. The deep-RL block states the machine, date and load of the one run it comes from, and
+// every ratio in it is made inside that run (tools/bench-summary.mjs).
+import { copyFileSync, existsSync, mkdirSync, readFileSync, writeFileSync } from "node:fs";
+import { dirname, join, resolve } from "node:path";
+import { fileURLToPath } from "node:url";
+import { countedSeconds, countedSteps, deepSummary } from "./bench-summary.mjs";
+
+const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
+export const REPORT = join(ROOT, "bench", "reports", "bench.json");
+export const README = join(ROOT, "README.md");
+
+const int = (n) => (n == null ? "–" : Math.round(n).toLocaleString("en-US"));
+const sec = (s) => (s == null ? "–" : Number(s).toFixed(1));
+const RUNTIME = { pyodide: "Pyodide (Chromium)", cpython: "CPython", "cpython-torch": "native" };
+const PEER_NAME = { "cleanrl-dqn": "CleanRL's", "sb3-ppo": "SB3's", "sb3-dqn": "SB3's" };
+
+function seedRange(seeds) {
+  const s = [...seeds].sort((a, b) => a - b);
+  const contiguous = s.every((x, i) => i === 0 || x === s[i - 1] + 1);
+  return s.length > 2 && contiguous ? `${s[0]}–${s[s.length - 1]}` : s.join(", ");
+}
+
+function machineLine(report) {
+  const m = report.machine || {};
+  const l0 = (m.load_start || [])[0];
+  const l1 = (m.load_end || [])[0];
+  return `${m.cpu ?? "unknown CPU"}, ${m.cpus ?? "?"} cores, ${String(report.date || "").slice(0, 10) || "undated"},`
+    + ` load average ${l0 ?? "?"} at the start and ${l1 ?? "?"} at the end (1 min)`;
+}
+
+/** The deep-RL block: one row per (agent, runtime, torch threads), each seed's steps and seconds. */
+export function deepBlock(report) {
+  const results = (report.results || []).filter((r) => r && "steps_to_475" in r && !r.tuning_seed);
+  const s = deepSummary(results, report.machine);
+  if (!s.groups.length) return "No deep-RL rows in the committed report.";
+  const ours = [...new Set(results.filter((r) => !r.peer).map((r) => r.seed))];
+  const peers = [...new Set(results.filter((r) => r.peer).map((r) => r.seed))];
+  const lines = [
+    `Measured on ${machineLine(report)}. Held-out seeds ${seedRange(ours)}`
+      + (peers.length ? ` (peers: ${seedRange(peers)})` : "")
+      + ", run seed by seed in turn (ours in Pyodide, ours in CPython, then the peers), in one run."
+      + " Steps and seconds until the mean of the last 100 training returns first reaches 475;"
+      + " a seed that never does counts as its whole budget and is named under *failed*.",
+    "",
+    "| agent | runtime | steps to 475, per seed | seconds, per seed | failed | median steps | median seconds |",
+    "|---|---|---|---|---|---|---|",
+  ];
+  for (const g of s.groups) {
+    const rows = results.filter((r) => r.agent === g.agent && r.runtime === g.runtime
+      && (!r.peer || (r.torch_threads_default ? `${r.torch_threads} (default)` : String(r.torch_threads)) === g.threads))
+      .sort((a, b) => a.seed - b.seed);
+    const steps = rows.map((r) => (r.steps_to_475 == null ? `✗ ${int(countedSteps(r))}` : int(r.steps_to_475))).join(" / ");
+    const secs = rows.map((r) => (r.steps_to_475 == null ? `✗ ${sec(countedSeconds(r))}` : sec(r.seconds_to_475))).join(" / ");
+    const who = g.threads ? `\`${g.agent}\` (${g.threads} torch thread${g.threads === "1" ? "" : "s"})` : `\`${g.agent}\``;
+    lines.push(`| ${who} | ${RUNTIME[g.runtime] ?? g.runtime} | ${steps} | ${secs} | ${g.failures.length ? g.failures.join(", ") : "none"}`
+      + ` | ${int(g.median_steps_to_475)} | ${sec(g.median_seconds_to_475)} s |`);
+  }
+  const held = s.groups.filter((g) => !g.threads && g.held_of);
+  if (held.length) {
+    lines.push("", "Still at mean100 ≥ 475 twenty episodes after the crossing: "
+      + held.map((g) => `\`${g.agent}\` ${RUNTIME[g.runtime] ?? g.runtime} ${g.held} of ${g.held_of}`).join(", ") + ".");
+  }
+  const ratios = s.ratios.filter((r) => r.pyodide_over_peer != null || r.cpython_over_peer != null);
+  if (ratios.length) {
+    lines.push("", "In this run, median seconds to 475, ours over the peer's native: "
+      + ratios.map((r) => `\`${r.ours}\` over ${PEER_NAME[r.peer] ?? ""} \`${r.peer}\` (${r.threads} torch thread${r.threads === "1" ? "" : "s"})`
+        + ` ${r.pyodide_over_peer ?? "–"}× in Pyodide, ${r.cpython_over_peer ?? "–"}× in CPython`).join("; ") + ".");
+  }
+  for (const r of s.ratios.filter((x) => x.note)) lines.push("", `Note: ${r.note}.`);
+  return lines.join("\n");
+}
+
+/** The start-up block: medians of the cold and warm visits of the report's lesson start-up. */
+export function startupBlock(report) {
+  const med = (visit) => (report.results || []).find((r) => r.name === "lesson-start-median" && r.visit === visit);
+  const cold = med("cold");
+  const warm = med("warm");
+  if (!cold || !warm) return "No lesson start-up rows in the committed report.";
+  return `In the committed report (${machineLine(report)}; medians of ${cold.repeats}):`
+    + ` cold **${sec(cold.interactive_seconds)} s**, warm **${sec(warm.interactive_seconds)} s**,`
+    + ` **${cold.mb_transferred} MB** before \`${cold.lesson}\` is interactive.`;
+}
+
+export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock };
+
+const blockRe = (name) => new RegExp(`(<!-- bench:${name} -->\\n)([\\s\\S]*?)\\n?(<!-- /bench:${name} -->)`);
+
+/** README text with every generated block present in it rewritten from `report`. */
+export function renderReadme(readme, report) {
+  let out = readme;
+  for (const [name, fn] of Object.entries(BLOCKS)) out = out.replace(blockRe(name), (_, a, _b, c) => `${a}${fn(report)}\n${c}`);
+  return out;
+}
+
+/** Names of the blocks whose text in `readme` is not what `report` generates (and of missing ones). */
+export function staleBlocks(readme, report, required = ["deep-rl"]) {
+  const bad = [];
+  for (const [name, fn] of Object.entries(BLOCKS)) {
+    const m = readme.match(blockRe(name));
+    if (!m) {
+      if (required.includes(name)) bad.push(`${name} (missing)`);
+    } else if (m[2] !== fn(report)) bad.push(name);
+  }
+  return bad;
+}
+
+export function runReadmeCli(argv) {
+  const from = argv.includes("--from") ? resolve(argv[argv.indexOf("--from") + 1]) : null;
+  if (from) {
+    JSON.parse(readFileSync(from, "utf8")); // a broken report is refused before it replaces the committed one
+    mkdirSync(dirname(REPORT), { recursive: true });
+    copyFileSync(from, REPORT);
+    console.log(`[bench] ${from} -> ${REPORT}`);
+  }
+  if (!existsSync(REPORT)) {
+    console.error(`[bench] no ${REPORT}: run the bench, then \`npm run bench -- --readme --from reports/bench.json\``);
+    return 1;
+  }
+  const report = JSON.parse(readFileSync(REPORT, "utf8"));
+  const readme = readFileSync(README, "utf8");
+  if (argv.includes("--check")) {
+    const bad = staleBlocks(readme, report);
+    console.log(bad.length ? `[bench] README.md is not what ${REPORT} generates: ${bad.join(", ")}` : "[bench] README.md is up to date");
+    return bad.length ? 1 : 0;
+  }
+  const next = renderReadme(readme, report);
+  if (next !== readme) writeFileSync(README, next);
+  console.log(`[bench] README.md ${next === readme ? "already up to date" : "rewritten"} from ${REPORT}`);
+  return 0;
+}
+
+if (process.argv[1] && resolve(process.argv[1]) === fileURLToPath(import.meta.url)) {
+  process.exit(runReadmeCli(process.argv.slice(2)));
+}
