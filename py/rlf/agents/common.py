@@ -188,6 +188,33 @@ class EnvPool:
                 np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool),
                 np.asarray(final, dtype=np.float64).reshape(n, -1))
 
+    def step1(self, action: int) -> tuple[np.ndarray, float, bool, bool, np.ndarray]:
+        """:meth:`step` for a pool of one env, with Python scalars: ``(obs, r, term, trunc, final_obs)``.
+
+        Same env calls, same values (``obs``/``final_obs`` of shape ``(1, obs_dim)``), without
+        the four small arrays :meth:`step` builds per step: each costs microseconds in Pyodide,
+        which DQN's one-env loop pays at every step.
+
+        Example:
+            >>> pool = EnvPool(make_env_fn("CartPole-v1"), 1, seed=0); _ = pool.reset()
+            >>> obs, r, term, trunc, final = pool.step1(1); obs.shape, r, term, final is obs
+            ((1, 4), 1.0, False, True)
+        """
+        env = self.envs[0]
+        o, r, te, tr, _ = env.step(action)
+        self.ep_returns[0] += r
+        self.ep_lengths[0] += 1
+        final = np.asarray(o, dtype=np.float64).reshape(1, -1)
+        if te or tr:
+            self.finished = [(0, float(self.ep_returns[0]), self.ep_lengths[0])]
+            self.ep_returns[0] = 0.0
+            self.ep_lengths[0] = 0
+            o, _ = env.reset()
+            return np.asarray(o, dtype=np.float64).reshape(1, -1), float(r), bool(te), bool(tr), final
+        if self.finished:
+            self.finished = []
+        return final, float(r), bool(te), bool(tr), final
+
     def close(self) -> None:
         """Close all envs."""
         for env in self.envs:

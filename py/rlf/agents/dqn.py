@@ -98,6 +98,11 @@ class DQNConfig:
     """Initial importance-sampling exponent (annealed to 1 over the budget)."""
     bootstrap_on_truncation: bool = True
     """Bootstrap through time-limit truncation (correct); False stores ``terminated or truncated``."""
+    n_step: int = 1
+    """n-step targets ``y = r_t + ... + gamma^(n-1) r_(t+n-1) + gamma^n max_a Q^-(s_(t+n), a)``
+    (1: one-step DQN). Transitions within n steps of a termination store the rest of the
+    episode's discounted reward and no bootstrap; those within n steps of a time-limit
+    truncation are not stored (their target would need a shorter bootstrap)."""
     bug: str = ""
     """Comma-separated keys of :data:`BUGS`, or ``"chapter"``; empty = correct DQN."""
     threshold: float | None = 475.0
@@ -325,9 +330,7 @@ class DQNAgent:
         # One uniform draw per env decides "explore?", a second picks the random action (one
         # generator call instead of two: rng.integers alone costs ~25 us in Pyodide).
         if len(obs) == 1:  # one env (train_dqn): the same draws, as Python scalars
-            u0, u1 = self.rng.random(2).tolist()
-            a = int(u1 * self.n_actions) if u0 < epsilon else int(self.q.forward(obs)[0].argmax())
-            return np.array([a])
+            return np.array([self.act1(obs, epsilon)])
         u = self.rng.random((2, len(obs)))
         explore = u[0] < epsilon
         random_actions = (u[1] * self.n_actions).astype(np.int64)
@@ -336,15 +339,21 @@ class DQNAgent:
         greedy = self.q.forward(obs).argmax(axis=1)
         return np.where(explore, random_actions, greedy)
 
+    def act1(self, obs: np.ndarray, epsilon: float) -> int:
+        """:meth:`act` for one observation ``(1, obs_dim)``: the same draws, a Python int."""
+        u0, u1 = self.rng.random(2).tolist()
+        return int(u1 * self.n_actions) if u0 < epsilon else int(self.q.forward(obs)[0].argmax())
+
     # ALGO LOGIC: the TD target -------------------------------------------------------------
     def targets(self, batch: Batch) -> np.ndarray:
         """TD targets for a batch, honouring ``double`` and the ``online_target`` bug."""
+        gamma = self.cfg.gamma ** self.cfg.n_step  # stored rewards are n-step discounted sums
         if "online_target" in self.bugs:
             q_next = self.q.forward(batch.next_obs)
-            return td_targets(batch.rewards, batch.terminated, q_next, self.cfg.gamma)
+            return td_targets(batch.rewards, batch.terminated, q_next, gamma)
         q_next_target = self.q_target.forward(batch.next_obs)
         q_next_online = self.q.forward(batch.next_obs) if self.cfg.double else None
-        return td_targets(batch.rewards, batch.terminated, q_next_target, self.cfg.gamma, q_next_online)
+        return td_targets(batch.rewards, batch.terminated, q_next_target, gamma, q_next_online)
 
     # ALGO LOGIC: one gradient step on the TD error -----------------------------------------
     def update(self, batch: Batch) -> float:
@@ -404,6 +413,34 @@ class DQNAgent:
             target += self.cfg.tau * theta
 
 
+def _add_n_step(
+    buffer: ReplayBuffer, pending: list, sar: tuple, next_obs: np.ndarray,
+    terminal: bool, episode_over: bool, n: int, gamma: float,
+) -> None:
+    """Queue ``(s, a, r)``; store each n-step transition once its n rewards (or the end) are known.
+
+    Example (gamma 0.5, n 2; the episode terminates after three steps):
+        >>> buf = ReplayBuffer(8, obs_dim=1); q = []
+        >>> for t in range(3):
+        ...     _add_n_step(buf, q, (np.array([t]), 0, 1.0), np.array([t + 1]), t == 2, t == 2, 2, 0.5)
+        >>> buf.obs[:3, 0].tolist(), buf.rewards[:3].tolist(), buf.next_obs[:3, 0].tolist(), buf.terminated[:3].tolist()
+        ([0.0, 1.0, 2.0], [1.5, 1.5, 1.0], [2.0, 3.0, 3.0], [0.0, 1.0, 1.0])
+    """
+    pending.append(sar)
+    if episode_over and terminal:  # every queued start sees the end: no bootstrap
+        for j in range(len(pending)):
+            ret = sum(r * gamma**k for k, (_, _, r) in enumerate(pending[j:]))
+            buffer.add(pending[j][0], pending[j][1], ret, next_obs, True)
+        pending.clear()
+        return
+    if len(pending) == n:
+        ret = sum(r * gamma**k for k, (_, _, r) in enumerate(pending))
+        buffer.add(pending[0][0], pending[0][1], ret, next_obs, False)
+        pending.pop(0)
+    if episode_over:  # truncated: the shorter tails would need gamma^k < gamma^n; not stored
+        pending.clear()
+
+
 def train_dqn(
     cfg: DQNConfig | None = None,
     *,
@@ -428,16 +465,24 @@ def train_dqn(
     mon = Monitor(result, total_steps=cfg.total_steps, threshold=cfg.threshold,
                   stop_at_threshold=cfg.stop_at_threshold, callback=callback, stop=stop)
     anneal_steps = cfg.lr_anneal_steps or cfg.total_steps
+    n_step = cfg.n_step
+    if n_step < 1:
+        raise ValueError(f"n_step must be >= 1, got {n_step}")
+    pending: list[tuple[np.ndarray, int, float]] = []  # the last n-1 (s, a, r) not yet stored
     obs = pool.reset()
     step = 0
     while not mon.check(step):
         epsilon = linear_schedule(cfg.start_epsilon, cfg.end_epsilon, cfg.exploration_steps, step)
-        action = agent.act(obs, epsilon)
-        next_obs, reward, term, trunc, final_obs = pool.step(action)
+        action = agent.act1(obs, epsilon)
+        next_obs, reward, term, trunc, final_obs = pool.step1(action)
         step += 1
         # ALGO LOGIC: store s' = the true final observation; flag only real terminations.
-        done_flag = term[0] if cfg.bootstrap_on_truncation else (term[0] or trunc[0])
-        agent.buffer.add(obs[0], action[0], reward[0], final_obs[0], done_flag)
+        done_flag = term if cfg.bootstrap_on_truncation else (term or trunc)
+        if n_step == 1:
+            agent.buffer.add(obs[0], action, reward, final_obs[0], done_flag)
+        else:
+            _add_n_step(agent.buffer, pending, (obs[0], action, reward), final_obs[0],
+                        done_flag, term or trunc, n_step, cfg.gamma)
         obs = next_obs
 
         if step > cfg.learning_starts and step % cfg.train_every == 0:
