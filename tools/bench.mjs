@@ -121,8 +121,10 @@ async function deepInterleaved({ file, spec, browser, url, python, opts, results
         const l0 = load();
         for (const row of await session.run(kwargs)) results.push(tag(row, "pyodide", l0));
       }
-      const l0 = load();
-      for (const row of cpythonRun(file, kwargs)) results.push(tag(row, "cpython", l0));
+      if (opts.cpython !== false) {
+        const l0 = load();
+        for (const row of cpythonRun(file, kwargs)) results.push(tag(row, "cpython", l0));
+      }
       for (const [name, peerSpec] of i < nPeer ? peers : []) {
         try {
           const pk = { ...(peerSpec.kwargs || {}), seeds: [seed], ...(opts.peerAgents && "agents" in (peerSpec.kwargs || {}) ? { agents: opts.peerAgents } : {}) };
@@ -295,6 +297,7 @@ export async function runBenchCli(argv) {
     if (argv[i] === "--out") opts.out = resolve(argv[++i]);
     else if (argv[i] === "--only") opts.only = argv[++i];
     else if (argv[i] === "--skip-pyodide") opts.pyodide = false;
+    else if (argv[i] === "--skip-cpython") opts.cpython = false; // deep_bench: ours in Pyodide only
     else if (argv[i] === "--repeats") opts.repeats = Number(argv[++i]);
     else if (argv[i] === "--peers") opts.peers = true;
     else if (argv[i] === "--peer") opts.peer = argv[++i]; // only peer files whose name contains this
