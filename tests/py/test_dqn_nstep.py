@@ -50,10 +50,12 @@ def test_agent_targets_use_gamma_to_the_n():
     assert not np.allclose(agent.targets(batch), 2.0 + 0.5 * q_next)
 
 
-def test_step1_gives_the_values_of_step():
-    a, b = EnvPool(make_env_fn("CartPole-v1"), 1, seed=7), EnvPool(make_env_fn("CartPole-v1"), 1, seed=7)
-    oa, ob = a.reset(), b.reset()
-    ends = 0
+@pytest.mark.parametrize("limit", [None, 20])
+def test_step1_gives_the_values_of_step(limit):
+    kw = {} if limit is None else {"max_episode_steps": limit}
+    a, b = EnvPool(make_env_fn("CartPole-v1", **kw), 1, seed=7), EnvPool(make_env_fn("CartPole-v1", **kw), 1, seed=7)
+    a.reset(), b.reset()
+    ends = truncs = 0
     for t in range(300):
         act = t % 2 if t < 150 else 0
         o1, r1, te1, tr1, f1 = a.step1(act)
@@ -61,7 +63,22 @@ def test_step1_gives_the_values_of_step():
         assert np.array_equal(o1, o2) and np.array_equal(f1, f2)
         assert (r1, te1, tr1) == (r2[0], te2[0], tr2[0]) and a.finished == b.finished
         ends += bool(a.finished)
-    assert ends > 0
+        truncs += tr1
+    assert ends > 0 and a._fast  # gym.make's wrappers only: the fast path was taken
+    assert (truncs > 0) == (limit is not None)  # the 20-step limit is honoured by step1's own count
+
+
+def test_step1_keeps_any_other_wrapper():
+    import gymnasium as gym
+
+    class Double(gym.RewardWrapper):
+        def reward(self, r):
+            return 2 * r
+
+    pool = EnvPool(lambda: Double(gym.make("CartPole-v1")), 1, seed=0)
+    pool.reset()
+    _, r, *_ = pool.step1(0)
+    assert r == 2.0 and pool._fast is False
 
 
 def test_train_dqn_with_n_step_runs_and_rejects_n_below_1():
