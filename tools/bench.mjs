@@ -5,7 +5,7 @@
 // in bench/peers/*.py (CleanRL DQN, SB3 PPO/DQN) run natively in their own venv .venv-peers,
 // created on demand from bench/peers/requirements.txt, in the same run (`--only peers --peers`:
 // the peers alone). Results: reports/bench.json, with a deep-RL summary printed at the end.
-import { spawnSync } from "node:child_process";
+import { spawn, spawnSync } from "node:child_process";
 import { createHash } from "node:crypto";
 import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from "node:fs";
 import { cpus, loadavg, totalmem } from "node:os";
@@ -112,6 +112,7 @@ async function deepInterleaved({ file, spec, browser, url, python, opts, results
   const nPeer = opts.peerSeeds ?? spec.peer_seeds ?? 3;
   console.log(`[bench] deep RL, interleaved: agents ${agents.join(", ")} on held-out seeds ${seeds.join(", ")}`
     + (peers.length ? `; peers ${peers.map(([n]) => n).join(", ")} on seeds ${seeds.slice(0, nPeer).join(", ")}` : ""));
+  if (opts.parallel) return deepParallel({ file, spec, browser, url, python, opts, results, peerErrors, seeds, agents, hold, peers, nPeer });
   const session = browser ? await pyodideSession(browser, url, file, spec.packages || ["numpy"]) : null;
   const tag = (row, runtime, l0) => ({ ...row, runtime, file: basename(file), load_start: l0, load_end: load() });
   try {
@@ -141,6 +142,56 @@ async function deepInterleaved({ file, spec, browser, url, python, opts, results
   } finally {
     if (session) await session.close();
   }
+  return peers.map(([name]) => name);
+}
+
+// peerRun, asynchronously (for --parallel): resolves to its rows.
+function peerRunAsync(python, file, kwargs) {
+  const code = `import json, runpy, sys; m = runpy.run_path(sys.argv[1], run_name="bench");`
+    + ` print("@@RESULT@@" + json.dumps(m["run_benchmarks"](**json.loads(sys.argv[2]))))`;
+  const env = { ...process.env };
+  for (const k of ["OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"]) delete env[k];
+  return new Promise((res, rej) => {
+    const child = spawn(python, ["-c", code, file, JSON.stringify(kwargs)], { cwd: ROOT, env, stdio: ["ignore", "pipe", "inherit"] });
+    let out = "";
+    child.stdout.on("data", (d) => { out += d; });
+    child.on("close", (status) => {
+      const line = out.split("\n").find((l) => l.startsWith("@@RESULT@@"));
+      if (status !== 0 || !line) rej(new Error(`${basename(file)} failed in .venv-peers (exit ${status}; its traceback is above)`));
+      else res(JSON.parse(line.slice("@@RESULT@@".length)));
+    });
+  });
+}
+
+// --parallel: every (seed, side) run at once -- one Pyodide page per seed for ours, one process
+// per seed for each peer -- so that ours and the peers share the machine's load at the same
+// moment (on a machine loaded by others, also far sooner than one run after another).
+async function deepParallel({ file, spec, browser, url, python, opts, results, peerErrors, seeds, agents, hold, peers, nPeer }) {
+  const tag = (row, runtime, l0) => ({ ...row, runtime, file: basename(file), load_start: l0, load_end: load(), parallel: true });
+  const jobs = [];
+  for (const [i, seed] of seeds.entries()) {
+    const kwargs = { agents, seeds: [seed], hold, verbose: false, ...(opts.budget ? { budget: opts.budget } : {}) };
+    if (browser) {
+      jobs.push((async () => {
+        const session = await pyodideSession(browser, url, file, spec.packages || ["numpy"]);
+        try {
+          const l0 = load();
+          const rows = await session.run(kwargs);
+          for (const row of rows) results.push(tag(row, "pyodide", l0));
+          console.log(`[bench]   pyodide seed ${seed}: ${rows.map((r) => `${r.agent} ${r.seconds_to_475 ?? "FAILED"}`).join(", ")} (load ${load().join(" ")})`);
+        } finally {
+          await session.close();
+        }
+      })());
+    }
+    for (const [name, peerSpec] of i < nPeer ? peers : []) {
+      const pk = { ...(peerSpec.kwargs || {}), seeds: [seed], ...(opts.peerAgents && "agents" in (peerSpec.kwargs || {}) ? { agents: opts.peerAgents } : {}) };
+      jobs.push(peerRunAsync(python, join(PEERS_DIR, name), pk).then(
+        (rows) => { for (const row of rows) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}`, parallel: true }); },
+        (err) => { console.error(`[bench] ${err.message}`); peerErrors.push({ file: `peers/${name}`, seed, error: err.message }); }));
+    }
+  }
+  await Promise.all(jobs);
   return peers.map(([name]) => name);
 }
 
@@ -297,6 +348,7 @@ export async function runBenchCli(argv) {
     if (argv[i] === "--out") opts.out = resolve(argv[++i]);
     else if (argv[i] === "--only") opts.only = argv[++i];
     else if (argv[i] === "--skip-pyodide") opts.pyodide = false;
+    else if (argv[i] === "--parallel") opts.parallel = true; // deep_bench: all seeds' runs at once (ours in Pyodide, peers)
     else if (argv[i] === "--skip-cpython") opts.cpython = false; // deep_bench: ours in Pyodide only
     else if (argv[i] === "--repeats") opts.repeats = Number(argv[++i]);
     else if (argv[i] === "--peers") opts.peers = true;
@@ -365,7 +417,7 @@ export async function runBenchCli(argv) {
   }
   machine.load_end = load();
   const summary = deepSummary(results, machine);
-  const report = { schema: "rlf.bench/1", date: new Date().toISOString(), machine,
+  const report = { schema: "rlf.bench/1", date: new Date().toISOString(), argv, machine,
     results, deep_summary: summary, ...(opts.peers ? { peers: { ran: results.some((r) => r.peer), skipped: peersSkipped, errors: peerErrors } } : {}) };
   mkdirSync(dirname(opts.out), { recursive: true });
   writeFileSync(opts.out, JSON.stringify(report, null, 1) + "\n");
