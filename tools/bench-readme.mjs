@@ -45,7 +45,11 @@ export function deepBlock(report) {
   const lines = [
     `Measured on ${machineLine(report)}. Held-out seeds ${seedRange(ours)}`
       + (peers.length ? ` (peers: ${seedRange(peers)})` : "")
-      + ", run seed by seed in turn (ours in Pyodide, ours in CPython, then the peers), in one run."
+      + (results.some((r) => r.parallel) ? ", every run started at once (one Pyodide page per seed for ours, one process per seed for each peer), so all shared the same load, in one run"
+        + (report.argv ? ` (\`npm run bench -- ${report.argv.join(" ")}\`)` : "") + "." : "")
+      + (results.some((r) => r.parallel) ? "" : `, run seed by seed in turn (${[...new Set(results.filter((r) => !r.peer).map((r) => `ours in ${RUNTIME[r.runtime] ?? r.runtime}`))]
+        .concat(peers.length ? ["then the peers"] : []).join(", ")}), in one run`
+      + (report.argv ? ` (\`npm run bench -- ${report.argv.join(" ")}\`)` : "") + ".")
       + " Steps and seconds until the mean of the last 100 training returns first reaches 475;"
       + " a seed that never does counts as its whole budget and is named under *failed*.",
     "",
