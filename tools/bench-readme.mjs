@@ -75,7 +75,8 @@ export function deepBlock(report) {
   if (ratios.length) {
     lines.push("", "In this run, median seconds to 475, ours over the peer's native: "
       + ratios.map((r) => `\`${r.ours}\` over ${PEER_NAME[r.peer] ?? ""} \`${r.peer}\` (${r.threads} torch thread${r.threads === "1" ? "" : "s"})`
-        + ` ${r.pyodide_over_peer ?? "–"}× in Pyodide, ${r.cpython_over_peer ?? "–"}× in CPython`).join("; ") + ".");
+        + " " + [["pyodide", "Pyodide"], ["cpython", "CPython"]].filter(([k]) => r[`${k}_over_peer`] != null)
+          .map(([k, label]) => `${r[`${k}_over_peer`]}× in ${label}`).join(", ")).join("; ") + ".");
   }
   for (const r of s.ratios.filter((x) => x.note)) lines.push("", `Note: ${r.note}.`);
   return lines.join("\n");

@@ -1,0 +1,51 @@
+// README.md's performance figures are generated from the committed bench/reports/bench.json by
+// tools/bench-readme.mjs (`npm run bench -- --readme`): this fails when they disagree, i.e. when
+// a figure was typed by hand or the report changed without regenerating the README.
+import { readFileSync } from "node:fs";
+import { describe, expect, test } from "vitest";
+import { README, REPORT, deepBlock, renderReadme, staleBlocks } from "../../tools/bench-readme.mjs";
+
+const report = JSON.parse(readFileSync(REPORT, "utf8"));
+const readme = readFileSync(README, "utf8");
+
+const row = (agent, runtime, seed, steps, seconds, extra = {}) => ({ agent, runtime, seed, steps_to_475: steps,
+  seconds_to_475: seconds, total_steps: steps ?? 400_000, seconds: seconds ?? 99.5, budget: 400_000, tuning_seed: false,
+  best_mean100: steps ? 480 : 410, final_mean100: steps ? 490 : null, load_start: [1, 1, 1], ...extra });
+const tiny = { date: "2026-12-18T01:00:00Z", machine: { cpu: "Test CPU", cpus: 2, load_start: [1.5, 1, 1], load_end: [2.5, 2, 1] },
+  results: [row("dqn", "pyodide", 100, 100_000, 20), row("dqn", "pyodide", 101, null, null), row("dqn", "pyodide", 102, 200_000, 30),
+    row("dqn", "pyodide", 0, 1000, 0.1, { tuning_seed: true }),
+    row("cleanrl-dqn", "cpython-torch", 100, 250_000, 60, { peer: true, ours: "dqn", torch_threads: 1, budget: undefined })] };
+
+describe("README performance figures", () => {
+  test("the README's generated blocks are what the committed report generates", () => {
+    expect(readme).toContain("<!-- bench:deep-rl -->");
+    expect(staleBlocks(readme, report)).toEqual([]);
+    // and the block names the machine and date of that report
+    expect(readme).toContain(`${report.machine.cpu}, ${report.machine.cpus} cores, ${report.date.slice(0, 10)}`);
+  });
+
+  test("a figure changed by hand, or a changed report, is caught", () => {
+    const block = deepBlock(report);
+    const edited = readme.replace(block, block.replace(/\d\.\d s \|/, "1.0 s |"));
+    expect(edited).not.toBe(readme);
+    expect(staleBlocks(edited, report)).toEqual(["deep-rl"]);
+    const changed = structuredClone(report);
+    const r = changed.results.find((x) => "steps_to_475" in x && !x.tuning_seed);
+    if (r.seconds_to_475 != null) r.seconds_to_475 += 7;
+    else r.seconds += 7; // a failed seed: counted at the seconds it ran
+    expect(staleBlocks(readme, changed)).toEqual(["deep-rl"]);
+    expect(staleBlocks("no blocks here", report)).toEqual(["deep-rl (missing)"]);
+  });
+
+  test("the table counts a failure at its budget, names it, leaves tuning seeds out, and the ratio is in-run", () => {
+    const text = deepBlock(tiny);
+    expect(text).toContain("Test CPU, 2 cores, 2026-12-18, load average 1.5 at the start and 2.5 at the end");
+    // seeds 100/101/102; 101 failed: counted as 400,000 steps, 99.5 s; medians 200,000 and 30.0 s
+    expect(text).toContain("| `dqn` | Pyodide (Chromium) | 100,000 / ✗ 400,000 / 200,000 | 20.0 / ✗ 99.5 / 30.0 | 101 | 200,000 | 30.0 s |");
+    expect(text).not.toContain("1,000"); // the tuning seed's row
+    expect(text).toContain("| `cleanrl-dqn` (1 torch thread) | native | 250,000 | 60.0 | none | 250,000 | 60.0 s |");
+    expect(text).toContain("`dqn` over CleanRL's `cleanrl-dqn` (1 torch thread) 0.5× in Pyodide");
+    const rendered = renderReadme("a\n<!-- bench:deep-rl -->\nold\n<!-- /bench:deep-rl -->\nb", tiny);
+    expect(rendered).toBe(`a\n<!-- bench:deep-rl -->\n${text}\n<!-- /bench:deep-rl -->\nb`);
+  });
+});
