@@ -5,7 +5,7 @@
 // in bench/peers/*.py (CleanRL DQN, SB3 PPO/DQN) run natively in their own venv .venv-peers,
 // created on demand from bench/peers/requirements.txt, in the same run (`--only peers --peers`:
 // the peers alone). Results: reports/bench.json, with a deep-RL summary printed at the end.
-import { spawnSync } from "node:child_process";
+import { spawn, spawnSync } from "node:child_process";
 import { createHash } from "node:crypto";
 import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from "node:fs";
 import { cpus, loadavg, totalmem } from "node:os";
@@ -23,10 +23,10 @@ const PEERS_DIR = join(ROOT, "bench", "peers");
 
 const load = () => loadavg().map((x) => +x.toFixed(2));
 
-function cpythonRun(file, kwargs) {
+function cpythonRun(file, kwargs, fn = "run_benchmarks") {
   const code = `import json, runpy, sys; sys.path.insert(0, "py"); m = runpy.run_path(sys.argv[1], run_name="bench");`
-    + ` print("@@RESULT@@" + json.dumps(m["run_benchmarks"](**json.loads(sys.argv[2]))))`;
-  const r = spawnSync(PY, ["-c", code, file, JSON.stringify(kwargs)], { cwd: ROOT, encoding: "utf8",
+    + ` print("@@RESULT@@" + json.dumps(m[sys.argv[3]](**json.loads(sys.argv[2]))))`;
+  const r = spawnSync(PY, ["-c", code, file, JSON.stringify(kwargs), fn], { cwd: ROOT, encoding: "utf8",
     env: { ...process.env, OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1" }, maxBuffer: 1 << 26 });
   const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
   if (r.status !== 0 || !line) throw new Error(`${basename(file)} failed in CPython:\n${(r.stderr || "").slice(-3000)}`);
@@ -73,6 +73,126 @@ function peerRun(python, file, kwargs) {
   const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
   if (r.status !== 0 || !line) throw new Error(`${basename(file)} failed in .venv-peers (exit ${r.status}; its traceback is above)`);
   return JSON.parse(line.slice("@@RESULT@@".length));
+}
+
+// One Pyodide kept open for many calls (the interleaved deep-RL rounds): loaded once, then
+// run(kwargs) calls run_benchmarks(**kwargs) of `file` in it.
+async function pyodideSession(browser, baseUrl, file, packages) {
+  const context = await browser.newContext();
+  const page = await context.newPage();
+  await page.goto(`${baseUrl}index.html`);
+  await page.evaluate(async ({ source, packages, name }) => {
+    const { loadPyodide } = await import("./lite/static/pyodide/pyodide.mjs");
+    const pyodide = await loadPyodide({ indexURL: new URL("./lite/static/pyodide/", location.href).href });
+    await pyodide.loadPackage(packages);
+    pyodide.FS.writeFile(`/tmp/${name}`, source);
+    await pyodide.runPythonAsync(`import json, runpy\nBENCH = runpy.run_path("/tmp/${name}", run_name="bench")`);
+    self.rlfBenchPyodide = pyodide;
+  }, { source: readFileSync(file, "utf8"), packages, name: basename(file) });
+  return {
+    run: (kwargs) => page.evaluate(async (kw) => {
+      const pyodide = self.rlfBenchPyodide;
+      pyodide.globals.set("KWARGS", JSON.stringify(kw));
+      return JSON.parse(await pyodide.runPythonAsync(`json.dumps(BENCH["run_benchmarks"](**json.loads(KWARGS)))`));
+    }, kwargs),
+    close: () => context.close(),
+  };
+}
+
+// bench/deep_bench.py with its peers, interleaved seed by seed so that the machine's load (it is
+// shared) hits ours and the peers alike: for each held-out seed, our agents in Pyodide, then in
+// CPython, then each peer on that seed (the peers on the first `peer_seeds` seeds only). The
+// seeds are deep_bench.held_out_seeds(): none is a seed a preset was tuned on.
+async function deepInterleaved({ file, spec, browser, url, python, opts, results, peerErrors }) {
+  const nSeeds = opts.seeds ?? spec.seeds ?? 10;
+  const seeds = cpythonRun(file, { n: nSeeds }, "held_out_seeds");
+  const agents = opts.agents ?? spec.agents;
+  const hold = spec.hold ?? 20;
+  const peers = python ? Object.entries(spec.peers || {}).filter(([name]) => !opts.peer || name.includes(opts.peer)) : [];
+  const nPeer = opts.peerSeeds ?? spec.peer_seeds ?? 3;
+  console.log(`[bench] deep RL, interleaved: agents ${agents.join(", ")} on held-out seeds ${seeds.join(", ")}`
+    + (peers.length ? `; peers ${peers.map(([n]) => n).join(", ")} on seeds ${seeds.slice(0, nPeer).join(", ")}` : ""));
+  if (opts.parallel) return deepParallel({ file, spec, browser, url, python, opts, results, peerErrors, seeds, agents, hold, peers, nPeer });
+  const session = browser ? await pyodideSession(browser, url, file, spec.packages || ["numpy"]) : null;
+  const tag = (row, runtime, l0) => ({ ...row, runtime, file: basename(file), load_start: l0, load_end: load() });
+  try {
+    for (const [i, seed] of seeds.entries()) {
+      const kwargs = { agents, seeds: [seed], hold, verbose: false, ...(opts.budget ? { budget: opts.budget } : {}) };
+      if (session) {
+        const l0 = load();
+        for (const row of await session.run(kwargs)) results.push(tag(row, "pyodide", l0));
+      }
+      if (opts.cpython !== false) {
+        const l0 = load();
+        for (const row of cpythonRun(file, kwargs)) results.push(tag(row, "cpython", l0));
+      }
+      for (const [name, peerSpec] of i < nPeer ? peers : []) {
+        try {
+          const pk = { ...(peerSpec.kwargs || {}), seeds: [seed], ...(opts.peerAgents && "agents" in (peerSpec.kwargs || {}) ? { agents: opts.peerAgents } : {}) };
+          for (const row of peerRun(python, join(PEERS_DIR, name), pk)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
+        } catch (err) {
+          console.error(`[bench] ${err.message}`);
+          peerErrors.push({ file: `peers/${name}`, seed, error: err.message });
+        }
+      }
+      const mine = results.filter((r) => r.file === basename(file) && r.seed === seed);
+      console.log(`[bench]   seed ${seed} (${i + 1}/${seeds.length}), load ${load().join(" ")}: `
+        + mine.map((r) => `${r.agent}/${r.runtime} ${r.seconds_to_475 ?? "FAILED"}`).join(", "));
+    }
+  } finally {
+    if (session) await session.close();
+  }
+  return peers.map(([name]) => name);
+}
+
+// peerRun, asynchronously (for --parallel): resolves to its rows.
+function peerRunAsync(python, file, kwargs) {
+  const code = `import json, runpy, sys; m = runpy.run_path(sys.argv[1], run_name="bench");`
+    + ` print("@@RESULT@@" + json.dumps(m["run_benchmarks"](**json.loads(sys.argv[2]))))`;
+  const env = { ...process.env };
+  for (const k of ["OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"]) delete env[k];
+  return new Promise((res, rej) => {
+    const child = spawn(python, ["-c", code, file, JSON.stringify(kwargs)], { cwd: ROOT, env, stdio: ["ignore", "pipe", "inherit"] });
+    let out = "";
+    child.stdout.on("data", (d) => { out += d; });
+    child.on("close", (status) => {
+      const line = out.split("\n").find((l) => l.startsWith("@@RESULT@@"));
+      if (status !== 0 || !line) rej(new Error(`${basename(file)} failed in .venv-peers (exit ${status}; its traceback is above)`));
+      else res(JSON.parse(line.slice("@@RESULT@@".length)));
+    });
+  });
+}
+
+// --parallel: every (seed, side) run at once -- one Pyodide page per seed for ours, one process
+// per seed for each peer -- so that ours and the peers share the machine's load at the same
+// moment (on a machine loaded by others, also far sooner than one run after another).
+async function deepParallel({ file, spec, browser, url, python, opts, results, peerErrors, seeds, agents, hold, peers, nPeer }) {
+  const tag = (row, runtime, l0) => ({ ...row, runtime, file: basename(file), load_start: l0, load_end: load(), parallel: true });
+  const jobs = [];
+  for (const [i, seed] of seeds.entries()) {
+    const kwargs = { agents, seeds: [seed], hold, verbose: false, ...(opts.budget ? { budget: opts.budget } : {}) };
+    if (browser) {
+      jobs.push((async () => {
+        const session = await pyodideSession(browser, url, file, spec.packages || ["numpy"]);
+        try {
+          const l0 = load();
+          const rows = await session.run(kwargs);
+          for (const row of rows) results.push(tag(row, "pyodide", l0));
+          console.log(`[bench]   pyodide seed ${seed}: ${rows.map((r) => `${r.agent} ${r.seconds_to_475 ?? "FAILED"}`).join(", ")} (load ${load().join(" ")})`);
+        } finally {
+          await session.close();
+        }
+      })());
+    }
+    for (const [name, peerSpec] of i < nPeer ? peers : []) {
+      const pk = { ...(peerSpec.kwargs || {}), seeds: [seed], ...(opts.peerAgents && "agents" in (peerSpec.kwargs || {}) ? { agents: opts.peerAgents } : {}) };
+      jobs.push(peerRunAsync(python, join(PEERS_DIR, name), pk).then(
+        (rows) => { for (const row of rows) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}`, parallel: true }); },
+        (err) => { console.error(`[bench] ${err.message}`); peerErrors.push({ file: `peers/${name}`, seed, error: err.message }); }));
+    }
+  }
+  await Promise.all(jobs);
+  return peers.map(([name]) => name);
 }
 
 async function pyodideRun(browser, baseUrl, file, kwargs, packages) {
@@ -228,10 +348,16 @@ export async function runBenchCli(argv) {
     if (argv[i] === "--out") opts.out = resolve(argv[++i]);
     else if (argv[i] === "--only") opts.only = argv[++i];
     else if (argv[i] === "--skip-pyodide") opts.pyodide = false;
+    else if (argv[i] === "--parallel") opts.parallel = true; // deep_bench: all seeds' runs at once (ours in Pyodide, peers)
+    else if (argv[i] === "--skip-cpython") opts.cpython = false; // deep_bench: ours in Pyodide only
     else if (argv[i] === "--repeats") opts.repeats = Number(argv[++i]);
     else if (argv[i] === "--peers") opts.peers = true;
     else if (argv[i] === "--peer") opts.peer = argv[++i]; // only peer files whose name contains this
     else if (argv[i] === "--peer-agents") opts.peerAgents = argv[++i].split(","); // e.g. ppo
+    else if (argv[i] === "--seeds") opts.seeds = Number(argv[++i]); // held-out seeds for ours (deep_bench)
+    else if (argv[i] === "--peer-seeds") opts.peerSeeds = Number(argv[++i]); // of those, how many the peers run
+    else if (argv[i] === "--budget") opts.budget = Number(argv[++i]); // override our step budget (smoke runs)
+    else if (argv[i] === "--agents") opts.agents = argv[++i].split(","); // deep_bench agents, e.g. dqn,ppo
   }
   const dir = join(ROOT, "bench");
   const files = (existsSync(dir) ? readdirSync(dir) : []).filter((f) => f.endsWith(".py") && !f.startsWith("_"))
@@ -243,10 +369,18 @@ export async function runBenchCli(argv) {
   const log = recordServer(server);
   await precompress(join(ROOT, "dist")); // the server's gzip and ETags are made before any visit
   const browser = opts.pyodide ? await launchBrowser() : null;
+  const machine = { cpus: cpus().length, cpu: cpus()[0]?.model, memory_gb: +(totalmem() / 2 ** 30).toFixed(1), load_start: loadStart };
+  console.log(`[bench] machine: ${machine.cpu}, ${machine.cpus} cpus, ${machine.memory_gb} GB; load average ${loadStart.join(" ")}`);
+  const peersDone = new Set();
   try {
+    const python = opts.peers ? ensurePeersVenv() : null;
     for (const file of files) {
       const specFile = file.replace(/\.py$/, ".json");
       const spec = existsSync(specFile) ? JSON.parse(readFileSync(specFile, "utf8")) : {};
+      if (spec.interleave) {
+        for (const name of await deepInterleaved({ file, spec, browser, url, python, opts, results, peerErrors })) peersDone.add(name);
+        continue;
+      }
       console.log(`[bench] ${basename(file)}: CPython`);
       let l0 = load();
       for (const row of cpythonRun(file, spec.kwargs || {})) results.push({ ...row, runtime: "cpython", file: basename(file), load_start: l0 });
@@ -258,9 +392,8 @@ export async function runBenchCli(argv) {
         }
       }
     }
-    const python = opts.peers ? ensurePeersVenv() : null;
     const peerFiles = python ? readdirSync(PEERS_DIR).filter((f) => f.endsWith(".py") && !f.startsWith("_")
-      && (!opts.peer || f.includes(opts.peer))).sort() : [];
+      && !peersDone.has(f) && (!opts.peer || f.includes(opts.peer))).sort() : [];
     for (const name of peerFiles) {
       const file = join(PEERS_DIR, name);
       const specFile = file.replace(/\.py$/, ".json");
@@ -282,10 +415,9 @@ export async function runBenchCli(argv) {
     if (browser) await browser.close();
     server.close();
   }
-  const summary = deepSummary(results);
-  const report = { schema: "rlf.bench/1", date: new Date().toISOString(),
-    machine: { cpus: cpus().length, cpu: cpus()[0]?.model, memory_gb: +(totalmem() / 2 ** 30).toFixed(1),
-      load_start: loadStart, load_end: load() },
+  machine.load_end = load();
+  const summary = deepSummary(results, machine);
+  const report = { schema: "rlf.bench/1", date: new Date().toISOString(), argv, machine,
     results, deep_summary: summary, ...(opts.peers ? { peers: { ran: results.some((r) => r.peer), skipped: peersSkipped, errors: peerErrors } } : {}) };
   mkdirSync(dirname(opts.out), { recursive: true });
   writeFileSync(opts.out, JSON.stringify(report, null, 1) + "\n");
