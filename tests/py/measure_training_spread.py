@@ -68,8 +68,8 @@ def report(path: str) -> None:
         print(f"{name:22s} runs {len(rs):3d} unsolved {len(steps) - len(solved):2d} "
               f"min {min(solved, default=0):>8,} median {sorted(solved)[len(solved) // 2] if solved else 0:>8,} "
               f"max {max(solved, default=0):>8,}  log-mean {mu:.3f} log-sd {sd:.3f}  "
-              f"best100 min {min(r['best_mean100'] for r in rs):.1f} last100 min {min(r['mean_last100'] for r in rs):.1f} "
-              f"s/run {sum(r['seconds'] for r in rs) / len(rs):.1f}")
+              f"best100 {min((r['best_mean100'] for r in rs if 'best_mean100' in r), default=float('nan')):.1f}"
+              f"-{max((r['best_mean100'] for r in rs if 'best_mean100' in r), default=float('nan')):.1f}")
 
 
 def main() -> None:

@@ -15,8 +15,23 @@ figures measured earlier on an Intel Xeon and in Pyodide):
 
 ``test_design_false_failure_rate`` recomputes ``p`` and ``P`` from the committed spread and
 fails when ``P >= 1e-3`` (a rerun of the measurement that widens the spread therefore makes
-this file fail until ``k``/``n``/budgets are changed). The figures of the latest measurement
-are in each claim's ``why``.
+this file fail until ``k``/``n``/budgets are changed).
+
+Latest measurement (121 rows: AMD EPYC with the Haswell and Prescott kernels, the figures quoted
+earlier for an Intel Xeon and for Pyodide, held-out Pyodide seeds from the bench):
+
+==================  ========  =====  ==========  =========  ========
+claim               budget    runs   p (miss)    k of n     P(false)
+==================  ========  =====  ==========  =========  ========
+dqn-browser          400,000     21       0.201  1 of 5     3.3e-04
+ppo                  150,000     10       0.130  1 of 4     2.8e-04
+ppo-browser          200,000     31       0.041  2 of 5     1.4e-05
+reinforce            300,000      7       0.132  1 of 4     3.0e-04
+reinforce-baseline   300,000      7       0.007  2 of 3     1.6e-04
+==================  ========  =====  ==========  =========  ========
+
+(``runs`` counts a seed that two kernels took along the same path once. A2C makes no solve
+claim: one of its measured seeds never solved within the 200k budget.)
 """
 
 from __future__ import annotations
@@ -39,7 +54,7 @@ MAX_FALSE_FAILURE = 1e-3
 PLAN = {
     "ppo": (4, 1),
     "ppo-browser": (5, 2),
-    "reinforce": (4, 2),
+    "reinforce": (4, 1),
     "reinforce-baseline": (3, 2),
     "dqn-browser": (5, 1),
 }
