@@ -7,7 +7,8 @@ import { makeAvailableOffline, registerServiceWorker } from "./offline.js";
 import { PROGRESS_CHANNEL, eventsFromIopub } from "./progress-events.js";
 import { EVENT_SCHEMA } from "./progress-store.js";
 import { RESTART_MESSAGE, STOP_FILE, STOP_GRACE_MS, stopRequestText } from "./stop-protocol.js";
-import { deleteStoredFile, downloadText, getBase, getStudentId, readStoredFile, recordEvents, setBase, setStudentId } from "./storage.js";
+import { applyRescue, rescueOf } from "./rescue.js";
+import { clearRescue, deleteStoredFile, downloadText, getBase, getRescue, getStudentId, readStoredFile, recordEvents, setBase, setRescue, setStudentId, writeStoredNotebook } from "./storage.js";
 import { normalizeStudentId, submissionFileName, submissionNotebook } from "./submission.js";
 
 const $ = (id) => document.getElementById(id);
@@ -185,6 +186,75 @@ async function afterChange() {
   }
 }
 
+// ── saving continuously ───────────────────────────────────────────────────────
+// Every change is saved (JupyterLite's contents manager, IndexedDB) SAVE_DEBOUNCE_MS after
+// the last keystroke; when the page is hidden or closed, the text of every cell is also kept
+// synchronously in localStorage (the rescue copy), in case that asynchronous save cannot
+// finish, and laid over the stored copy at the next open. No "Leave site?" prompt: the
+// notebook app's own one is disabled in lite/jupyter-lite.json.
+export const SAVE_DEBOUNCE_MS = 600;
+const saver = { timer: null, saving: null, again: false, panel: null };
+
+function scheduleSave() {
+  clearTimeout(saver.timer);
+  saver.timer = setTimeout(saveNow, SAVE_DEBOUNCE_MS);
+}
+
+async function saveNow() {
+  clearTimeout(saver.timer);
+  const p = saver.panel;
+  if (!p || !p.context.isReady) return;
+  if (saver.saving) {
+    saver.again = true;
+    return saver.saving;
+  }
+  if (!p.context.model.dirty) return;
+  saver.saving = p.context.save().catch((err) => say(`Could not save your work (${err.message}); it is kept in this page until it can.`));
+  try {
+    await saver.saving;
+  } finally {
+    saver.saving = null;
+  }
+  if (saver.again) {
+    saver.again = false;
+    await saveNow();
+  } else if (!p.context.model.dirty) {
+    clearRescue(page.lesson.id);
+  }
+}
+
+function keepRescue() {
+  const p = saver.panel;
+  if (!p || !p.context.isReady || (!p.context.model.dirty && !saver.saving)) return;
+  setRescue(page.lesson.id, rescueOf(p.context.model.toJSON()));
+  saveNow();
+}
+
+function watchSaving(p) {
+  saver.panel = p;
+  p.context.ready.then(() => {
+    p.context.model.contentChanged.connect(scheduleSave);
+    p.context.model.stateChanged.connect((_, change) => {
+      if (change.name === "dirty" && change.newValue) scheduleSave();
+    });
+  }).catch(() => {});
+}
+
+// A rescue copy left by a page that closed before its save finished: put it in the store
+// before the notebook app opens the lesson.
+async function restoreRescue() {
+  const rescue = getRescue(page.lesson.id);
+  if (!rescue) return false;
+  const stored = await readStoredFile(page.lesson.path);
+  const base = (stored && stored.content) || page.shipped;
+  if (!base) return false; // keep the rescue copy for a later open
+  const merged = applyRescue(base, rescue);
+  if (merged && !(await writeStoredNotebook(page.lesson.path, merged, stored))) return false;
+  clearRescue(page.lesson.id);
+  if (merged) say("Your last edits were restored.");
+  return Boolean(merged);
+}
+
 // ── Stop ──────────────────────────────────────────────────────────────────────
 async function writeStopFlag(text) {
   const a = app();
@@ -265,6 +335,7 @@ function watch() {
         say(`Recorded: ${events.map((e) => `${e.exercise} ${e.status}`).join(", ")}.`);
       }
     });
+    watchSaving(p);
     p.context.saveState.connect((_, s) => {
       if (s === "completed") checkCopy().catch(() => {});
     });
@@ -334,10 +405,15 @@ async function main() {
   });
   recordEvents([{ schema: EVENT_SCHEMA, type: "visit", lesson: lesson.id }]);
 
+  addEventListener("pagehide", keepRescue);
+  document.addEventListener("visibilitychange", () => {
+    if (document.visibilityState === "hidden") keepRescue();
+  });
   try {
     const res = await fetch(shippedNotebookUrl(lesson), { cache: "no-cache" });
     page.shipped = await res.json();
     page.shippedHash = await hashNotebook(page.shipped);
+    await restoreRescue().catch(() => false);
     await checkCopy({ beforeOpen: true });
   } catch (err) {
     say(`Could not compare with the course's version (${err.message}).`);

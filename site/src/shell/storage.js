@@ -6,6 +6,7 @@ export const CONTENTS_DB = "rl-foundations";
 const PROGRESS_KEY = "rlf.progress/1";
 const STUDENT_KEY = "rlf.student/1";
 const BASES_KEY = "rlf.bases/1";
+const RESCUE_KEY = "rlf.rescue/1";
 
 export function readJson(key, fallback) {
   try {
@@ -91,6 +92,63 @@ export function readStoredFile(path) {
       };
     };
   });
+}
+
+// Write a notebook as JupyterLite's contents manager stores it (the same record shape), for the
+// rescue copy: done before the notebook app opens, so nothing else writes at the same time.
+export function writeStoredNotebook(path, content, existing = null) {
+  const now = new Date().toISOString();
+  const record = {
+    name: path.split("/").pop(), path, created: now, writable: true, mimetype: "application/x-ipynb+json",
+    ...(existing || {}),
+    type: "notebook", format: "json", content, last_modified: now,
+    size: new TextEncoder().encode(JSON.stringify(content)).length,
+  };
+  return new Promise((resolve) => {
+    const req = indexedDB.open(CONTENTS_DB);
+    req.onupgradeneeded = () => req.transaction.abort();
+    req.onerror = () => resolve(false);
+    req.onsuccess = () => {
+      const db = req.result;
+      if (!db.objectStoreNames.contains("files")) {
+        db.close();
+        return resolve(false);
+      }
+      const tx = db.transaction("files", "readwrite");
+      tx.objectStore("files").put(record, path);
+      tx.oncomplete = () => {
+        db.close();
+        resolve(true);
+      };
+      tx.onerror = tx.onabort = () => {
+        db.close();
+        resolve(false);
+      };
+    };
+  });
+}
+
+// The rescue copies (rescue.js): synchronous, so they are written even while the page closes.
+export function getRescue(lessonId) {
+  return readJson(RESCUE_KEY, {})[lessonId] || null;
+}
+
+export function setRescue(lessonId, rescue) {
+  const all = readJson(RESCUE_KEY, {});
+  all[lessonId] = rescue;
+  try {
+    writeJson(RESCUE_KEY, all);
+    return true;
+  } catch {
+    return false; // storage full: the asynchronous save is all there is
+  }
+}
+
+export function clearRescue(lessonId) {
+  const all = readJson(RESCUE_KEY, {});
+  if (!(lessonId in all)) return;
+  delete all[lessonId];
+  writeJson(RESCUE_KEY, all);
 }
 
 export function deleteStoredFile(path) {
