@@ -45,6 +45,36 @@ stopped by the Stop button
 >>> rt.stop_requested()
 False
 >>> rt.STOP_PATH = "/drive/.rlf-stop"
+
+**Stop is a normal ending.** A training loop that stops early says so with
+:func:`training_stopped`; the lesson's checks of what training reached then use
+:func:`check_claim` instead of ``assert``: after a stopped run it reports the partial run and
+does not fail; after a full run it is an ``assert``::
+
+    for step in range(1, TOTAL_STEPS + 1):
+        if stop_requested():
+            training_stopped(step)
+            break
+        ...
+    check_claim(mean_return > 100, "DQN should beat the random policy")
+
+>>> rt.training_stopped(1200)
+>>> rt.check_claim(False, "DQN should beat the random policy")
+training was stopped after 1200 steps; these numbers are from a partial run (not checked: DQN should beat the random policy)
+False
+>>> rt.partial_run()
+{'steps': 1200, 'unit': 'steps'}
+
+The first :func:`stop_requested` of a later cell (a new training run) forgets the stopped
+run; so does :func:`training_finished`:
+
+>>> rt.training_finished(); rt.partial_run() is None
+True
+>>> rt.check_claim(True, "fine")
+True
+>>> rt.check_claim(False, "DQN should beat the random policy")
+Traceback (most recent call last):
+AssertionError: DQN should beat the random policy
 """
 
 from __future__ import annotations
@@ -54,13 +84,14 @@ import sys
 import time
 
 __all__ = ["STOP_PATH", "CHECK_INTERVAL", "stop_requested", "clear_stop", "StopRequested",
-           "raise_if_stopped"]
+           "raise_if_stopped", "training_stopped", "training_finished", "partial_run", "check_claim"]
 
 STOP_SCHEMA = "rlf.stop/1"
 STOP_PATH = "/drive/.rlf-stop"
 CHECK_INTERVAL = 0.25  # seconds between reads of the flag
 
-_state = {"checked": float("-inf"), "token": None, "acknowledged": None, "first_seen": {}}
+_state = {"checked": float("-inf"), "token": None, "acknowledged": None, "first_seen": {},
+          "partial": None, "cell": object()}
 
 
 class StopRequested(KeyboardInterrupt):
@@ -95,6 +126,10 @@ def stop_requested() -> bool:
     """True once the student has pressed Stop (until :func:`clear_stop`). Cheap: the flag is read
     at most every ``CHECK_INTERVAL`` seconds. A request seen while an earlier cell ran is stale:
     a later cell does not inherit it."""
+    count = _execution_count()
+    if count is not None and count != _state["cell"]:
+        _state["cell"] = count
+        _state["partial"] = None  # a new cell polls for Stop: a new run, the old stop is history
     now = time.monotonic()
     if now - _state["checked"] >= CHECK_INTERVAL:
         _state["checked"] = now
@@ -102,7 +137,6 @@ def stop_requested() -> bool:
     token = _state["token"]
     if token is None or token == _state["acknowledged"]:
         return False
-    count = _execution_count()
     first = _state["first_seen"].setdefault(token, count)
     return first == count
 
@@ -120,3 +154,35 @@ def raise_if_stopped() -> None:
     if stop_requested():
         clear_stop()
         raise StopRequested("stopped by the Stop button")
+
+
+def training_stopped(steps: int, unit: str = "steps") -> None:
+    """Record that the training run in this cell ended early (Stop) after ``steps`` ``unit``."""
+    _state["partial"] = {"steps": int(steps), "unit": str(unit)}
+
+
+def training_finished() -> None:
+    """Forget a stopped run (the next checks are of a complete one)."""
+    _state["partial"] = None
+
+
+def partial_run() -> dict | None:
+    """``{"steps": n, "unit": "steps"}`` when the last training run was stopped, else None."""
+    return dict(_state["partial"]) if _state["partial"] else None
+
+
+def check_claim(condition: object, message: str) -> bool:
+    """Assert a lesson's claim about what training reached, unless that training was stopped.
+
+    After a stopped run (:func:`training_stopped`) it prints that the numbers are from a
+    partial run and returns False; otherwise it raises ``AssertionError(message)`` when
+    ``condition`` is false, and returns True.
+    """
+    partial = _state["partial"]
+    if partial:
+        print(f"training was stopped after {partial['steps']} {partial['unit']}; "
+              f"these numbers are from a partial run (not checked: {message})")
+        return False
+    if not condition:
+        raise AssertionError(message)
+    return True
