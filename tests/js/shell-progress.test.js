@@ -43,6 +43,26 @@ describe("progress store", () => {
     expect(() => parseProgress("{}")).toThrow(/progress file/);
     expect(() => parseProgress("not json")).toThrow(/not JSON/);
   });
+  test("the export carries the student's notebooks and their bases; an import takes only lesson notebooks", () => {
+    const nb = { nbformat: 4, metadata: {}, cells: [{ cell_type: "code", source: "ans = 1", metadata: {}, outputs: [] }] };
+    const h = "a".repeat(64);
+    const text = exportProgress(emptyProgress(), { studentId: "s9", notebooks: { "lessons/04c-q-learning.ipynb": nb }, bases: { "04c-q-learning": h } });
+    const back = parseProgress(text);
+    expect(back.notebooks).toEqual({ "lessons/04c-q-learning.ipynb": nb });
+    expect(back.bases).toEqual({ "04c-q-learning": h });
+    expect(back.studentId).toBe("s9");
+    // hostile or damaged entries are dropped, not written
+    const bad = JSON.parse(text);
+    bad.notebooks = { "../x.ipynb": nb, "lessons/a.ipynb": { cells: "no" }, "lessons/b.txt": nb, "lessons/c.ipynb": { cells: [{ cell_type: "evil" }] } };
+    bad.bases = { "04c-q-learning": "not a hash" };
+    bad.student_id = { not: "a string" };
+    const clean = parseProgress(JSON.stringify(bad));
+    expect(clean.notebooks).toEqual({});
+    expect(clean.bases).toEqual({});
+    expect(clean.studentId).toBeNull();
+    // an older export without notebooks still imports
+    expect(parseProgress(exportProgress(emptyProgress(), {})).notebooks).toEqual({});
+  });
   test("merging is idempotent and keeps passes from either side", () => {
     const a = applyEvent(emptyProgress(), ev("s6-a1", "incorrect"), "t1");
     const b = applyEvent(applyEvent(emptyProgress(), ev("s6-a1", "correct"), "t2"), ev("s6-a2", "partial"), "t3");

@@ -1,11 +1,13 @@
 // Front page: the table of contents (lessons.json, written by the build), search, progress
 // (export / import / reset), the student id, playground slots and offline caching.
 import { lessonFacts, lessonLabel, lessonPageUrl, lessonsOf, notebookUrl } from "./lessons.js";
-import { makeAvailableOffline, offlineStatus, registerServiceWorker } from "./offline.js";
+import { formatMegabytes } from "./offline-list.js";
+import { currentOfflinePlan, makeAvailableOffline, offlineBytes, offlineStatus, registerServiceWorker, setOfflineChoice } from "./offline.js";
 import { PROGRESS_CHANNEL } from "./progress-events.js";
 import { emptyProgress, exportProgress, lessonSummary, mergeProgress, overallSummary, parseProgress, summaryText } from "./progress-store.js";
 import { buildIndex, parseSearchIndex, searchLessons } from "./search.js";
-import { downloadText, getStudentId, loadProgress, onProgressChange, recordEvents, saveProgress, setStudentId } from "./storage.js";
+import { hashNotebook } from "./notebook-diff.js";
+import { allBases, downloadText, getStudentId, loadProgress, onProgressChange, readStoredLessons, recordEvents, saveProgress, setBase, setStudentId, writeStoredNotebook } from "./storage.js";
 import { normalizeStudentId } from "./submission.js";
 
 // Kept for older links and tests: the bare notebook view of a lesson.
@@ -125,20 +127,50 @@ async function main() {
     });
   }
 
-  document.getElementById("progress-export").addEventListener("click", () => {
+  document.getElementById("progress-export").addEventListener("click", async () => {
     const day = new Date().toISOString().slice(0, 10);
-    downloadText(`rlf-progress-${day}.json`, exportProgress(progress, { studentId: getStudentId() }));
-    message.textContent = "Progress exported.";
+    const stored = await readStoredLessons();
+    const notebooks = Object.fromEntries(Object.entries(stored).map(([path, rec]) => [path, rec.content]));
+    downloadText(`rlf-progress-${day}.json`, exportProgress(progress, { studentId: getStudentId(), notebooks, bases: allBases() }));
+    const n = Object.keys(notebooks).length;
+    message.textContent = `Progress exported, with your copy of ${n} lesson${n === 1 ? "" : "s"}.`;
   });
   document.getElementById("progress-import").addEventListener("change", async (e) => {
     const file = e.target.files[0];
     if (!file) return;
     try {
-      const { state } = parseProgress(await file.text());
+      const { state, studentId, notebooks, bases } = parseProgress(await file.text());
+      const said = [`Imported ${Object.keys(state.exercises).length} exercise records from ${file.name}`];
+      // the work the progress describes: a lesson this browser holds no copy of takes the
+      // imported one; a copy the student has here already is never overwritten
+      const local = await readStoredLessons();
+      const kept = [];
+      let added = 0;
+      for (const [path, nb] of Object.entries(notebooks)) {
+        const here = local[path];
+        if (here && here.content) {
+          if ((await hashNotebook(here.content)) !== (await hashNotebook(nb))) kept.push(path.replace(/^lessons\/|\.ipynb$/g, ""));
+          continue;
+        }
+        if (await writeStoredNotebook(path, nb)) {
+          added += 1;
+          const id = path.replace(/^lessons\/|\.ipynb$/g, "");
+          if (bases[id]) setBase(id, bases[id]);
+        }
+      }
+      if (added) said.push(`your copy of ${added} lesson${added === 1 ? "" : "s"}`);
+      if (studentId && !getStudentId()) {
+        setStudentId(studentId);
+        idInput.value = studentId;
+        said.push(`student id ${studentId}`);
+      } else if (studentId && studentId !== getStudentId()) {
+        said.push(`(the file's student id ${studentId} differs from this browser's ${getStudentId()}; this browser's is kept)`);
+      }
       progress = mergeProgress(progress, state);
       saveProgress(progress);
       refresh();
-      message.textContent = `Imported ${Object.keys(state.exercises).length} exercise records from ${file.name}.`;
+      message.textContent = said.join(", ") + "."
+        + (kept.length ? ` Kept this browser's own, different copy of ${kept.join(", ")} (the file's copy was not applied).` : "");
     } catch (err) {
       message.textContent = `Could not import ${file.name}: ${err.message}.`;
     }
@@ -170,13 +202,58 @@ async function main() {
 
   showPlaygrounds();
   const offline = document.getElementById("offline-status");
-  if (await registerServiceWorker()) {
-    const was = offlineStatus();
-    offline.textContent = was && was.complete ? "Available offline." : "Saving the course for offline use…";
-    makeAvailableOffline({ onProgress: (d, t) => { offline.textContent = `Saving the course for offline use… ${Math.round((100 * d) / t)}%`; } })
-      .then((r) => { offline.textContent = r.ok ? "Available offline." : `Offline copy incomplete (${(r.failed || []).length} files missing); it retries on the next visit.`; })
-      .catch(() => { offline.textContent = navigator.onLine ? "Offline copy not made." : "You are offline: lessons opened before work from the saved copy."; });
-  }
+  if (await registerServiceWorker()) offerOfflineCopy(offline);
+}
+
+// The offline copy: its size said up front; started by itself on an ordinary connection
+// (with "Not now" to stop it), only on request with data saver on or on mobile data.
+async function offerOfflineCopy(status) {
+  const actions = document.createElement("p");
+  actions.className = "offline-actions";
+  status.after(actions);
+  const size = formatMegabytes(await offlineBytes());
+  const sized = size ? ` (${size})` : "";
+  const button = (text, onClick) => {
+    const b = document.createElement("button");
+    b.type = "button";
+    b.textContent = text;
+    b.addEventListener("click", onClick);
+    return b;
+  };
+  let stop = false;
+  const start = () => {
+    stop = false;
+    status.textContent = `Saving the course for offline use${sized}…`;
+    actions.replaceChildren(button("Not now", () => {
+      stop = true;
+      setOfflineChoice("no");
+    }));
+    makeAvailableOffline({
+      cancelled: () => stop,
+      onProgress: (d, t) => { status.textContent = `Saving the course for offline use${sized}… ${Math.round((100 * d) / t)}%`; },
+    })
+      .then((r) => {
+        if (r.cancelled) return offer("Offline copy stopped; what was saved is kept.");
+        actions.replaceChildren();
+        status.textContent = r.ok ? "Available offline." : `Offline copy incomplete (${(r.failed || []).length} files missing); it retries on the next visit.`;
+      })
+      .catch(() => {
+        actions.replaceChildren();
+        status.textContent = navigator.onLine ? "Offline copy not made." : "You are offline: lessons opened before work from the saved copy.";
+      });
+  };
+  const offer = (text) => {
+    status.textContent = text;
+    actions.replaceChildren(button(`Save the course for offline use${sized}`, () => {
+      setOfflineChoice("yes");
+      start();
+    }));
+  };
+  const was = offlineStatus();
+  const plan = currentOfflinePlan();
+  if (plan === "auto") return start();
+  if (plan === "declined") return offer(`Not saved for offline use${was && was.complete ? " (an older copy is kept)" : ""}.`);
+  offer(`You seem to be on mobile data or saving data: the offline copy${sized} waits until you ask for it.`);
 }
 
 if (typeof document !== "undefined") main();

@@ -85,9 +85,27 @@ export function summaryText(s) {
   return `${s.passed} of ${s.total} passed` + (s.attempted > s.passed ? `, ${s.attempted - s.passed} tried` : "");
 }
 
-// A downloadable file of the whole progress.
-export function exportProgress(state, { studentId = null, now = new Date().toISOString() } = {}) {
-  return JSON.stringify({ schema: EXPORT_SCHEMA, exported: now, student_id: studentId, progress: state }, null, 1);
+// A downloadable file of the whole course record: progress, the student id, and the
+// student's own copies of the lessons (`notebooks`: {path: notebook}) with the shipped
+// version each started from (`bases`: {lessonId: nbhash}), so a new browser gets the work
+// the progress describes, not only the ticks.
+export function exportProgress(state, { studentId = null, notebooks = {}, bases = {}, now = new Date().toISOString() } = {}) {
+  return JSON.stringify({ schema: EXPORT_SCHEMA, exported: now, student_id: studentId, progress: state, notebooks, bases }, null, 1);
+}
+
+const NOTEBOOK_PATH = /^lessons\/[A-Za-z0-9][A-Za-z0-9._-]{0,79}\.ipynb$/;
+const HASH = /^[0-9a-f]{64}$/;
+
+// The notebooks of an export that look like notebooks, at lesson paths only (an import must
+// not write anywhere else in the student's drive).
+export function importedNotebooks(data) {
+  const out = {};
+  const nbs = data && typeof data.notebooks === "object" && data.notebooks ? data.notebooks : {};
+  for (const [path, nb] of Object.entries(nbs)) {
+    if (NOTEBOOK_PATH.test(path) && nb && typeof nb === "object" && Array.isArray(nb.cells)
+      && nb.cells.every((c) => c && ["code", "markdown", "raw"].includes(c.cell_type))) out[path] = nb;
+  }
+  return out;
 }
 
 function validState(p) {
@@ -118,7 +136,13 @@ export function parseProgress(text) {
     };
   }
   for (const [lesson, t] of Object.entries(state.visited)) if (ID.test(lesson)) clean.visited[lesson] = String(t);
-  return { state: clean, studentId: data.schema === EXPORT_SCHEMA ? data.student_id ?? null : null };
+  const exported = data.schema === EXPORT_SCHEMA;
+  const bases = {};
+  if (exported && data.bases && typeof data.bases === "object") {
+    for (const [lesson, h] of Object.entries(data.bases)) if (ID.test(lesson) && HASH.test(String(h))) bases[lesson] = h;
+  }
+  const studentId = exported && typeof data.student_id === "string" ? data.student_id : null;
+  return { state: clean, studentId, notebooks: exported ? importedNotebooks(data) : {}, bases };
 }
 
 // Merge two states (an import into what the browser has): attempts add up per exercise

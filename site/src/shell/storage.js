@@ -106,7 +106,12 @@ export function writeStoredNotebook(path, content, existing = null) {
   };
   return new Promise((resolve) => {
     const req = indexedDB.open(CONTENTS_DB);
-    req.onupgradeneeded = () => req.transaction.abort();
+    // a browser that never opened a lesson (an import): make the stores as localforage does
+    req.onupgradeneeded = () => {
+      for (const store of ["files", "counters", "checkpoints"]) {
+        if (!req.result.objectStoreNames.contains(store)) req.result.createObjectStore(store);
+      }
+    };
     req.onerror = () => resolve(false);
     req.onsuccess = () => {
       const db = req.result;
@@ -126,6 +131,43 @@ export function writeStoredNotebook(path, content, existing = null) {
       };
     };
   });
+}
+
+// Every stored lesson notebook ({path: record}); {} when there is no store yet.
+export function readStoredLessons() {
+  return new Promise((resolve) => {
+    if (!("indexedDB" in self)) return resolve({});
+    const req = indexedDB.open(CONTENTS_DB);
+    req.onupgradeneeded = () => req.transaction.abort();
+    req.onerror = () => resolve({});
+    req.onsuccess = () => {
+      const db = req.result;
+      if (!db.objectStoreNames.contains("files")) {
+        db.close();
+        return resolve({});
+      }
+      const out = {};
+      const cursor = db.transaction("files", "readonly").objectStore("files").openCursor();
+      cursor.onsuccess = () => {
+        const c = cursor.result;
+        if (!c) {
+          db.close();
+          return resolve(out);
+        }
+        const key = String(c.key);
+        if (key.startsWith("lessons/") && key.endsWith(".ipynb") && c.value && c.value.content) out[key] = c.value;
+        c.continue();
+      };
+      cursor.onerror = () => {
+        db.close();
+        resolve(out);
+      };
+    };
+  });
+}
+
+export function allBases() {
+  return readJson(BASES_KEY, {});
 }
 
 // The rescue copies (rescue.js): synchronous, so they are written even while the page closes.
