@@ -40,6 +40,15 @@ test("an edited lesson survives reloads and a new course version; keep, diff and
     await waitForNotebook(page);
     expect((await cellSources(page))[codeIndex]).toBe("student_answer = 42");
     await expect(badge).toHaveText("Edited");
+    // the panel about the copy shows at the first open after editing, then only from the badge
+    const panel = page.locator("#update-panel");
+    await expect(panel).toBeVisible();
+    await page.reload();
+    await waitForNotebook(page);
+    await expect(badge).toHaveText("Edited");
+    await expect(panel).toBeHidden();
+    await page.getByRole("button", { name: "Edited" }).click();
+    await expect(panel).toBeVisible();
 
     // redeploy: the same origin now serves version 2 of the lesson
     site.server.close();
@@ -70,6 +79,7 @@ test("an edited lesson survives reloads and a new course version; keep, diff and
     // reset the whole lesson (with confirmation) after another edit
     await editAndSave(page, otherIndex, "# my scratch work");
     await expect(badge).toHaveText("Edited");
+    if (await panel.isHidden()) await badge.click();
     await page.getByRole("button", { name: "Reset the whole lesson…" }).click();
     await page.locator("#confirm-lesson-reset-yes").click();
     await expect(badge).toBeHidden();

@@ -1,6 +1,6 @@
 import { describe, expect, test } from "vitest";
 import { canonicalCells, compareNotebooks, hashNotebook, lessonState, lineDiff, normalizeSource, summarizeChanges } from "../../site/src/shell/notebook-diff.js";
-import { assetsInHtml, deployVersion, importsInJs, precachePaths } from "../../site/src/shell/offline-list.js";
+import { assetsInHtml, deployVersion, formatMegabytes, importsInJs, offlinePlan, precacheBytes, precachePaths } from "../../site/src/shell/offline-list.js";
 import { parseStopText, stopRequestText } from "../../site/src/shell/stop-protocol.js";
 import { normalizeStudentId, submissionFileName, submissionNotebook } from "../../site/src/shell/submission.js";
 
@@ -91,5 +91,24 @@ describe("offline list and stop flag", () => {
     expect(parseStopText(stopRequestText("tok", 5))).toEqual({ schema: "rlf.stop/1", token: "tok", requested: 5 });
     expect(parseStopText("")).toBeNull();
     expect(parseStopText('{"token":"x"}')).toBeNull();
+  });
+});
+
+describe("the offline copy: its size and when it starts by itself (issue 18)", () => {
+  test("sums the deploy's bytes and says them in MB", () => {
+    const m = { schema: "rlf.precache/1", files: [{ path: "a", bytes: 60_400_000 }, { path: "b", bytes: 700_000 }, { path: "c" }] };
+    expect(precacheBytes(m)).toBe(61_100_000);
+    expect(formatMegabytes(precacheBytes(m))).toBe("61 MB");
+    expect(precacheBytes({ files: [] })).toBeNull();
+    expect(formatMegabytes(null)).toBe("");
+  });
+  test("starts by itself on an ordinary connection, asks on mobile data or data saver, and keeps a no", () => {
+    expect(offlinePlan({})).toBe("auto");
+    expect(offlinePlan({ connection: { type: "wifi", effectiveType: "4g", saveData: false } })).toBe("auto");
+    expect(offlinePlan({ connection: { saveData: true } })).toBe("ask");
+    expect(offlinePlan({ connection: { type: "cellular" } })).toBe("ask");
+    expect(offlinePlan({ connection: { effectiveType: "slow-2g" } })).toBe("ask");
+    expect(offlinePlan({ choice: "yes", connection: { type: "cellular" } })).toBe("auto");
+    expect(offlinePlan({ choice: "no" })).toBe("declined");
   });
 });

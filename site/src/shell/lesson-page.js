@@ -3,12 +3,12 @@
 // one-click submission download, progress capture and the "your copy vs the course" panel.
 import { findLesson, lessonFacts, lessonLabel, lessonPageUrl, lessonsOf, neighbours, notebookUrl, shippedNotebookUrl } from "./lessons.js";
 import { compareNotebooks, hashNotebook, lessonState, lineDiff, summarizeChanges } from "./notebook-diff.js";
-import { makeAvailableOffline, registerServiceWorker } from "./offline.js";
+import { currentOfflinePlan, makeAvailableOffline, registerServiceWorker } from "./offline.js";
 import { PROGRESS_CHANNEL, eventsFromIopub } from "./progress-events.js";
 import { EVENT_SCHEMA } from "./progress-store.js";
 import { RESTART_MESSAGE, STOP_FILE, STOP_GRACE_MS, stopRequestText } from "./stop-protocol.js";
 import { applyRescue, rescueOf } from "./rescue.js";
-import { clearRescue, deleteStoredFile, downloadText, getBase, getRescue, getStudentId, readStoredFile, recordEvents, setBase, setRescue, setStudentId, writeStoredNotebook } from "./storage.js";
+import { clearRescue, deleteStoredFile, downloadText, getBase, getRescue, getStudentId, readJson, readStoredFile, recordEvents, setBase, setRescue, setStudentId, writeJson, writeStoredNotebook } from "./storage.js";
 import { normalizeStudentId, submissionFileName, submissionNotebook } from "./submission.js";
 
 const $ = (id) => document.getElementById(id);
@@ -66,7 +66,11 @@ async function liveNotebook() {
   return stored && stored.content ? stored.content : page.shipped;
 }
 
-function showBadge(state) {
+// The panel about an edited copy is shown once per lesson (then the "Edited" badge opens
+// it); a course update the student has not answered shows it every time.
+const PANEL_SEEN_KEY = "rlf.copy-panel/1";
+
+function showBadge(state, atOpen = false) {
   const badge = $("lesson-badge");
   const panelEl = $("update-panel");
   const text = {
@@ -74,12 +78,40 @@ function showBadge(state) {
     "update-available": ["Update available", "The course has a newer version of this lesson, and you have edited yours. Your version is kept until you choose."],
   }[state];
   badge.hidden = !text;
-  panelEl.hidden = !text;
-  if (!text) return;
+  if (!text) {
+    panelEl.hidden = true;
+    return;
+  }
   badge.textContent = text[0];
   badge.dataset.state = state;
   $("update-text").textContent = text[1];
   $("update-keep").hidden = state !== "update-available";
+  const seen = readJson(PANEL_SEEN_KEY, {});
+  if (atOpen && (state === "update-available" || !seen[page.lesson.id])) {
+    panelEl.hidden = false;
+    writeJson(PANEL_SEEN_KEY, { ...seen, [page.lesson.id]: true });
+  } else if (atOpen) {
+    panelEl.hidden = true; // the badge opens it
+  } // while the student works, the panel stays as it is (no jump under the cursor)
+  if (!badge.dataset.toggles) {
+    badge.dataset.toggles = "1";
+    badge.setAttribute("role", "button");
+    badge.tabIndex = 0;
+    badge.setAttribute("aria-controls", "update-panel");
+    const toggle = () => {
+      panelEl.hidden = !panelEl.hidden;
+      badge.setAttribute("aria-expanded", String(!panelEl.hidden));
+    };
+    badge.addEventListener("click", toggle);
+    badge.addEventListener("keydown", (e) => {
+      if (e.key === "Enter" || e.key === " ") {
+        e.preventDefault();
+        toggle();
+      }
+    });
+  }
+  badge.setAttribute("aria-expanded", String(!panelEl.hidden));
+  badge.title = panelEl.hidden ? "Show the choices for your copy" : "";
 }
 
 async function checkCopy({ beforeOpen = false } = {}) {
@@ -101,7 +133,7 @@ async function checkCopy({ beforeOpen = false } = {}) {
     setBase(lesson.id, page.shippedHash);
     say("This lesson was updated by the course since you last opened it.");
   }
-  showBadge(state);
+  showBadge(state, beforeOpen);
   return state;
 }
 
@@ -362,6 +394,7 @@ const OFFLINE_DELAY_MS = 8000;
 
 function startOfflineCopy() {
   clearTimeout(page.offlineTimer);
+  if (currentOfflinePlan() !== "auto") return; // declined, or mobile data: the front page asks
   if (!page.offline) page.offline = makeAvailableOffline().catch((err) => ({ ok: false, error: String(err) }));
 }
 

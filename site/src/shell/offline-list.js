@@ -57,3 +57,25 @@ export function deployVersion(lessonsText, lockText) {
   for (const ch of `${lessonsText}\u0000${lockText}`) h = Math.imul(h ^ ch.codePointAt(0), 16777619) >>> 0;
   return h.toString(16);
 }
+
+// The download an offline copy costs: the deploy's files (precache.json), in bytes.
+export function precacheBytes(manifest) {
+  if (!manifest || manifest.schema !== PRECACHE_SCHEMA || !Array.isArray(manifest.files)) return null;
+  return manifest.files.reduce((sum, f) => sum + (Number.isFinite(f && f.bytes) ? f.bytes : 0), 0);
+}
+
+export function formatMegabytes(bytes) {
+  return bytes === null || bytes === undefined ? "" : `${Math.max(1, Math.round(bytes / 1e6))} MB`;
+}
+
+// Whether to start the offline copy by itself: "auto" (on an ordinary connection, unless the
+// student said no), "ask" (data saver on, or a cellular connection: only when the student
+// chooses) or "declined" (the student said not now / no). `choice` is what the student chose
+// ("yes" | "no" | null); `connection` is navigator.connection (or undefined).
+export function offlinePlan({ choice = null, connection = undefined } = {}) {
+  if (choice === "yes") return "auto";
+  if (choice === "no") return "declined";
+  const c = connection || {};
+  if (c.saveData === true || c.type === "cellular" || /(^|-)2g$/.test(String(c.effectiveType || ""))) return "ask";
+  return "auto";
+}

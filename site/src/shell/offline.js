@@ -1,9 +1,33 @@
 // Register the course's service worker (site/sw.js) and keep the course available offline.
 // Thin browser glue; the list of files is computed in offline-list.js.
-import { CACHE_NAME, EXTRA_ENTRIES, assetsInHtml, deployVersion, importsInJs, precachePaths } from "./offline-list.js";
+import { CACHE_NAME, EXTRA_ENTRIES, assetsInHtml, deployVersion, importsInJs, offlinePlan, precacheBytes, precachePaths } from "./offline-list.js";
 import { readJson, writeJson } from "./storage.js";
 
 const OFFLINE_KEY = "rlf.offline/1";
+const CHOICE_KEY = "rlf.offline-choice/1";
+
+// The student's choice about the offline copy ("yes" | "no" | null) and what it means now.
+export function offlineChoice() {
+  return readJson(CHOICE_KEY, null);
+}
+
+export function setOfflineChoice(choice) {
+  writeJson(CHOICE_KEY, choice);
+}
+
+export function currentOfflinePlan() {
+  return offlinePlan({ choice: offlineChoice(), connection: navigator.connection });
+}
+
+// How many bytes the offline copy downloads (null when the build wrote no precache.json).
+export async function offlineBytes() {
+  try {
+    const res = await fetch("./precache.json");
+    return res.ok ? precacheBytes(await res.json()) : null;
+  } catch {
+    return null;
+  }
+}
 const SHA_TAG = "x-rlf-sha256";
 
 // JupyterLite (0.6.4) unregisters *every* service worker of the origin when the one that
@@ -71,7 +95,8 @@ async function text(url) {
 
 // Put every file a lesson needs into the cache; `onProgress(done, total)`. Skips the work
 // when this deployed version was cached completely already.
-export async function makeAvailableOffline({ onProgress = () => {}, force = false } = {}) {
+// `cancelled()` is asked before each file: true ends the copy early (what was kept stays).
+export async function makeAvailableOffline({ onProgress = () => {}, force = false, cancelled = () => false } = {}) {
   if (!("caches" in self)) return { ok: false, reason: "no Cache API" };
   const lessonsText = await text("./lessons.json");
   const lockText = await text("./lite/static/pyodide/pyodide-lock.json");
@@ -118,7 +143,7 @@ export async function makeAvailableOffline({ onProgress = () => {}, force = fals
   const failed = [];
   const queue = [...paths];
   const worker = async () => {
-    while (queue.length) {
+    while (queue.length && !cancelled()) {
       const p = queue.shift();
       const url = new URL(`./${p}`, location.href).href;
       try {
@@ -132,6 +157,7 @@ export async function makeAvailableOffline({ onProgress = () => {}, force = fals
     }
   };
   await Promise.all([worker(), worker(), worker()]);
+  if (cancelled()) return { ok: false, cancelled: true, version, files: paths.length, done };
   const result = { version, complete: failed.length === 0, files: paths.length, failed, at: new Date().toISOString() };
   writeJson(OFFLINE_KEY, result);
   return { ok: result.complete, ...result };
