@@ -54,6 +54,19 @@ def write_precache(dist: Path) -> None:
     (dist / "precache.json").write_text(json.dumps({"schema": "rlf.precache/1", "files": files}) + "\n")
 
 
+A11Y_SCRIPT = "rlf-a11y.js"
+
+
+def add_a11y_mends(lite: Path) -> None:
+    """Load site/lite/rlf-a11y.js (labels and ARIA mends for JupyterLab's UI) in the notebook page."""
+    shutil.copy2(ROOT / "site" / "lite" / A11Y_SCRIPT, lite / A11Y_SCRIPT)
+    html = lite / "notebooks" / "index.html"
+    text = html.read_text(encoding="utf-8")
+    if "</body>" not in text:
+        raise BuildError(f"{html}: no </body> to put {A11Y_SCRIPT} before")
+    html.write_text(text.replace("</body>", f'<script src="../{A11Y_SCRIPT}"></script>\n</body>', 1), encoding="utf-8")
+
+
 def main() -> int:
     t0 = time.perf_counter()
     try:
@@ -113,6 +126,7 @@ def main() -> int:
         step("kernel: boot Pyodide while the notebook app loads (tools/kernel_prewarm.py)")
         patched = kernel_prewarm.apply(out, ROOT / "site" / "lite" / kernel_prewarm.SCRIPT)
         print(f"[build]   {patched['page_chunk']} adopts an early {patched['worker_chunk']}", flush=True)
+        add_a11y_mends(out)
         search = manifest.pop("search")
         (DIST / "lessons.json").write_text(json.dumps(manifest, indent=1) + "\n")
         (DIST / "search-index.json").write_text(json.dumps(search) + "\n")

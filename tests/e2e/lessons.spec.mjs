@@ -4,6 +4,7 @@ import { mkdirSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
 import { builtLessons, formatFailure, runNotebook } from "../../tools/run-lessons.mjs";
+import { AXE } from "./shell-helpers.mjs";
 
 const REPORTS = join(import.meta.dirname, "..", "..", "reports");
 const timings = {};
@@ -15,10 +16,12 @@ test.afterAll(() => {
 
 for (const lesson of builtLessons()) {
   test(`lesson ${lesson.name} runs with no error and no external request`, async ({ browser, baseURL }) => {
-    const r = await runNotebook(browser, baseURL, lesson);
+    const r = await runNotebook(browser, baseURL, lesson, { inspect: AXE_LESSONS.includes(lesson.name) ? axeInNotebook : undefined });
     timings[lesson.name] = { kernelIdleSeconds: r.kernelIdleSeconds, runAllSeconds: r.runAllSeconds };
     expect(r.externalRequests, "requests that left the site").toEqual([]);
     expect(r.ok, r.error ? formatFailure(r) : "").toBe(true);
+    expect(r.consoleErrors, "errors in the browser console during the run").toEqual([]);
+    if (r.inspected) expect(r.inspected, "serious or critical axe violations in the notebook after Run all").toEqual([]);
     if (lesson.name === "06a-q-learning-frozenlake") checkFrozenLake(r);
   });
 }
@@ -35,4 +38,16 @@ function checkFrozenLake(r) {
   const letters = rows.flat().map((c, i) => (/[HG]/.test(c) ? `${i}${c}` : null)).filter(Boolean);
   expect(letters).toEqual(["5H", "7H", "11H", "12H", "15G"]);
   for (const c of rows.flat()) expect(c).toMatch(/^[←↓→↑HG]$/);
+}
+
+// axe-core inside the notebook app after Run all (issue 18), on lessons with visuals and charts.
+const AXE_LESSONS = ["04c-q-learning", "06b-dqn-cartpole"];
+
+async function axeInNotebook(page) {
+  await page.addScriptTag({ path: AXE });
+  return page.evaluate(async () => {
+    const r = await window.axe.run(document, { resultTypes: ["violations"] });
+    return r.violations.filter((v) => v.impact === "serious" || v.impact === "critical")
+      .map((v) => ({ id: v.id, impact: v.impact, nodes: v.nodes.length, first: v.nodes[0].target.join(" ") }));
+  });
 }

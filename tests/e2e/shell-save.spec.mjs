@@ -31,7 +31,7 @@ async function typeInto(page, index, text) {
   await page.keyboard.type(text);
 }
 
-test("an edit survives a reload straight after typing, and a crashed tab, with no Leave-site prompt", async ({ page, context }) => {
+test("an edit survives a reload straight after typing, and a crashed tab, with no Leave-site prompt", async ({ page, context, browser }) => {
   const dialogs = [];
   page.on("dialog", (d) => {
     dialogs.push(d.type());
@@ -62,9 +62,34 @@ test("an edit survives a reload straight after typing, and a crashed tab, with n
   const sources = await cellSources(again);
   expect(sources[index]).toContain("# typed-before-reload");
   expect(sources[index]).toContain("# typed-before-crash");
-  // the shipped text is still there around the edit
-  expect(sources.length).toBeGreaterThan(index);
   await again.close();
+
+  // 3. one record of the course: the export carries this work and the student id, and a new
+  // browser that imports it opens the lesson with the work in it
+  const front = await context.newPage();
+  await front.goto("index.html");
+  await front.getByLabel("Student id").fill("s1234567");
+  await front.getByRole("button", { name: "Save id" }).click();
+  const download = front.waitForEvent("download");
+  await front.getByRole("button", { name: /Export/ }).click();
+  const file = await (await download).path();
+  await expect(front.locator("#progress-message")).toContainText("with your copy of 1 lesson");
+  const exported = JSON.parse(readFileSync(file, "utf8"));
+  expect(exported.student_id).toBe("s1234567");
+  expect([].concat(exported.notebooks[lesson.path].cells[index].source).join("")).toContain("# typed-before-crash");
+  await front.close();
+
+  const fresh = await browser.newContext();
+  await fresh.route("**/lite/static/pyodide/**", (route) => route.abort());
+  const other = await fresh.newPage();
+  await other.goto("index.html");
+  await other.locator("#progress-import").setInputFiles(file);
+  await expect(other.locator("#progress-message")).toContainText("your copy of 1 lesson, student id s1234567");
+  await expect(other.getByLabel("Student id")).toHaveValue("s1234567");
+  await other.goto(`lesson.html?id=${lesson.id}`);
+  await waitForNotebook(other);
+  expect((await cellSources(other))[index]).toContain("# typed-before-crash");
+  await fresh.close();
 });
 
 test("after scrolling the longest lesson, a click makes the cell under the pointer the active one", async ({ page }) => {

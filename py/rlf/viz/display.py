@@ -34,13 +34,25 @@ _ids = itertools.count(1)
 
 
 # Where the notebook page finds the visualisers: the notebook app lives at <site>/lite/<app>/.
-_LOADER = """<script type="module">
+# A streamed update may replace this output before the module script runs (module scripts
+# are deferred): then the elements are gone and the script does nothing. The classic script
+# runs at once and hides the fallback picture while the live visual loads, so the two are
+# never seen one over the other; an error shows the fallback again.
+_LOADER = """<script>
+(function () {{ var el = document.getElementById("{uid}"); if (el && el.firstElementChild) el.firstElementChild.style.visibility = "hidden"; }})();
+</script><script type="module">
 const el = document.getElementById("{uid}");
-const data = JSON.parse(document.getElementById("{uid}-data").textContent);
-const root = location.href.split("/lite/")[0] + "/";
-import(root + "viz/rlf-viz.js")
-  .then((viz) => viz.mount(el, data, {{ displayId: {display_id} }}))
-  .catch((err) => {{ el.dataset.error = String(err); }});
+const source = document.getElementById("{uid}-data");
+if (el && source) {{
+  const data = JSON.parse(source.textContent);
+  const root = location.href.split("/lite/")[0] + "/";
+  import(root + "viz/rlf-viz.js")
+    .then((viz) => viz.mount(el, data, {{ displayId: {display_id} }}))
+    .catch((err) => {{
+      el.dataset.error = String(err);
+      if (el.firstElementChild) el.firstElementChild.style.visibility = "";
+    }});
+}}
 </script>"""
 
 
