@@ -144,10 +144,13 @@ export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 30
     transfer.bytes += Number(res.headers()["content-length"] || 0);
   });
   page.on("console", (msg) => {
-    if (msg.type() === "error") consoleErrors.push(msg.text());
+    if (msg.type() === "error") {
+      const where = msg.location() && msg.location().url;
+      consoleErrors.push(where && !msg.text().includes(where) ? `${msg.text()} [${where}]` : msg.text());
+    }
     if (onConsole) onConsole(msg);
   });
-  page.on("pageerror", (err) => consoleErrors.push(String(err)));
+  page.on("pageerror", (err) => consoleErrors.push(String(err.stack || err).split("\n").slice(0, 3).join(" | ")));
   const report = { lesson: lesson.name, ok: false };
   try {
     let path = lesson.path;
