@@ -67,6 +67,21 @@ def add_a11y_mends(lite: Path) -> None:
     html.write_text(text.replace("</body>", f'<script src="../{A11Y_SCRIPT}"></script>\n</body>', 1), encoding="utf-8")
 
 
+def write_favicon(dist: Path) -> None:
+    """A 16x16 icon at the site root: browsers ask for /favicon.ico on pages that name none,
+    and the 404 is an error in the console of every such page."""
+    import struct
+    import zlib
+
+    rows = b"".join(b"\x00" + bytes((31, 119, 180, 255)) * 16 for _ in range(16))  # one blue square
+    chunk = lambda kind, data: (struct.pack(">I", len(data)) + kind + data
+                                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 16, 16, 8, 6, 0, 0, 0))
+           + chunk(b"IDAT", zlib.compress(rows, 9)) + chunk(b"IEND", b""))
+    ico = struct.pack("<HHH", 0, 1, 1) + struct.pack("<BBBBHHII", 16, 16, 0, 0, 1, 32, len(png), 22) + png
+    (dist / "favicon.ico").write_bytes(ico)
+
+
 def main() -> int:
     t0 = time.perf_counter()
     try:
@@ -127,6 +142,7 @@ def main() -> int:
         patched = kernel_prewarm.apply(out, ROOT / "site" / "lite" / kernel_prewarm.SCRIPT)
         print(f"[build]   {patched['page_chunk']} adopts an early {patched['worker_chunk']}", flush=True)
         add_a11y_mends(out)
+        write_favicon(DIST)
         search = manifest.pop("search")
         (DIST / "lessons.json").write_text(json.dumps(manifest, indent=1) + "\n")
         (DIST / "search-index.json").write_text(json.dumps(search) + "\n")

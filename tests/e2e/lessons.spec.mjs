@@ -20,7 +20,10 @@ for (const lesson of builtLessons()) {
     timings[lesson.name] = { kernelIdleSeconds: r.kernelIdleSeconds, runAllSeconds: r.runAllSeconds };
     expect(r.externalRequests, "requests that left the site").toEqual([]);
     expect(r.ok, r.error ? formatFailure(r) : "").toBe(true);
-    expect(r.consoleErrors, "errors in the browser console during the run").toEqual([]);
+    // JupyterLite asks the server for the listing of every folder, also of folders that exist
+    // only in the browser (the runner's uploads/): that 404 is by design ("nothing's broken")
+    const errors = r.consoleErrors.filter((e) => !/404 \(Not Found\) \[[^\]]*\/lite\/api\/contents\/.*all\.json\]$/.test(e));
+    expect(errors, "errors in the browser console during the run").toEqual([]);
     if (r.inspected) expect(r.inspected, "serious or critical axe violations in the notebook after Run all").toEqual([]);
     if (lesson.name === "06a-q-learning-frozenlake") checkFrozenLake(r);
   });
