@@ -28,6 +28,14 @@
     for (const el of root.querySelectorAll("a")) {
       if (!el.textContent.trim() && !el.getAttribute("aria-label") && el.querySelector("svg, img:not([alt])")) label(el, el.title || "Jupyter");
     }
+    // figures (matplotlib's image/png outputs) come without alt text (axe "image-alt"): name
+    // them after their cell; what they show is in the lesson's text and printed numbers
+    for (const el of root.querySelectorAll(".jp-RenderedImage > img:not([alt])")) {
+      const cell = el.closest(".jp-Cell");
+      const prompt = cell && cell.querySelector(".jp-InputPrompt");
+      const n = prompt && /\[(\d+)\]/.exec(prompt.textContent || "");
+      el.setAttribute("alt", n ? `Figure drawn by code cell [${n[1]}]` : "Figure drawn by the code cell above");
+    }
     // the windowed list: role=list whose children are not list items (axe "aria-required-children")
     for (const el of root.querySelectorAll(".jp-WindowedPanel-viewport[role='list'], .jp-WindowedPanel-viewport[role='feed']")) {
       const ok = [...el.children].every((c) => ["listitem", "article"].includes(c.getAttribute("role")));

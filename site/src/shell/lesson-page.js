@@ -225,15 +225,22 @@ async function afterChange() {
 // finish, and laid over the stored copy at the next open. No "Leave site?" prompt: the
 // notebook app's own one is disabled in lite/jupyter-lite.json.
 export const SAVE_DEBOUNCE_MS = 600;
-const saver = { timer: null, saving: null, again: false, panel: null };
+const saver = { timer: null, saving: null, again: false, panel: null, firstPending: null };
+
+// Outputs that stream (a training's live chart) change the notebook many times a second and
+// would postpone the debounced save for ever: a change waits at most SAVE_MAX_WAIT_MS.
+const SAVE_MAX_WAIT_MS = 3000;
 
 function scheduleSave() {
   clearTimeout(saver.timer);
-  saver.timer = setTimeout(saveNow, SAVE_DEBOUNCE_MS);
+  saver.firstPending ??= performance.now();
+  const waited = performance.now() - saver.firstPending;
+  saver.timer = setTimeout(saveNow, Math.max(0, Math.min(SAVE_DEBOUNCE_MS, SAVE_MAX_WAIT_MS - waited)));
 }
 
 async function saveNow() {
   clearTimeout(saver.timer);
+  saver.firstPending = null;
   const p = saver.panel;
   if (!p || !p.context.isReady) return;
   if (saver.saving) {
