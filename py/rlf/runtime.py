@@ -126,17 +126,18 @@ def stop_requested() -> bool:
     """True once the student has pressed Stop (until :func:`clear_stop`). Cheap: the flag is read
     at most every ``CHECK_INTERVAL`` seconds. A request seen while an earlier cell ran is stale:
     a later cell does not inherit it."""
-    count = _execution_count()
-    if count is not None and count != _state["cell"]:
-        _state["cell"] = count
-        _state["partial"] = None  # a new cell polls for Stop: a new run, the old stop is history
     now = time.monotonic()
     if now - _state["checked"] >= CHECK_INTERVAL:
         _state["checked"] = now
         _state["token"] = _read_token()
+        count = _execution_count()
+        if count is not None and count != _state["cell"]:
+            _state["cell"] = count
+            _state["partial"] = None  # a new cell polls for Stop: a new run, the old stop is history
     token = _state["token"]
     if token is None or token == _state["acknowledged"]:
         return False
+    count = _execution_count()
     first = _state["first_seen"].setdefault(token, count)
     return first == count
 
