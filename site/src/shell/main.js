@@ -148,11 +148,17 @@ async function main() {
       let added = 0;
       for (const [path, nb] of Object.entries(notebooks)) {
         const here = local[path];
+        const shipped = (lessons.find((l) => l.path === path) || {}).content_hash;
         if (here && here.content) {
-          if ((await hashNotebook(here.content)) !== (await hashNotebook(nb))) kept.push(path.replace(/^lessons\/|\.ipynb$/g, ""));
-          continue;
+          const hereHash = await hashNotebook(here.content);
+          const unedited = shipped && hereHash === shipped; // opened here, never edited: take the file's
+          if (hereHash === (await hashNotebook(nb))) continue;
+          if (!unedited) {
+            kept.push(path.replace(/^lessons\/|\.ipynb$/g, ""));
+            continue;
+          }
         }
-        if (await writeStoredNotebook(path, nb)) {
+        if (await writeStoredNotebook(path, nb, here || null)) {
           added += 1;
           const id = path.replace(/^lessons\/|\.ipynb$/g, "");
           if (bases[id]) setBase(id, bases[id]);
