@@ -3,11 +3,12 @@
 // one-click submission download, progress capture and the "your copy vs the course" panel.
 import { findLesson, lessonFacts, lessonLabel, lessonPageUrl, lessonsOf, neighbours, notebookUrl, shippedNotebookUrl } from "./lessons.js";
 import { compareNotebooks, hashNotebook, lessonState, lineDiff, summarizeChanges } from "./notebook-diff.js";
-import { makeAvailableOffline, registerServiceWorker } from "./offline.js";
+import { currentOfflinePlan, makeAvailableOffline, registerServiceWorker } from "./offline.js";
 import { PROGRESS_CHANNEL, eventsFromIopub } from "./progress-events.js";
 import { EVENT_SCHEMA } from "./progress-store.js";
 import { RESTART_MESSAGE, STOP_FILE, STOP_GRACE_MS, stopRequestText } from "./stop-protocol.js";
-import { deleteStoredFile, downloadText, getBase, getStudentId, readStoredFile, recordEvents, setBase, setStudentId } from "./storage.js";
+import { applyRescue, rescueOf } from "./rescue.js";
+import { clearRescue, deleteStoredFile, downloadText, getBase, getRescue, getStudentId, readJson, readStoredFile, recordEvents, setBase, setRescue, setStudentId, writeJson, writeStoredNotebook } from "./storage.js";
 import { normalizeStudentId, submissionFileName, submissionNotebook } from "./submission.js";
 
 const $ = (id) => document.getElementById(id);
@@ -65,7 +66,11 @@ async function liveNotebook() {
   return stored && stored.content ? stored.content : page.shipped;
 }
 
-function showBadge(state) {
+// The panel about an edited copy is shown once per lesson (then the "Edited" badge opens
+// it); a course update the student has not answered shows it every time.
+const PANEL_SEEN_KEY = "rlf.copy-panel/1";
+
+function showBadge(state, atOpen = false) {
   const badge = $("lesson-badge");
   const panelEl = $("update-panel");
   const text = {
@@ -73,12 +78,40 @@ function showBadge(state) {
     "update-available": ["Update available", "The course has a newer version of this lesson, and you have edited yours. Your version is kept until you choose."],
   }[state];
   badge.hidden = !text;
-  panelEl.hidden = !text;
-  if (!text) return;
+  if (!text) {
+    panelEl.hidden = true;
+    return;
+  }
   badge.textContent = text[0];
   badge.dataset.state = state;
   $("update-text").textContent = text[1];
   $("update-keep").hidden = state !== "update-available";
+  const seen = readJson(PANEL_SEEN_KEY, {});
+  if (atOpen && (state === "update-available" || !seen[page.lesson.id])) {
+    panelEl.hidden = false;
+    writeJson(PANEL_SEEN_KEY, { ...seen, [page.lesson.id]: true });
+  } else if (atOpen) {
+    panelEl.hidden = true; // the badge opens it
+  } // while the student works, the panel stays as it is (no jump under the cursor)
+  if (!badge.dataset.toggles) {
+    badge.dataset.toggles = "1";
+    badge.setAttribute("role", "button");
+    badge.tabIndex = 0;
+    badge.setAttribute("aria-controls", "update-panel");
+    const toggle = () => {
+      panelEl.hidden = !panelEl.hidden;
+      badge.setAttribute("aria-expanded", String(!panelEl.hidden));
+    };
+    badge.addEventListener("click", toggle);
+    badge.addEventListener("keydown", (e) => {
+      if (e.key === "Enter" || e.key === " ") {
+        e.preventDefault();
+        toggle();
+      }
+    });
+  }
+  badge.setAttribute("aria-expanded", String(!panelEl.hidden));
+  badge.title = panelEl.hidden ? "Show the choices for your copy" : "";
 }
 
 async function checkCopy({ beforeOpen = false } = {}) {
@@ -100,7 +133,7 @@ async function checkCopy({ beforeOpen = false } = {}) {
     setBase(lesson.id, page.shippedHash);
     say("This lesson was updated by the course since you last opened it.");
   }
-  showBadge(state);
+  showBadge(state, beforeOpen);
   return state;
 }
 
@@ -185,6 +218,82 @@ async function afterChange() {
   }
 }
 
+// ── saving continuously ───────────────────────────────────────────────────────
+// Every change is saved (JupyterLite's contents manager, IndexedDB) SAVE_DEBOUNCE_MS after
+// the last keystroke; when the page is hidden or closed, the text of every cell is also kept
+// synchronously in localStorage (the rescue copy), in case that asynchronous save cannot
+// finish, and laid over the stored copy at the next open. No "Leave site?" prompt: the
+// notebook app's own one is disabled in lite/jupyter-lite.json.
+export const SAVE_DEBOUNCE_MS = 600;
+const saver = { timer: null, saving: null, again: false, panel: null, firstPending: null };
+
+// Outputs that stream (a training's live chart) change the notebook many times a second and
+// would postpone the debounced save for ever: a change waits at most SAVE_MAX_WAIT_MS.
+const SAVE_MAX_WAIT_MS = 3000;
+
+function scheduleSave() {
+  clearTimeout(saver.timer);
+  saver.firstPending ??= performance.now();
+  const waited = performance.now() - saver.firstPending;
+  saver.timer = setTimeout(saveNow, Math.max(0, Math.min(SAVE_DEBOUNCE_MS, SAVE_MAX_WAIT_MS - waited)));
+}
+
+async function saveNow() {
+  clearTimeout(saver.timer);
+  saver.firstPending = null;
+  const p = saver.panel;
+  if (!p || !p.context.isReady) return;
+  if (saver.saving) {
+    saver.again = true;
+    return saver.saving;
+  }
+  if (!p.context.model.dirty) return;
+  saver.saving = p.context.save().catch((err) => say(`Could not save your work (${err.message}); it is kept in this page until it can.`));
+  try {
+    await saver.saving;
+  } finally {
+    saver.saving = null;
+  }
+  if (saver.again) {
+    saver.again = false;
+    await saveNow();
+  } else if (!p.context.model.dirty) {
+    clearRescue(page.lesson.id);
+  }
+}
+
+function keepRescue() {
+  const p = saver.panel;
+  if (!p || !p.context.isReady || (!p.context.model.dirty && !saver.saving)) return;
+  setRescue(page.lesson.id, rescueOf(p.context.model.toJSON()));
+  saveNow();
+}
+
+function watchSaving(p) {
+  saver.panel = p;
+  p.context.ready.then(() => {
+    p.context.model.contentChanged.connect(scheduleSave);
+    p.context.model.stateChanged.connect((_, change) => {
+      if (change.name === "dirty" && change.newValue) scheduleSave();
+    });
+  }).catch(() => {});
+}
+
+// A rescue copy left by a page that closed before its save finished: put it in the store
+// before the notebook app opens the lesson.
+async function restoreRescue() {
+  const rescue = getRescue(page.lesson.id);
+  if (!rescue) return false;
+  const stored = await readStoredFile(page.lesson.path);
+  const base = (stored && stored.content) || page.shipped;
+  if (!base) return false; // keep the rescue copy for a later open
+  const merged = applyRescue(base, rescue);
+  if (merged && !(await writeStoredNotebook(page.lesson.path, merged, stored))) return false;
+  clearRescue(page.lesson.id);
+  if (merged) say("Your last edits were restored.");
+  return Boolean(merged);
+}
+
 // ── Stop ──────────────────────────────────────────────────────────────────────
 async function writeStopFlag(text) {
   const a = app();
@@ -265,6 +374,7 @@ function watch() {
         say(`Recorded: ${events.map((e) => `${e.exercise} ${e.status}`).join(", ")}.`);
       }
     });
+    watchSaving(p);
     p.context.saveState.connect((_, s) => {
       if (s === "completed") checkCopy().catch(() => {});
     });
@@ -291,6 +401,7 @@ const OFFLINE_DELAY_MS = 8000;
 
 function startOfflineCopy() {
   clearTimeout(page.offlineTimer);
+  if (currentOfflinePlan() !== "auto") return; // declined, or mobile data: the front page asks
   if (!page.offline) page.offline = makeAvailableOffline().catch((err) => ({ ok: false, error: String(err) }));
 }
 
@@ -334,10 +445,15 @@ async function main() {
   });
   recordEvents([{ schema: EVENT_SCHEMA, type: "visit", lesson: lesson.id }]);
 
+  addEventListener("pagehide", keepRescue);
+  document.addEventListener("visibilitychange", () => {
+    if (document.visibilityState === "hidden") keepRescue();
+  });
   try {
     const res = await fetch(shippedNotebookUrl(lesson), { cache: "no-cache" });
     page.shipped = await res.json();
     page.shippedHash = await hashNotebook(page.shipped);
+    await restoreRescue().catch(() => false);
     await checkCopy({ beforeOpen: true });
   } catch (err) {
     say(`Could not compare with the course's version (${err.message}).`);
