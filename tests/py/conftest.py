@@ -12,3 +12,20 @@ import sys as _sys
 from pathlib import Path as _Path
 
 _sys.path.insert(0, str(_Path(__file__).resolve().parent))
+
+import pytest as _pytest
+
+
+@_pytest.fixture(autouse=True)
+def _no_leftover_ipython_shell():
+    """Lesson code that displays things creates IPython's InteractiveShell singleton; left
+    behind, it changes how later tests' check()/display() output looks (HTML instead of text).
+    Clearing it after every test keeps the result independent of test order and of how
+    pytest-xdist spreads the tests over processes."""
+    yield
+    import sys
+
+    if "IPython" in sys.modules:
+        from IPython.core.interactiveshell import InteractiveShell
+
+        InteractiveShell.clear_instance()
