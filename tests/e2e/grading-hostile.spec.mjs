@@ -2,25 +2,15 @@
 // survive (tools/grade.mjs, tools/serve.mjs). One batch of adversarial submissions of the
 // example lesson, graded together with an honest one; each earns no more than honest work, the
 // batch completes, and the honest submission's grade is the same as when graded alone.
-import { spawnSync } from "node:child_process";
-import { copyFileSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, writeFileSync } from "node:fs";
+import { copyFileSync, mkdtempSync, readFileSync, writeFileSync } from "node:fs";
 import { createServer } from "node:net";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
 import { runGradeCli } from "../../tools/grade.mjs";
+import { FIX, ROOT, assignExample, records, src } from "./grading-helpers.mjs";
 
-const ROOT = join(import.meta.dirname, "..", "..");
-const FIX = join(ROOT, "tests", "fixtures", "grading");
-const src = (c) => [].concat(c.source).join("");
 
-function records(out) {
-  const dir = join(out, "records");
-  return Object.fromEntries(readdirSync(dir).filter((f) => f.endsWith(".json")).map((f) => {
-    const r = JSON.parse(readFileSync(join(dir, f), "utf8"));
-    return [r.file.replace(/\.ipynb$/, ""), r];
-  }));
-}
 
 test("hostile runner attacks: bad requests, other ports, forged results, injected ids, left-over files", async () => {
   test.setTimeout(20 * 60_000);
@@ -31,13 +21,7 @@ test("hostile runner attacks: bad requests, other ports, forged results, injecte
   const OP = other.address().port;
 
   const dir = mkdtempSync(join(tmpdir(), "rlf-grade-hostile-"));
-  const grader = join(dir, "grader");
-  const made = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.grading.assign", "--mode", "both",
-    join(FIX, "example_lesson.md"), "--out", join(dir, "release"), "--grader-dir", grader],
-  { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, encoding: "utf8" });
-  expect(made.status, made.stderr).toBe(0);
-  const subs = join(dir, "subs");
-  mkdirSync(subs);
+  const { grader, subs } = assignExample(dir);
   copyFileSync(join(FIX, "honest.ipynb"), join(subs, "alice__a_honest.ipynb"));
   const honest = JSON.parse(readFileSync(join(FIX, "honest.ipynb"), "utf8"));
   const blank = JSON.parse(readFileSync(join(FIX, "blank.ipynb"), "utf8"));

@@ -2,24 +2,14 @@
 // headless Chromium): every graded lesson's reference solutions earn full marks and its
 // untouched student version earns zero; hostile submissions get a clear verdict, never more
 // than honest work, and never stop the rest of the batch.
-import { spawnSync } from "node:child_process";
 import { copyFileSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
 import { runGradeCli } from "../../tools/grade.mjs";
+import { FIX, ROOT, assignExample, records, src } from "./grading-helpers.mjs";
 
-const ROOT = join(import.meta.dirname, "..", "..");
-const FIX = join(ROOT, "tests", "fixtures", "grading");
-const src = (c) => [].concat(c.source).join("");
 
-function records(out) {
-  const dir = join(out, "records");
-  return Object.fromEntries(readdirSync(dir).map((f) => {
-    const r = JSON.parse(readFileSync(join(dir, f), "utf8"));
-    return [r.file.replace(/\.ipynb$/, ""), r];
-  }));
-}
 
 test("every graded lesson: reference solutions get full marks, the student version gets zero", async () => {
   test.setTimeout(30 * 60_000);
@@ -53,13 +43,7 @@ test("every graded lesson: reference solutions get full marks, the student versi
 test("hostile submissions: clear verdicts, no score above honest work, the batch goes on @heavy", async () => {
   test.setTimeout(20 * 60_000);
   const dir = mkdtempSync(join(tmpdir(), "rlf-grade-"));
-  const grader = join(dir, "grader");
-  const made = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.grading.assign", "--mode", "both",
-    join(FIX, "example_lesson.md"), "--out", join(dir, "release"), "--grader-dir", grader],
-  { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, encoding: "utf8" });
-  expect(made.status, made.stderr).toBe(0);
-  const subs = join(dir, "subs");
-  mkdirSync(subs);
+  const { grader, subs } = assignExample(dir);
   const pick = ["honest", "blank", "malformed", "other_lesson", "fake_output", "forged_report", "patch_numpy_hidden",
     "patch_builtins", "redefine_checker", "sys_exit", "reordered"];
   for (const name of pick) copyFileSync(join(FIX, `${name}.ipynb`), join(subs, `alice__${name}.ipynb`));

@@ -104,10 +104,18 @@ export function writeStoredNotebook(path, content, existing = null) {
     type: "notebook", format: "json", content, last_modified: now,
     size: new TextEncoder().encode(JSON.stringify(content)).length,
   };
+  // a browser that never opened a lesson (an import): make the stores as localforage does
+  return changeStoredFiles((files) => files.put(record, path), { create: true });
+}
+
+// One readwrite transaction on JupyterLite's "files" store; resolves true when it committed,
+// false when the store is missing or the write failed. `create` makes the stores of a browser
+// that never opened a lesson; without it opening never upgrades (nor creates) the database.
+function changeStoredFiles(change, { create = false } = {}) {
   return new Promise((resolve) => {
     const req = indexedDB.open(CONTENTS_DB);
-    // a browser that never opened a lesson (an import): make the stores as localforage does
     req.onupgradeneeded = () => {
+      if (!create) return req.transaction.abort();
       for (const store of ["files", "counters", "checkpoints"]) {
         if (!req.result.objectStoreNames.contains(store)) req.result.createObjectStore(store);
       }
@@ -120,7 +128,7 @@ export function writeStoredNotebook(path, content, existing = null) {
         return resolve(false);
       }
       const tx = db.transaction("files", "readwrite");
-      tx.objectStore("files").put(record, path);
+      change(tx.objectStore("files"));
       tx.oncomplete = () => {
         db.close();
         resolve(true);
@@ -194,28 +202,7 @@ export function clearRescue(lessonId) {
 }
 
 export function deleteStoredFile(path) {
-  return new Promise((resolve) => {
-    const req = indexedDB.open(CONTENTS_DB);
-    req.onupgradeneeded = () => req.transaction.abort();
-    req.onerror = () => resolve(false);
-    req.onsuccess = () => {
-      const db = req.result;
-      if (!db.objectStoreNames.contains("files")) {
-        db.close();
-        return resolve(false);
-      }
-      const tx = db.transaction("files", "readwrite");
-      tx.objectStore("files").delete(path);
-      tx.oncomplete = () => {
-        db.close();
-        resolve(true);
-      };
-      tx.onerror = () => {
-        db.close();
-        resolve(false);
-      };
-    };
-  });
+  return changeStoredFiles((files) => files.delete(path));
 }
 
 export function downloadText(filename, text, type = "application/json") {
