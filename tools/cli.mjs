@@ -163,6 +163,9 @@ export function build({ force = false } = {}) {
   });
 }
 
+// pytest-xdist processes: one per core, two at most (PYTEST_WORKERS overrides).
+const pyWorkers = () => String(process.env.PYTEST_WORKERS || Math.min(2, os.availableParallelism()));
+
 // ── commands ──────────────────────────────────────────────────────────────────
 async function start() {
   setup();
@@ -185,8 +188,7 @@ async function test() {
   const oneThread = { OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1", MKL_NUM_THREADS: "1" };
   // One process per core (pytest-xdist); tests that share an expensive module fixture are
   // kept on one process by an xdist_group mark (--dist loadgroup).
-  const pyWorkers = String(process.env.PYTEST_WORKERS || Math.min(2, os.availableParallelism()));
-  stage("Python unit tests (pytest, CPython)", PY, ["-m", "pytest", "-q", "-n", pyWorkers, "--dist", "loadgroup"], oneThread);
+  stage("Python unit tests (pytest, CPython)", PY, ["-m", "pytest", "-q", "-n", pyWorkers(), "--dist", "loadgroup"], oneThread);
   stage("JavaScript unit tests (vitest)", join(ROOT, "node_modules", ".bin", "vitest"), ["run"]);
   const { findBrowser } = await import("./browser.mjs");
   findBrowser({ required: true }); // clear message and exit 1 when no Chromium is found
@@ -219,7 +221,8 @@ async function testCpus(args) {
   for (const v of CPU_VARIANTS.filter((x) => !only || only.includes(x.name))) {
     log(`── pytest with ${v.name} (${Object.entries(v.env).map(([k, x]) => `${k}=${x}`).join(" ")})`);
     const t0 = Date.now();
-    const status = run(PY, ["-m", "pytest", "-q", "-p", "no:cacheprovider", ...args], { env: { ...process.env, ...oneThread, ...v.env } });
+    const status = run(PY, ["-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", pyWorkers(), "--dist", "loadgroup", ...args],
+      { env: { ...process.env, ...oneThread, ...v.env } });
     log(`${v.name}: ${status === 0 ? "passed" : "FAILED"} in ${((Date.now() - t0) / 60000).toFixed(1)} min`);
     if (status !== 0) failed.push(v.name);
   }
