@@ -81,7 +81,6 @@ def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path, no_le
 QUICK_GRADED = {"02-opening-hook", "03-intuition", "09-gate-corner"}
 # Run all stops at a cell that needs the student's answer: lesson text to change (issue 16).
 STOPS_AT_AN_ANSWER = {
-    "10-interview-prep": "a context cell calls the student's ucb1_select before it is written",
     "12-exercises": "the public tests of s12-c1 assert on the unwritten sarsa_update",
 }
 
