@@ -10,8 +10,10 @@
 export const STOP_SCHEMA = "rlf.stop/1";
 export const STOP_FILE = ".rlf-stop";
 // How long a cooperative stop may take before the kernel is restarted (runtime.py checks at
-// most every 0.25 s, each check ~15 ms).
-export const STOP_GRACE_MS = 2500;
+// most every 0.25 s, each check ~15 ms). Typically under a second; on a busy machine (a modest
+// laptop, a loaded CI runner) it took 4.5-5.9 s, and a restart there would have thrown away a
+// training that was about to stop by itself, so the page waits longer before it restarts.
+export const STOP_GRACE_MS = 8000;
 
 export function stopRequestText(token, now = Date.now()) {
   return JSON.stringify({ schema: STOP_SCHEMA, token, requested: now });
