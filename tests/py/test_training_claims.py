@@ -74,8 +74,10 @@ def _spread() -> list[dict]:
 
 
 def _budget(claim: str) -> int:
+    from rlf.agents import ALGORITHMS
+
     c = CLAIMS[claim]
-    cfg = c.config() if c.config else __import__("rlf.agents", fromlist=["ALGORITHMS"]).ALGORITHMS[c.algo][0]()
+    cfg = c.config() if c.config else ALGORITHMS[c.algo][0]()
     return int(c.overrides.get("total_steps", cfg.total_steps))
 
 

@@ -14,7 +14,7 @@ the last 100 training returns >= 475), or None when the budget ran out first.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 
@@ -98,10 +98,6 @@ def summary(res) -> dict:
         "best_mean100": round(_best_mean(res.episode_returns), 2),
         "mean_last100": round(res.mean_last(100), 2),
     }
-
-
-def with_seed(cfg, seed):
-    return replace(cfg, seed=seed)
 
 
 def _k(steps: int) -> str:
