@@ -11,7 +11,6 @@ const { lessons } = manifest();
 const lesson = lessons[0];
 
 test.beforeEach(async ({ context }) => {
-  if (process.env.RUN) return;
   await context.route("**/lite/static/pyodide/**", (route) => route.abort());
 });
 
@@ -92,34 +91,56 @@ test("an edit survives a reload straight after typing, and a crashed tab, with n
   await fresh.close();
 });
 
-test("after scrolling the longest lesson, a click makes the cell under the pointer the active one", async ({ page }) => {
-  const cellsOf = (l) => JSON.parse(readFileSync(join(DIST, "lite", "files", l.path), "utf8")).cells.length;
-  const longest = process.env.L ? lessons.find((l) => l.id.startsWith(process.env.L)) : [...lessons].sort((a, b) => cellsOf(b) - cellsOf(a))[0];
-  await page.goto(`lesson.html?id=${longest.id}`);
+// JupyterLab's "full" windowing kept the active cell, once scrolled off screen, at opacity 0 and
+// height 0 with its content still overflowing onto the cells below: in 04c, after scrolling down
+// to the import cell under "Graded check", a click on it selected cell 0 (issue 18). Each check
+// here is that scenario: open the lesson (cell 0 active), scroll with the wheel in small steps
+// until the target cell shows, click its text. Both tests fail against a copy of the site with
+// windowingMode "full" (04c: "a click on cell 11 ... the point is on cell 0"; 12: cell 24, the
+// same) and pass with "defer".
+async function scrollToAndClick(page, lessonId, pick, arg) {
+  await page.goto(`lesson.html?id=${lessonId}`);
   await waitForNotebook(page);
-  if (process.env.RUN) await notebookFrame(page).evaluate(() => window.jupyterapp.commands.execute("notebook:run-all-cells"));
-  const frame = page.frameLocator("#lesson-frame");
-  const count = await notebookFrame(page).evaluate(() => window.jupyterapp.shell.currentWidget.content.model.cells.length);
-  expect(count).toBeGreaterThan(10);
+  const frame = notebookFrame(page);
+  const target = await frame.evaluate(pick, arg);
   const box = await page.locator("#lesson-frame").boundingBox();
-  for (let step = 0; step < 4; step++) {
-    // scroll as a student does, with the wheel over the notebook
+  const place = (i) => frame.evaluate((i) => {
+    const w = window.jupyterapp.shell.currentWidget.content.widgets[i];
+    const text = w.node.querySelector(".jp-InputArea-editor, .jp-MarkdownOutput") || w.node;
+    const r = text.getBoundingClientRect();
+    const shows = w.node.isConnected && getComputedStyle(w.node).opacity !== "0" && r.height > 0;
+    return shows && r.top > 80 && r.top < innerHeight - 120 ? { x: r.left + 40, y: r.top + Math.min(r.height, 60) / 2 } : null;
+  }, i);
+  let at = null;
+  for (let step = 0; step < 200 && !(at = await place(target)); step++) {
     await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
-    await page.mouse.wheel(0, 1500 + 700 * step);
-    await page.waitForTimeout(400);
-    // the cell that shows (not windowed away) across the middle of the frame
-    const target = await notebookFrame(page).evaluate(() => {
-      const mid = innerHeight / 2;
-      const widgets = window.jupyterapp.shell.currentWidget.content.widgets;
-      const index = widgets.findIndex((w) => {
-        const r = w.node.getBoundingClientRect();
-        return r.height > 0 && r.top <= mid && r.bottom > mid && getComputedStyle(w.node).opacity !== "0" && w.node.isConnected;
-      });
-      if (index < 0) return null;
-      return { index, x: widgets[index].node.getBoundingClientRect().left + 80, y: mid };
-    });
-    expect(target, "a cell shows in the middle of the notebook").not.toBeNull();
-    await page.mouse.click(box.x + target.x, box.y + target.y);
-    await expect.poll(() => notebookFrame(page).evaluate(() => window.jupyterapp.shell.currentWidget.content.activeCellIndex)).toBe(target.index);
+    await page.mouse.wheel(0, 400);
+    await page.waitForTimeout(200);
+  }
+  expect(at, `cell ${target} of ${lessonId} came into view`).not.toBeNull();
+  const hit = await frame.evaluate(({ x, y }) => {
+    const cell = document.elementFromPoint(x, y)?.closest(".jp-Cell");
+    return cell ? window.jupyterapp.shell.currentWidget.content.widgets.findIndex((w) => w.node === cell) : null;
+  }, at);
+  await page.mouse.click(box.x + at.x, box.y + at.y);
+  await expect.poll(() => frame.evaluate(() => window.jupyterapp.shell.currentWidget.content.activeCellIndex),
+    { message: `${lessonId}: a click on cell ${target} selects it (the point is on cell ${hit})`, timeout: 3000 }).toBe(target);
+}
+
+test("after scrolling lesson 04c to its import cell, a click selects that cell, not cell 0", async ({ page }) => {
+  const id = lessons.find((l) => l.id.startsWith("04c")).id;
+  await scrollToAndClick(page, id, () => {
+    const cells = window.jupyterapp.shell.currentWidget.content.model.cells;
+    for (let i = 0; i < cells.length; i++) if (cells.get(i).sharedModel.getSource().startsWith("from rlf.grading import")) return i;
+    return -1;
+  });
+});
+
+test("after scrolling the longest lesson, a click selects the cell under the pointer", async ({ page }) => {
+  const cellsOf = (l) => JSON.parse(readFileSync(join(DIST, "lite", "files", l.path), "utf8")).cells.length;
+  const longest = [...lessons].sort((a, b) => cellsOf(b) - cellsOf(a))[0];
+  expect(cellsOf(longest)).toBeGreaterThan(100);
+  for (const fraction of [0.2, 0.5, 0.85]) {
+    await scrollToAndClick(page, longest.id, (f) => Math.floor(window.jupyterapp.shell.currentWidget.content.widgets.length * f), fraction);
   }
 });
