@@ -240,3 +240,53 @@ def test_fixture_notebooks_are_up_to_date():
     for name, text in expected.items():
         assert (FIX / name).read_text(encoding="utf-8") == text, (
             f"{name} is stale: run .venv/bin/python tests/fixtures/grading/make_fixtures.py")
+
+
+# ---------------------------------------------------------------- public tests in the student build
+def test_public_tests_report_unwritten_code_and_the_grader_keeps_the_plain_tests(built, capsys):
+    """Issue 16: a fresh notebook's Run all must not stop at a public tests cell that calls a
+    function the student has not written. The student build wraps the cell; the master keeps
+    the instructor's plain tests, so the same blank work still scores nothing (test_grading_autograde
+    checks blank -> "unanswered" on every result)."""
+    import numpy as np
+
+    student = _cell(built.student, "s3-c1-tests")["source"]
+    assert student.startswith(A.PUBLIC_TESTS_GUARD.format(gid="s3-c1-tests"))
+    assert "public_tests" not in _cell(built.instructor, "s3-c1-tests")["source"]
+    assert "public_tests" not in built.master["secrets"]["tests"]["s3-c1-tests"]
+    assert "BEGIN HIDDEN" not in student and "terminal transitions" not in student
+
+    def run(fn):
+        exec(compile(student, "<tests>", "exec"), {"np": np, "td0_update": fn})
+
+    def unwritten(*a, **k):
+        raise NotImplementedError()
+
+    run(unwritten)  # reported, not raised
+    out = capsys.readouterr().out
+    assert "s3-c1-tests: not run yet" in out and "NotImplementedError" in out
+
+    def wrong(V, s, r, s_next, alpha, gamma, done=False):
+        return np.zeros(3)
+
+    with pytest.raises(AssertionError, match="TD target"):  # a wrong answer still fails loudly
+        run(wrong)
+
+    def right(V, s, r, s_next, alpha, gamma, done=False):
+        V = np.array(V, dtype=float)
+        V[s] += alpha * (r + (0.0 if done else gamma * V[s_next]) - V[s])
+        return V
+
+    run(right)
+    assert capsys.readouterr().out == ""
+
+
+def test_a_public_tests_cell_that_indenting_would_change_stops_the_build(source):
+    nb = copy.deepcopy(source)
+    cell = _cell(nb, "s3-c1-tests")
+    cell["source"] = 'msg = """two\nlines"""\nassert td0_update is not None, msg'
+    with pytest.raises(A.AssignError, match="changes meaning when indented"):
+        A.assign_notebook(nb, "student", name="example_lesson.md")
+    cell["source"] = "%time assert True"  # not plain Python: left as written
+    out = A.assign_notebook(nb, "student", name="example_lesson.md")
+    assert _cell(out, "s3-c1-tests")["source"] == "%time assert True"

@@ -79,19 +79,11 @@ def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path, no_le
 
 # Graded lessons whose student build runs in seconds; the others train agents (slow).
 QUICK_GRADED = {"02-opening-hook", "03-intuition", "09-gate-corner"}
-# Run all stops at a cell that needs the student's answer: lesson text to change (issue 16).
-STOPS_AT_AN_ANSWER = {
-    "12-exercises": "the public tests of s12-c1 assert on the unwritten sarsa_update",
-}
-
-
 def _student_build_params():
     for path in LESSONS:
         if not is_graded(load_lesson(path)):
             continue
-        marks = [] if path.stem in QUICK_GRADED | set(STOPS_AT_AN_ANSWER) else [pytest.mark.slow]
-        if path.stem in STOPS_AT_AN_ANSWER:
-            marks.append(pytest.mark.xfail(reason=STOPS_AT_AN_ANSWER[path.stem], strict=True, raises=NotImplementedError))
+        marks = [] if path.stem in QUICK_GRADED else [pytest.mark.slow]
         yield pytest.param(path, marks=marks, id=path.stem)
 
 

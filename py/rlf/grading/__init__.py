@@ -33,7 +33,8 @@ from .exercises import (
     MISSING, ArrayAnswer, Case, CodeExercise, Exercise, MultipleChoice, Numeric, Rubric,
 )
 from .formative import (
-    check, check_answer, get_student, install_key, label_for, params, set_student, show_choices,
+    check, check_answer, get_student, install_key, label_for, params, public_tests, set_student,
+    show_choices,
 )
 from .ids import is_exercise_id, parse_exercise_id, permutation_for, rng_for, seed_for
 from .results import SCHEMA, CheckResult, GradeReport, Verdict, validate_report
@@ -43,7 +44,7 @@ __all__ = [
     "MISSING", "Exercise", "MultipleChoice", "Numeric", "ArrayAnswer", "CodeExercise", "Case",
     "Rubric", "Tolerance",
     "check", "check_answer", "install_key", "set_student", "get_student", "params",
-    "show_choices", "label_for",
+    "show_choices", "label_for", "public_tests",
     "seed_for", "rng_for", "permutation_for", "is_exercise_id", "parse_exercise_id",
     "SCHEMA", "CheckResult", "Verdict", "GradeReport", "validate_report",
 ]

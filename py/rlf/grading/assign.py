@@ -19,6 +19,9 @@ Pipeline (in this order; :data:`PIPELINE`)
  6    strip_hidden_tests     student   drops hidden-tests cells and HIDDEN TESTS blocks
  7    strip_answer_keys      student   drops ``rlf.answer`` / ``rlf.hidden_cases``; after 5
                                        (placeholders use metadata such as ``variable``)
+ 7b   guard_public_tests     student   public tests cells run ``with public_tests(id):`` so
+                                       an unwritten function is reported, not raised, and
+                                       Run all goes on; the master keeps the plain tests
  8    lock_cells             both      after all source edits: locked, tests and key cells
                                        become ``editable: false, deletable: false``
  9    clear_outputs          both      no stale outputs (and no answers in outputs)
@@ -40,6 +43,7 @@ CLI::
 from __future__ import annotations
 
 import argparse
+import ast
 import copy
 import hashlib
 import json
@@ -376,6 +380,45 @@ def strip_answer_keys(nb, ctx):
     return nb
 
 
+PUBLIC_TESTS_GUARD = ("from rlf.grading import public_tests\n"
+                      "with public_tests({gid!r}):  # code not written yet is reported, not raised\n")
+
+
+def _statements(src: str):
+    return [ast.dump(n) for n in ast.parse(src).body]
+
+
+def guard_public_tests(nb, ctx):
+    """Wrap each public tests cell of the student build in ``with public_tests(id):``.
+
+    A fresh student notebook's public tests call placeholders that raise
+    ``NotImplementedError``; unwrapped, the first one stops "Run all". The grader never runs
+    this copy: it runs the instructor's tests from the master file, where the same error
+    scores "unanswered". A cell whose statements would change when indented (a multi-line
+    string literal) stops the build; one that is not plain Python (a magic) is left as it is.
+    """
+    nb = _copy(nb)
+    for i, cell in enumerate(_cells(nb)):
+        if cell_role(cell) != "tests" or cell["cell_type"] != "code":
+            continue
+        body = cell["source"].rstrip()
+        if not body.strip():
+            continue
+        try:
+            want = _statements(body)
+        except SyntaxError:
+            continue
+        gid = cell_info(cell)["grade_id"]
+        wrapped = PUBLIC_TESTS_GUARD.format(gid=gid) + "\n".join(
+            "    " + line if line.strip() else line for line in body.split("\n"))
+        got = ast.parse(wrapped).body[-1]
+        if not isinstance(got, ast.With) or [ast.dump(n) for n in got.body] != want:
+            _err(ctx, i, gid, "this public tests cell changes meaning when indented under "
+                 "`with public_tests(...)` (a multi-line string?): write it without one")
+        cell["source"] = wrapped
+    return nb
+
+
 def lock_cells(nb, ctx):
     nb = _copy(nb)
     for cell in _cells(nb):
@@ -448,6 +491,7 @@ PIPELINE = [
     ("strip_solutions", strip_solutions, ("student",)),
     ("strip_hidden_tests", strip_hidden_tests, ("student",)),
     ("strip_answer_keys", strip_answer_keys, ("student",)),
+    ("guard_public_tests", guard_public_tests, ("student",)),
     ("lock_cells", lock_cells, ("student", "instructor")),
     ("clear_outputs", clear_outputs, ("student", "instructor")),
     ("compute_checksums", compute_checksums, ("student", "instructor")),

@@ -32,7 +32,7 @@ from .keys import KEY_SCHEMA, FormativeKey
 from .results import CheckResult
 
 __all__ = ["set_student", "get_student", "install_key", "installed", "params", "show_choices",
-           "label_for", "check", "check_answer", "exercise"]
+           "label_for", "check", "check_answer", "exercise", "public_tests"]
 
 _STATE: dict = {"student": None, "keys": {}}
 
@@ -185,3 +185,36 @@ def _show(res: CheckResult) -> None:
         display(HTML(res.html()))
     else:
         print(res.text())
+
+
+class public_tests:
+    """Run a lesson's public tests without stopping "Run all" on code not written yet.
+
+    The student build wraps every public tests cell in ``with public_tests("<grade id>"):``
+    (:func:`rlf.grading.assign.guard_public_tests`). A :class:`NotImplementedError` (the
+    placeholder of an unwritten solution) is reported and swallowed, so the rest of the lesson
+    runs; a failing check (``AssertionError``) or any other error still shows as usual. This
+    is feedback only: the grader runs the instructor's unwrapped copy of the tests, where the
+    same unwritten function scores nothing ("unanswered").
+
+    >>> with public_tests("demo-tests"):
+    ...     raise NotImplementedError()
+    demo-tests: not run yet, because the code these tests call is not written (it raises NotImplementedError). Write it above, then run this cell again.
+    >>> with public_tests("demo-tests"):
+    ...     print("public tests passed")
+    public tests passed
+    """
+
+    def __init__(self, grade_id: str = ""):
+        self.grade_id = str(grade_id)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None or not issubclass(exc_type, NotImplementedError):
+            return False
+        who = f"{self.grade_id}: " if self.grade_id else ""
+        print(f"{who}not run yet, because the code these tests call is not written (it raises "
+              "NotImplementedError). Write it above, then run this cell again.")
+        return True
