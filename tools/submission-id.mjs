@@ -5,7 +5,7 @@
 // disagreeing one as a problem, which goes into the gradebook's `errors` column: a wrong id
 // means another student's parameters and option order, so it must never pass silently.
 import { basename } from "node:path";
-import { parseSubmissionFileName } from "../site/src/shell/submission.js";
+import { idInSource, parseSubmissionFileName } from "../site/src/shell/submission.js";
 
 const norm = (s) => String(s).normalize("NFC").trim().toLowerCase();
 const text = (s) => (typeof s === "string" && s.trim() ? s.trim() : null);
@@ -15,9 +15,8 @@ export function identityCellId(nb) {
   const cells = (nb && Array.isArray(nb.cells) ? nb.cells : []).filter((c) => c && c.cell_type === "code");
   const ident = cells.filter((c) => ((c.metadata || {}).rlf || {}).kind === "identity");
   for (const c of ident.length ? ident : cells) {
-    const src = [].concat(c.source ?? "").join("");
-    const m = /^\s*set_student\(\s*(["'])(.*?)\1\s*\)/m.exec(src);
-    if (m) return text(m[2]);
+    const id = idInSource([].concat(c.source ?? "").join(""));
+    if (id) return text(id);
   }
   return null;
 }

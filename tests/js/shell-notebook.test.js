@@ -3,7 +3,8 @@ import { describe, expect, test } from "vitest";
 import { canonicalCells, compareNotebooks, hashNotebook, lessonState, lineDiff, normalizeSource, summarizeChanges } from "../../site/src/shell/notebook-diff.js";
 import { assetsInHtml, deployVersion, formatMegabytes, importsInJs, offlinePlan, precacheBytes, precachePaths } from "../../site/src/shell/offline-list.js";
 import { parseStopText, stopRequestText } from "../../site/src/shell/stop-protocol.js";
-import { normalizeStudentId, parseSubmissionFileName, submissionFileName, submissionNotebook } from "../../site/src/shell/submission.js";
+import { idInSource, identityCellIndex, normalizeStudentId, parseSubmissionFileName, reconcileIds, submissionFileName, submissionNotebook, withStudentId } from "../../site/src/shell/submission.js";
+import { identityCellId } from "../../tools/submission-id.mjs";
 
 const cell = (id, source, type = "code", extra = {}) => ({ id, cell_type: type, source, metadata: {}, ...extra });
 const nb = (...cells) => ({ nbformat: 4, nbformat_minor: 5, metadata: { rlf: { title: "t" } }, cells });
@@ -128,5 +129,41 @@ describe("the offline copy: its size and when it starts by itself (issue 18)", (
     expect(offlinePlan({ connection: { effectiveType: "slow-2g" } })).toBe("ask");
     expect(offlinePlan({ choice: "yes", connection: { type: "cellular" } })).toBe("auto");
     expect(offlinePlan({ choice: "no" })).toBe("declined");
+  });
+});
+
+describe("one student id per course (issue 17)", () => {
+  const it = test;
+  const placeholder = 'set_student("")  # YOUR STUDENT ID HERE (between the quotes)';
+
+  it("reads the id of a set_student call, and nothing from a blank or missing one", () => {
+    expect(idInSource('set_student("stud-042")')).toBe("stud-042");
+    expect(idInSource("  set_student( 'bob' )  # mine")).toBe("bob");
+    expect(idInSource(placeholder)).toBe(null);
+    expect(idInSource("print('hi')")).toBe(null);
+  });
+
+  it("writes the course id into the identity cell, and what it writes reads back the same everywhere", () => {
+    const filled = withStudentId(placeholder, "stud-042");
+    expect(filled).toMatch(/^set_student\("stud-042"\)  # your course id/);
+    expect(filled).not.toContain("YOUR STUDENT ID HERE");
+    expect(idInSource(filled)).toBe("stud-042");
+    // the grader's reader (tools/submission-id.mjs) sees the same id
+    const nb = { cells: [{ cell_type: "code", metadata: { rlf: { kind: "identity" } }, source: filled }] };
+    expect(identityCellId(nb)).toBe("stud-042");
+    expect(identityCellIndex(nb.cells)).toBe(0);
+    expect(withStudentId('set_student("old")', "new")).toBe('set_student("new")');
+    expect(withStudentId("", "a1")).toMatch(/^set_student\("a1"\)/);
+    expect(withStudentId(filled, "stud-042")).toBe(filled); // nothing to change
+  });
+
+  it("decides between the course's id and the notebook's", () => {
+    expect(reconcileIds("s1", null)).toEqual({ id: "s1", fillCell: true, keepCourse: false, conflict: false });
+    expect(reconcileIds(null, "s2")).toEqual({ id: "s2", fillCell: false, keepCourse: true, conflict: false });
+    expect(reconcileIds("S1", "s1")).toMatchObject({ id: "S1", conflict: false, fillCell: false });
+    expect(reconcileIds("s1", "s2")).toMatchObject({ id: null, conflict: true });
+    expect(reconcileIds(null, null)).toMatchObject({ id: null, conflict: false });
+    // an id the course would refuse counts as none
+    expect(reconcileIds(null, "has space")).toMatchObject({ id: null, conflict: false });
   });
 });

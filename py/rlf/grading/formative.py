@@ -39,8 +39,8 @@ _STATE: dict = {"student": None, "keys": {}}
 
 NO_ID_NOTE = ("No student id yet: the lesson runs, but personalised exercises show sample "
               "parameters and check() cannot mark them. Write your id between the quotes, e.g. "
-              "set_student(\"s1234567\"), use the same id when you download your submission, "
-              "and run the notebook again from the top.")
+              "set_student(\"s1234567\") (on the course site the lesson page fills it in once you "
+              "have given your id on the front page), and run the notebook again from the top.")
 
 
 def set_student(student_id: str = "") -> None:

@@ -9,7 +9,7 @@ import { EVENT_SCHEMA } from "./progress-store.js";
 import { RESTART_MESSAGE, STOP_FILE, STOP_GRACE_MS, stopRequestText } from "./stop-protocol.js";
 import { applyRescue, rescueOf } from "./rescue.js";
 import { clearRescue, deleteStoredFile, downloadText, getBase, getRescue, getStudentId, readJson, readStoredFile, recordEvents, setBase, setRescue, setStudentId, writeJson, writeStoredNotebook } from "./storage.js";
-import { normalizeStudentId, submissionFileName, submissionNotebook } from "./submission.js";
+import { idInSource, identityCellIndex, normalizeStudentId, reconcileIds, submissionFileName, submissionNotebook, withStudentId } from "./submission.js";
 
 const $ = (id) => document.getElementById(id);
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
@@ -331,16 +331,46 @@ async function stop() {
   }
 }
 
-// ── submission ────────────────────────────────────────────────────────────────
-function askStudentId() {
+// ── submission, and the one student id ────────────────────────────────────────
+// The id is entered once per course (front page, or the first download) and the page writes it
+// into the notebook's set_student cell, so the notebook, the download and the grader use the
+// same one (helpers and rules: submission.js).
+function identityCell(p) {
+  const model = p.content.model;
+  const json = [];
+  for (let i = 0; i < model.cells.length; i++) json.push(model.cells.get(i).toJSON());
+  const i = identityCellIndex(json);
+  return i < 0 ? null : model.cells.get(i);
+}
+
+function fillIdentity(cell, id) {
+  const src = cell.sharedModel.getSource();
+  const next = withStudentId(src, id);
+  if (next !== src) cell.sharedModel.setSource(next);
+  return next !== src;
+}
+
+// When a notebook opens: write the course's id into a blank set_student cell, or take the
+// notebook's id as the course's when the course has none; a disagreement is shown (the
+// download then asks which id is right).
+function syncIdentity(p) {
+  const cell = identityCell(p);
+  if (!cell) return;
+  const inNb = idInSource(cell.sharedModel.getSource());
+  const r = reconcileIds(getStudentId(), inNb);
+  if (r.fillCell && fillIdentity(cell, r.id)) say(`Your student id ${r.id} is filled in (set_student cell).`);
+  else if (r.keepCourse) setStudentId(r.id);
+  else if (r.conflict) alertText(`This notebook is set up for student ${inNb}, but your course id is ${getStudentId()}. Download submission will ask which one is yours.`);
+}
+
+function askStudentId(note = "One id for the whole course: it goes into your notebooks' set_student cell and into your submission. You can change it on the front page.", value = getStudentId() || "") {
   const dialog = $("student-dialog");
   const input = $("student-dialog-id");
-  input.value = getStudentId() || "";
+  $("student-dialog-note").textContent = note;
+  input.value = value;
   return new Promise((resolve) => {
     dialog.addEventListener("close", () => {
-      const id = dialog.returnValue === "ok" ? normalizeStudentId(input.value) : null;
-      if (id) setStudentId(id);
-      resolve(id);
+      resolve(dialog.returnValue === "ok" ? normalizeStudentId(input.value) : null);
     }, { once: true });
     dialog.showModal();
   });
@@ -349,14 +379,28 @@ function askStudentId() {
 async function downloadSubmission() {
   const p = panel();
   if (!p) return say("The notebook is still loading; try again in a moment.");
-  const studentId = getStudentId() || (await askStudentId());
-  if (!studentId) return say("No submission without a student id.");
   await p.context.ready;
+  const cell = identityCell(p);
+  const inNb = cell ? idInSource(cell.sharedModel.getSource()) : null;
+  const r = reconcileIds(getStudentId(), inNb);
+  let studentId = r.id;
+  if (r.conflict) {
+    studentId = await askStudentId(`This notebook's set_student cell says ${inNb}, but your course id is ${getStudentId()}. `
+      + "Which id did your instructor give you? It becomes the course's id and goes into the notebook and the submission.", inNb);
+  } else if (!studentId) {
+    studentId = await askStudentId();
+  }
+  if (!studentId) return say("No submission without a student id.");
+  setStudentId(studentId);
+  const rewritten = cell ? fillIdentity(cell, studentId) : false;
+  alertText("");
   await saveLive().catch(() => {});
   const nb = submissionNotebook(p.context.model.toJSON(), { studentId, lessonId: page.lesson.id, contentHash: page.shippedHash });
   const name = submissionFileName(page.lesson.id, studentId);
   downloadText(name, JSON.stringify(nb, null, 1) + "\n", "application/x-ipynb+json");
-  say(`Downloaded ${name}: hand this file in.`);
+  say(rewritten
+    ? `Downloaded ${name}. Your id ${studentId} is now in the set_student cell: run the notebook again from the top, so that personalised exercises use it, and download again.`
+    : `Downloaded ${name}: hand this file in.`);
 }
 
 // ── watching the notebook ─────────────────────────────────────────────────────
@@ -379,6 +423,7 @@ function watch() {
       if (s === "completed") checkCopy().catch(() => {});
     });
     p.context.ready.then(() => writeStopFlag("")).catch(() => {});
+    p.context.ready.then(() => syncIdentity(p)).catch(() => {});
   }
   const status = kernelStatus();
   if (status !== page.lastStatus) {

@@ -39,3 +39,49 @@ export function parseSubmissionFileName(fileName) {
   const lesson = stem.slice(cut + 2);
   return lesson ? { student, lesson } : null;
 }
+
+// ── one id per student per course ─────────────────────────────────────────────
+// The id lives in one place, the course's (localStorage, set on the front page or at the first
+// download), and the lesson page writes it into each notebook's identity cell
+// (`set_student("...")`, metadata.rlf.kind "identity"), into metadata.rlf.student_id and into the
+// file name. The grader (tools/submission-id.mjs) reads the same three and reports any
+// disagreement. Pure helpers here; lesson-page.js applies them to the live notebook.
+const SET_STUDENT = /^(\s*)set_student\(\s*(["'])(.*?)\2\s*\)/m;
+
+// The id written in a set_student("...") call of this source, or null (none, or empty).
+export function idInSource(source) {
+  const m = SET_STUDENT.exec(String(source ?? ""));
+  return m && m[3].trim() ? m[3].trim() : null;
+}
+
+// Index of the notebook's identity cell among `cells` (nbformat JSON cells), or -1.
+export function identityCellIndex(cells) {
+  return (cells || []).findIndex((c) => c && c.cell_type === "code" && ((c.metadata || {}).rlf || {}).kind === "identity");
+}
+
+// The identity cell's source with `id` in its set_student call (a valid id holds no quote or
+// backslash, so it is a plain Python literal). The placeholder's comment goes with it.
+export function withStudentId(source, id) {
+  const lit = `"${id}"`;
+  const src = String(source ?? "");
+  const note = "# your course id: the lesson page fills it in, change it on the front page";
+  if (!SET_STUDENT.test(src)) return `set_student(${lit})  ${note}` + (src.trim() ? `\n${src}` : "");
+  return src.replace(SET_STUDENT, (_, indent) => `${indent}set_student(${lit})`).replace(/#\s*YOUR STUDENT ID HERE.*$/m, note);
+}
+
+const sameId = (a, b) => String(a).normalize("NFC").trim().toLowerCase() === String(b).normalize("NFC").trim().toLowerCase();
+
+// What to do with the course's id and the one in a notebook's identity cell:
+//   id         the id to use (null: ask the student)
+//   fillCell   write `id` into the identity cell
+//   keepCourse remember `id` as the course's id
+//   conflict   the two disagree: ask which one is right
+export function reconcileIds(courseId, notebookId) {
+  const course = normalizeStudentId(courseId);
+  const inNb = normalizeStudentId(notebookId);
+  if (course && inNb) return sameId(course, inNb) ? { id: course, fillCell: false, keepCourse: false, conflict: false }
+    : { id: null, fillCell: false, keepCourse: false, conflict: true };
+  if (course) return { id: course, fillCell: true, keepCourse: false, conflict: false };
+  if (inNb) return { id: inNb, fillCell: false, keepCourse: true, conflict: false };
+  return { id: null, fillCell: false, keepCourse: false, conflict: false };
+}

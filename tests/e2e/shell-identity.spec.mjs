@@ -1,0 +1,104 @@
+// One student id per course (issue 17): given once (front page, the first download, or the
+// notebook's set_student cell), the lesson page writes it into every notebook's identity cell,
+// the submission's metadata and its file name, so the grader reads one id from all three.
+// A notebook that says another id is asked about at download. No Python is needed here.
+import { readFileSync, readdirSync } from "node:fs";
+import { join } from "node:path";
+import { expect, test } from "@playwright/test";
+import { identify } from "../../tools/grade.mjs";
+import { ROOT, manifest, notebookFrame, waitForNotebook } from "./shell-helpers.mjs";
+
+const { lessons } = manifest();
+const graded = lessons.filter((l) => l.graded);
+const [first, second] = [graded.find((l) => l.id.startsWith("02")), graded.find((l) => l.id.startsWith("09"))];
+const masters = new Map(readdirSync(join(ROOT, "build", "grader")).filter((f) => f.endsWith(".master.json"))
+  .map((f) => [f.replace(".master.json", ""), JSON.parse(readFileSync(join(ROOT, "build", "grader", f), "utf8"))]));
+
+test.beforeEach(async ({ context }) => {
+  await context.route("**/lite/static/pyodide/**", (route) => route.abort());
+});
+
+const identitySource = (page) => notebookFrame(page).evaluate(() => {
+  const cells = window.jupyterapp.shell.currentWidget.content.model.cells;
+  for (let i = 0; i < cells.length; i++) {
+    const c = cells.get(i);
+    if ((c.toJSON().metadata.rlf || {}).kind === "identity") return c.sharedModel.getSource();
+  }
+  return null;
+});
+
+const typeIdentity = (page, source) => notebookFrame(page).evaluate((source) => {
+  const cells = window.jupyterapp.shell.currentWidget.content.model.cells;
+  for (let i = 0; i < cells.length; i++) {
+    const c = cells.get(i);
+    if ((c.toJSON().metadata.rlf || {}).kind === "identity") c.sharedModel.setSource(source);
+  }
+}, source);
+
+async function download(page, { answer } = {}) {
+  const done = page.waitForEvent("download", { timeout: answer ? 30_000 : 10_000 });
+  await page.getByRole("button", { name: "Download submission" }).click();
+  if (answer) await answer();
+  const d = await done;
+  const text = readFileSync(await d.path(), "utf8");
+  return { name: d.suggestedFilename(), text, nb: JSON.parse(text) };
+}
+
+function expectOneId(file, lessonId, student) {
+  expect(file.name).toBe(`${student}__${lessonId}.ipynb`);
+  expect(file.nb.metadata.rlf.student_id).toBe(student);
+  const byName = identify(`subs/${file.name}`, file.text, masters, "filename");
+  expect(byName).toEqual({ lesson: lessonId, student, identity: [] }); // no disagreement anywhere
+  expect(identify(`subs/${file.name}`, file.text, masters, "metadata")).toEqual(byName);
+}
+
+test("an id saved on the front page fills every lesson's set_student cell, and the download uses it without asking", async ({ page }) => {
+  await page.goto("index.html");
+  await page.getByLabel("Student id").fill("s1112223");
+  await page.getByRole("button", { name: "Save id" }).click();
+  for (const lesson of [first, second]) {
+    await page.goto(`lesson.html?id=${lesson.id}`);
+    await waitForNotebook(page);
+    await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s1112223"\)/);
+    const file = await download(page); // no dialog: the id is known
+    expectOneId(file, lesson.id, "s1112223");
+    await expect(page.locator("#lesson-message")).toContainText("hand this file in");
+  }
+});
+
+test("a notebook that names another id is asked about at download, and the answer goes everywhere", async ({ page }) => {
+  await page.goto("index.html");
+  await page.getByLabel("Student id").fill("s1112223");
+  await page.getByRole("button", { name: "Save id" }).click();
+  await page.goto(`lesson.html?id=${first.id}`);
+  await waitForNotebook(page);
+  await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s1112223"\)/);
+  await typeIdentity(page, 'set_student("s9998887")');
+  const file = await download(page, {
+    answer: async () => {
+      const dialog = page.getByRole("dialog", { name: "Your student id" });
+      await expect(dialog).toBeVisible();
+      await expect(dialog).toContainText("s9998887");
+      await expect(dialog).toContainText("s1112223");
+      await expect(page.getByRole("textbox", { name: "Student id" })).toHaveValue("s9998887");
+      await page.getByRole("button", { name: "Save and download" }).click();
+    },
+  });
+  expectOneId(file, first.id, "s9998887");
+  expect(await page.evaluate(() => localStorage.getItem("rlf.student/1"))).toBe("s9998887");
+  // the other lesson now opens with the chosen id
+  await page.goto(`lesson.html?id=${second.id}`);
+  await waitForNotebook(page);
+  await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s9998887"\)/);
+});
+
+test("with no course id, the id typed in the notebook becomes the course's: no question, one id in the file", async ({ page }) => {
+  await page.goto(`lesson.html?id=${first.id}`);
+  await waitForNotebook(page);
+  expect(await identitySource(page)).toContain('set_student("")'); // nothing to fill in
+  await typeIdentity(page, 'set_student("s5550001")  # mine');
+  const file = await download(page);
+  expectOneId(file, first.id, "s5550001");
+  await page.goto("index.html");
+  await expect(page.getByLabel("Student id")).toHaveValue("s5550001");
+});
