@@ -262,24 +262,28 @@ def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None
     if not errors and reference_check:
         jobs = [(path, nb, result) for path, nb, result in out
                 if result is not None and (reference_for is None or path in reference_for)]
-        for path, nb, problems in _reference_checks(jobs, cache):
+        for path, nb, problems, free in _reference_checks(jobs, cache):
+            text = path.read_text(encoding="utf-8")
             if problems:
-                text = path.read_text(encoding="utf-8")
                 errors.append("a reference solution does not earn full marks against its key:\n  "
                               + where_in_source(path, text, nb, problems))
+            if free:
+                errors.append("the untouched student version earns points:\n  "
+                              + where_in_source(path, text, nb, free))
     if errors:
         raise LessonError("\n".join(errors))
     return out
 
 
 def _reference_checks(jobs, cache: Path | None):
-    """Grade each job's reference solutions (rlf.grading.buildcheck), one lesson after another;
-    lessons that passed before with the same inputs (the cache) are skipped. (Worker processes
-    were tried: on two shared cores they saved nothing and a spawned worker re-imports the
-    caller's main module.)"""
-    from rlf.grading.buildcheck import reference_problems
+    """Grade each job's reference solutions, and its untouched student version, which must earn
+    nothing (rlf.grading.buildcheck), one lesson after another; lessons that passed before with
+    the same inputs (the cache) are skipped. (Worker processes were tried: on two shared cores
+    they saved nothing and a spawned worker re-imports the caller's main module.)"""
+    from rlf.grading.buildcheck import reference_problems, untouched_problems
 
-    return [(p, nb, reference_problems(r, nb, name=p.name, cache=cache)) for p, nb, r in jobs]
+    return [(p, nb, reference_problems(r, nb, name=p.name, cache=cache),
+             untouched_problems(r, nb, name=p.name, cache=cache)) for p, nb, r in jobs]
 
 
 def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path, *,
@@ -339,7 +343,7 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
     graded = sum(1 for path, _nb, r in checked if r is not None and (not given or path in given))
-    print(f"ok: {len(checked)} lessons checked; {graded} graded lessons' reference solutions earn full marks")
+    print(f"ok: {len(checked)} lessons checked; {graded} graded lessons' reference solutions earn full marks, their untouched versions nothing")
     return 0
 
 

@@ -11,16 +11,26 @@ import { FIX, ROOT, assignExample, records, src } from "./grading-helpers.mjs";
 
 
 
+// The untouched student version of every lesson is graded at build time, in CPython, by the same
+// grading code (rlf.grading.buildcheck.untouched_problems: the build stops if it earns a point).
+// Here, in the students' runtime, the reference of every lesson and the untouched version of a
+// few quick lessons with the lessons' auto-graded kinds (mcq, numeric, code with hidden cases; a
+// blank rubric is in the hostile batch's "blank") are graded: a second full replay of each
+// training lesson's student version only repeated lessons.spec's Run all.
+const UNTOUCHED_IN_BROWSER = ["03-intuition", "09-gate-corner", "10-interview-prep"];
+
 test("every graded lesson: reference solutions get full marks, the student version gets zero", async () => {
   test.setTimeout(30 * 60_000);
   const masters = readdirSync(join(ROOT, "build", "grader")).filter((f) => f.endsWith(".master.json")).map((f) => f.replace(".master.json", ""));
   expect(masters.length).toBeGreaterThan(3);
+  const untouched = masters.filter((id) => UNTOUCHED_IN_BROWSER.includes(id));
+  expect(untouched).toEqual(UNTOUCHED_IN_BROWSER);
   const dir = mkdtempSync(join(tmpdir(), "rlf-grade-"));
   const subs = join(dir, "subs");
   mkdirSync(subs);
   for (const id of masters) {
     copyFileSync(join(ROOT, "build", "instructor", `${id}.ipynb`), join(subs, `reference__${id}.ipynb`));
-    copyFileSync(join(ROOT, "dist", "lite", "files", "lessons", `${id}.ipynb`), join(subs, `untouched__${id}.ipynb`));
+    if (untouched.includes(id)) copyFileSync(join(ROOT, "dist", "lite", "files", "lessons", `${id}.ipynb`), join(subs, `untouched__${id}.ipynb`));
   }
   const out = join(dir, "out");
   const status = await runGradeCli([subs, "--out", out, "--student-from", "filename", "--cell-timeout", "240"]);
@@ -28,16 +38,17 @@ test("every graded lesson: reference solutions get full marks, the student versi
   const recs = records(out);
   for (const id of masters) {
     const ref = recs[`reference__${id}`].report;
-    const stud = recs[`untouched__${id}`].report;
+    const stud = recs[`untouched__${id}`]?.report;
     expect(ref.status, `${id}: ${JSON.stringify(ref.verdicts)}`).toBe("graded");
     expect(ref.max_points, id).toBeGreaterThan(0);
     expect(ref.points, `${id} reference: ${ref.results.filter((r) => r.points < r.max_points && r.status !== "manual").map((r) => `${r.exercise}: ${r.feedback}`).join("; ")}`)
       .toBe(ref.auto_max_points);
-    expect(stud.points, `${id} untouched student version`).toBe(0);
+    if (stud) expect(stud.points, `${id} untouched student version`).toBe(0);
   }
+  for (const id of untouched) expect(recs[`untouched__${id}`].report.status, id).toBe("graded");
   const gradebook = readFileSync(join(out, "gradebook.csv"), "utf8").trim().split("\n");
   expect(gradebook[0]).toBe("student,lesson,exercise,grade_id,kind,points,max_points,status,report_status,feedback,errors,response");
-  expect(gradebook.length).toBeGreaterThan(masters.length * 2);
+  expect(gradebook.length).toBeGreaterThan(masters.length + untouched.length);
 });
 
 test("hostile submissions: clear verdicts, no score above honest work, the batch goes on @heavy", async () => {

@@ -87,6 +87,25 @@ def test_a_reference_that_disagrees_with_its_key_stops_the_build_naming_the_exer
     assert "the reference earns 0 of 1 points" in _error(_lesson_dir(tmp_path, text), cache=cache)  # a slip is not
 
 
+def test_a_check_that_the_untouched_version_passes_stops_the_build(tmp_path):
+    """A tests cell that never looks at the student's work gives its point for nothing: the
+    untouched student build is graded at build time too and must earn zero (issue 12 moved
+    this check of every lesson here from the browser suite, which keeps it for a few lessons)."""
+    cell = ("```{code-cell} ipython3\n---\nnbgrader:\n  grade_id: s3-b1-tests\n  solution: false\n"
+            "  grade: true\n  points: 1\n  schema_version: 3\nrlf:\n  kind: tests\n---\n"
+            "assert isinstance(3.543, float), 'a check that does not read ans_b1'\n```\n")
+    text = TEXT.rstrip("\n") + "\n\n" + cell
+    msg = _error(_lesson_dir(tmp_path, text))
+    assert "the untouched student version earns points" in msg
+    assert re.search(r"03-intuition.md:\d+: cell \d+ \(s3-b1-tests\): the untouched student version earns 1 of 1 points", msg), msg
+    assert "a reference solution does not earn full marks" not in msg  # the reference is fine
+    # a check that does read the answer: the untouched version earns nothing, and the build passes
+    good = text.replace("assert isinstance(3.543, float), 'a check that does not read ans_b1'",
+                        "assert isinstance(ans_b1, float), 'ans_b1 should be a number'")
+    [(_, _, result)] = check_lessons(_lesson_dir(tmp_path, good))
+    assert result.master["total_points"] == 3.0
+
+
 def test_two_lessons_with_one_lesson_id_stop_the_build(tmp_path):
     other = TEXT  # a copy under another file name keeps `lesson: s3`
     msg = _error(_lesson_dir(tmp_path, extra=[("03b-copy.md", other)]), reference_check=False)

@@ -1,4 +1,5 @@
-"""Build-time check: every reference solution earns full marks against its own key.
+"""Build-time checks: every reference solution earns full marks against its own key, and the
+untouched student version earns nothing.
 
 The instructor build (solutions in place) is graded in CPython by the same code as students'
 submissions (:func:`rlf.grading.autograde.grade_submission`), under a student id that is not
@@ -30,7 +31,7 @@ from .metadata import Problem, cell_info, exercise_specs, source_text
 CHECK_STUDENT = "rlf-build-check"
 EXECUTED_ROLES = ("context", "locked")
 
-__all__ = ["cell_names", "needed_cells", "reference_problems", "cache_key", "CHECK_STUDENT"]
+__all__ = ["cell_names", "needed_cells", "reference_problems", "untouched_problems", "cache_key", "CHECK_STUDENT"]
 
 
 def cell_names(source: str) -> tuple[set[str], set[str]] | None:
@@ -161,36 +162,67 @@ def save_cache(cache: Path | None, seen: dict) -> None:
         cache.write_text(json.dumps(seen, indent=1, sort_keys=True) + "\n")
 
 
+def _check(result, source_nb: dict, submission: dict, *, name: str, entry: str, cache: Path | None,
+           student: str, flawed, describe, verdicts: bool) -> list[Problem]:
+    """Grade ``submission`` against ``result``'s master, sliced first; the whole lesson decides
+    when the sliced run shows a flaw (``flawed(report)``: the results at fault). One Problem per
+    flawed result (``describe(r)``), and per error verdict when ``verdicts``. A pass is cached
+    under ``entry``."""
+    from .autograde import grade_submission
+
+    seen = load_cache(cache)
+    key = cache_key(result, entry, student) if cache is not None else None
+    if key is not None and seen.get(entry) == key:
+        return []
+    bad_verdict = lambda rep: verdicts and any(v.severity in ("error", "tamper") for v in rep.verdicts)  # noqa: E731
+    text = json.dumps(submission)
+    report = grade_submission(_sliced_master(result.master, result.instructor), text, student)
+    if flawed(report) or bad_verdict(report):
+        report = grade_submission(result.master, text, student)  # the whole lesson decides
+    where = _source_index(source_nb)
+    specs = {spec["id"]: i + 1 for i, spec in exercise_specs(source_nb)}
+    problems = []
+    if verdicts:
+        for v in report.verdicts:
+            if v.severity in ("error", "tamper"):
+                gid = getattr(v, "grade_id", None)
+                problems.append(Problem(name, where.get(gid), gid, f"grading the reference solution: {v.text()}"))
+    for r in flawed(report):
+        gid = r.grade_id or r.exercise
+        problems.append(Problem(name, where.get(gid) or specs.get(r.exercise), gid, describe(r)))
+    if not problems and key is not None:
+        seen[entry] = key
+        save_cache(cache, seen)
+    return problems
+
+
 def reference_problems(result, source_nb: dict, *, name: str = "<notebook>", cache: Path | None = None,
                        student: str = CHECK_STUDENT) -> list[Problem]:
     """Grade ``result`` (an :class:`rlf.grading.assign.AssignResult`)'s instructor build against
     its master; one :class:`Problem` per auto-graded item short of full marks (or per error
     verdict). Empty when every reference earns its points. With ``cache``, a lesson that passed
     with the same :func:`cache_key` is not graded again."""
-    from .autograde import grade_submission
+    def describe(r):
+        return (f"the reference earns {r.points:g} of {r.max_points:g} points "
+                f"({r.status}: {'; '.join(r.feedback)[:300]}); fix the solution or the key")
 
-    seen = load_cache(cache)
-    key = cache_key(result, name, student) if cache is not None else None
-    if key is not None and seen.get(name) == key:
-        return []
-    text = json.dumps(result.instructor)
-    report = grade_submission(_sliced_master(result.master, result.instructor), text, student)
-    if _shortfalls(report) or any(v.severity in ("error", "tamper") for v in report.verdicts):
-        report = grade_submission(result.master, text, student)  # the whole lesson decides
-    where = _source_index(source_nb)
-    specs = {spec["id"]: i + 1 for i, spec in exercise_specs(source_nb)}
-    problems = []
-    for v in report.verdicts:
-        if v.severity in ("error", "tamper"):
-            gid = getattr(v, "grade_id", None)
-            problems.append(Problem(name, where.get(gid), gid, f"grading the reference solution: {v.text()}"))
-    for r in _shortfalls(report):
-        gid = r.grade_id or r.exercise
-        detail = "; ".join(r.feedback)[:300]
-        problems.append(Problem(name, where.get(gid) or specs.get(r.exercise), gid,
-                                f"the reference earns {r.points:g} of {r.max_points:g} points "
-                                f"({r.status}: {detail}); fix the solution or the key"))
-    if not problems and key is not None:
-        seen[name] = key
-        save_cache(cache, seen)
-    return problems
+    return _check(result, source_nb, result.instructor, name=name, entry=name, cache=cache, student=student,
+                  flawed=_shortfalls, describe=describe, verdicts=True)
+
+
+def _earned(report) -> list:
+    return [r for r in report.results if r.kind != "rubric" and r.points > 1e-9]
+
+
+def untouched_problems(result, source_nb: dict, *, name: str = "<notebook>", cache: Path | None = None,
+                       student: str = CHECK_STUDENT) -> list[Problem]:
+    """Grade ``result``'s student build as handed in untouched; one :class:`Problem` per
+    auto-graded item that earns points for no work (a tests cell that never calls the student's
+    function, a key equal to the placeholder, ...). Empty when everything scores zero. The same
+    shortcut as :func:`reference_problems` (slicing can only lose points, never add them)."""
+    def describe(r):
+        return (f"the untouched student version earns {r.points:g} of {r.max_points:g} points "
+                f"({r.status}): a placeholder must not pass; make the check fail on it")
+
+    return _check(result, source_nb, result.student, name=name, entry=f"untouched:{name}", cache=cache,
+                  student=student, flawed=_earned, describe=describe, verdicts=False)
