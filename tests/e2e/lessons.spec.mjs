@@ -14,7 +14,17 @@ test.afterAll(() => {
   writeFileSync(join(REPORTS, `lesson-timings-${process.pid}.json`), JSON.stringify(timings, null, 1));
 });
 
-for (const lesson of builtLessons()) {
+// The lessons run on both Playwright workers (each test opens its own context), the ones that
+// train for minutes first: run in file order on one worker, this file was the suite's long pole
+// (fresh-clone run of 173cc91: the other worker idle for the last 12 of 35.6 min).
+test.describe.configure({ mode: "parallel" });
+const LONG_FIRST = ["06a", "04f", "04e", "11", "04g", "12", "04c", "06b", "06c", "04d"];
+const weight = (name) => {
+  const i = LONG_FIRST.findIndex((p) => name.startsWith(p));
+  return i < 0 ? LONG_FIRST.length : i;
+};
+
+for (const lesson of builtLessons().sort((a, b) => weight(a.name) - weight(b.name))) {
   test(`lesson ${lesson.name} runs with no error and no external request`, async ({ browser, baseURL }) => {
     const r = await runNotebook(browser, baseURL, lesson, { inspect: AXE_LESSONS.includes(lesson.name) ? axeInNotebook : undefined });
     timings[lesson.name] = { kernelIdleSeconds: r.kernelIdleSeconds, runAllSeconds: r.runAllSeconds };
