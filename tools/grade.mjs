@@ -416,7 +416,8 @@ export async function runGradeCli(argv) {
           graded += 1;
           const r = rec.report;
           console.log(`[grade] ${sub.rel}: ${sub.student} ${sub.lesson || "?"} `
-            + (r ? `${r.points}/${r.max_points} (${r.status})` : `not graded: ${rec.error}`));
+            + (r ? `${r.points}/${r.max_points} (${r.status}${r.manual_points > 0 ? `; ${r.manual_points} of them for a person to mark` : ""})`
+              : `not graded: ${rec.error}`));
         }
       };
       await Promise.all(Array.from({ length: Math.min(opts.jobs, todo.length) }, worker));
