@@ -337,9 +337,12 @@ async function stop() {
 // same one (helpers and rules: submission.js).
 function identityCell(p) {
   const model = p.content.model;
-  const json = [];
-  for (let i = 0; i < model.cells.length; i++) json.push(model.cells.get(i).toJSON());
-  const i = identityCellIndex(json);
+  const light = []; // type and metadata only: toJSON() would copy every output of the lesson
+  for (let i = 0; i < model.cells.length; i++) {
+    const c = model.cells.get(i);
+    light.push({ cell_type: c.type, metadata: c.sharedModel.getMetadata() });
+  }
+  const i = identityCellIndex(light);
   return i < 0 ? null : model.cells.get(i);
 }
 
@@ -363,10 +366,14 @@ function syncIdentity(p) {
   else if (r.conflict) alertText(`This notebook is set up for student ${inNb}, but your course id is ${getStudentId()}. Download submission will ask which one is yours.`);
 }
 
-function askStudentId(note = "One id for the whole course: it goes into your notebooks' set_student cell and into your submission. You can change it on the front page.", value = getStudentId() || "") {
+let defaultDialogNote = null; // lesson.html's own text, kept for the plain question
+
+function askStudentId(note = null, value = getStudentId() || "") {
   const dialog = $("student-dialog");
   const input = $("student-dialog-id");
-  $("student-dialog-note").textContent = note;
+  const box = $("student-dialog-note");
+  defaultDialogNote ??= box.textContent;
+  box.textContent = note ?? defaultDialogNote;
   input.value = value;
   return new Promise((resolve) => {
     dialog.addEventListener("close", () => {
