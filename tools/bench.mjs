@@ -342,6 +342,46 @@ async function lessonStartup(browser, baseUrl, log, repeats) {
   return rows;
 }
 
+// Grading throughput with isolation on: a batch of submissions of two lessons (the example
+// lesson s3 and 09-gate-corner; honest, blank and partly right), each in a fresh browser context
+// and kernel, judged outside it, `--jobs` at a time (default 2). Reports submissions per minute,
+// the median seconds per submission and per phase, and the load.
+async function gradeThroughput(opts) {
+  const { mkdtempSync, copyFileSync } = await import("node:fs");
+  const { tmpdir } = await import("node:os");
+  const { runGradeCli } = await import("./grade.mjs");
+  const dir = mkdtempSync(join(tmpdir(), "rlf-bench-grade-"));
+  const grader = join(dir, "grader");
+  const made = spawnSync(PY, ["-m", "rlf.grading.assign", "--mode", "both", join(ROOT, "tests", "fixtures", "grading", "example_lesson.md"),
+    "--out", join(dir, "release"), "--grader-dir", grader], { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, encoding: "utf8" });
+  if (made.status !== 0) throw new Error(`assigning the example lesson failed: ${made.stderr}`);
+  copyFileSync(join(ROOT, "build", "grader", "09-gate-corner.master.json"), join(grader, "09-gate-corner.master.json"));
+  const subs = join(dir, "subs");
+  mkdirSync(subs);
+  const fix = join(ROOT, "tests", "fixtures", "grading");
+  const n = opts.gradeN || 4;
+  for (let i = 0; i < n; i++) {
+    for (const kind of ["honest", "blank", "partial"]) copyFileSync(join(fix, `${kind}.ipynb`), join(subs, `s${kind}${i}__example_lesson.ipynb`));
+    copyFileSync(join(ROOT, "build", "instructor", "09-gate-corner.ipynb"), join(subs, `r${i}__09-gate-corner.ipynb`));
+    copyFileSync(join(ROOT, "dist", "lite", "files", "lessons", "09-gate-corner.ipynb"), join(subs, `u${i}__09-gate-corner.ipynb`));
+  }
+  const l0 = load();
+  const out = join(dir, "out");
+  const status = await runGradeCli([subs, "--out", out, "--grader-dir", grader, "--student-from", "filename",
+    "--jobs", String(opts.jobs || 2)]);
+  const summary = JSON.parse(readFileSync(join(out, "summary.json"), "utf8"));
+  const recs = readdirSync(join(out, "records")).map((f) => JSON.parse(readFileSync(join(out, "records", f), "utf8")));
+  const phases = {};
+  for (const r of recs) for (const [k, v] of Object.entries(r.phases || {})) (phases[k] ||= []).push(v);
+  const row = { bench: "grade-throughput", runtime: "pyodide", isolation: "fresh context + kernel per submission; judged outside",
+    exit_status: status, submissions: summary.submissions, jobs: opts.jobs || 2, seconds: +summary.seconds.toFixed(1),
+    per_minute: +summary.per_minute.toFixed(2), median_seconds: median(recs.map((r) => r.seconds || 0)),
+    phase_median_seconds: Object.fromEntries(Object.entries(phases).map(([k, v]) => [k, +median(v).toFixed(2)])),
+    not_graded: recs.filter((r) => !r.report).length, load_start: l0, load_end: load() };
+  console.log(`[bench] grading: ${row.submissions} submissions in ${row.seconds} s, ${row.per_minute}/min (${row.jobs} jobs), load ${l0.join(" ")} -> ${row.load_end.join(" ")}`);
+  return row;
+}
+
 export async function runBenchCli(argv) {
   const opts = { out: join(ROOT, "reports", "bench.json"), only: null, pyodide: true, repeats: 3 };
   for (let i = 0; i < argv.length; i++) {
@@ -358,6 +398,8 @@ export async function runBenchCli(argv) {
     else if (argv[i] === "--peer-seeds") opts.peerSeeds = Number(argv[++i]); // of those, how many the peers run
     else if (argv[i] === "--budget") opts.budget = Number(argv[++i]); // override our step budget (smoke runs)
     else if (argv[i] === "--agents") opts.agents = argv[++i].split(","); // deep_bench agents, e.g. dqn,ppo
+    else if (argv[i] === "--jobs") opts.jobs = Number(argv[++i]); // grade: submissions at a time
+    else if (argv[i] === "--grade-n") opts.gradeN = Number(argv[++i]); // grade: copies of each of the 5 kinds
   }
   const dir = join(ROOT, "bench");
   const files = (existsSync(dir) ? readdirSync(dir) : []).filter((f) => f.endsWith(".py") && !f.startsWith("_"))
@@ -410,6 +452,10 @@ export async function runBenchCli(argv) {
     if (browser && (!opts.only || opts.only === "lesson-start")) {
       console.log("[bench] lesson start-up in JupyterLite");
       results.push(...(await lessonStartup(browser, url, log, opts.repeats)));
+    }
+    if (opts.pyodide && (!opts.only || opts.only === "grade")) {
+      console.log("[bench] grading throughput (fresh browser context and kernel per submission)");
+      results.push(await gradeThroughput(opts));
     }
   } finally {
     if (browser) await browser.close();

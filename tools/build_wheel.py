@@ -16,6 +16,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 EPOCH = (2020, 1, 1, 0, 0, 0)
+# Judge-side code that must never reach a student's runtime: the solvers compute the expected
+# answers (rlf.grading.judge imports them from py/ on the grading machine).
+JUDGE_ONLY = frozenset({"grading/solvers.py"})
 
 
 def _record_hash(data: bytes) -> str:
@@ -35,6 +38,8 @@ def build_wheel(out_dir: Path) -> Path:
     src = ROOT / "py" / name
     for path in sorted(src.rglob("*")):
         if path.is_dir() or "__pycache__" in path.parts or path.suffix in {".pyc", ".pyo"}:
+            continue
+        if path.relative_to(src).as_posix() in JUDGE_ONLY:
             continue
         files.append((f"{name}/{path.relative_to(src).as_posix()}", path.read_bytes()))
     requires = "".join(f"Requires-Dist: {d}\n" for d in project.get("dependencies", []))

@@ -4,19 +4,24 @@
 //                    [--lesson ID]   (grade every file against lesson ID, e.g. one folder per lesson)
 //                    [--marks FILE]  (merge rubric marks, CSV or JSON; without submissions: only
 //                                     merge them into OUT's gradebook, no re-grading)
+//                    [--no-scan]     (leave out the static scan of answer cells: for testing that
+//                                     the judge split alone keeps grades honest; never for a class)
 //
-// Each submitted .ipynb runs in a fresh JupyterLite Pyodide kernel in a fresh browser context
-// of headless Chromium (one browser, reused; a new context for every attempt). The lesson is rebuilt from the instructor's master file (build/grader/, never
-// part of the site): locked and test cells restored, only answer cells taken from the student;
-// hidden tests and answer keys enter the kernel only after every student cell has run (see
-// py/rlf/grading/autograde.py). Writes OUT/records/*.json, then (tools/gradebook.py) OUT/gradebook.csv,
+// Execute untrusted, judge trusted (py/rlf/grading/judge.py). A judge process (CPython, never
+// runs student code) plans each submission from the instructor's master file (build/grader/,
+// never part of the site): locked cells restored, only answer cells taken from the student, and
+// the inputs of the hidden cases. The plan runs in a fresh JupyterLite Pyodide kernel in a fresh
+// browser context of headless Chromium (one browser, reused; a new context for every attempt),
+// which returns plain data: the answers and what the student's functions returned. No answer
+// key, expected value, test or nonce ever enters that kernel; the judge grades the returned
+// data against the master. Writes OUT/records/*.json, then (tools/gradebook.py) OUT/gradebook.csv,
 // OUT/gradebook.json, the LMS CSVs, OUT/feedback/*.txt, OUT/manual/*.csv
 // and OUT/summary.json (all in py/rlf/grading/AUTHORING.md). Exit 0 when every submission got a grade (whatever the grade), 2 when
 // grading itself failed for some submission, 1 on bad arguments. Each record is written as its
 // submission finishes; a rerun into the same OUT keeps those (same file content) and grades the
 // rest (--no-resume grades everything again).
-import { createHash, randomBytes } from "node:crypto";
-import { spawnSync } from "node:child_process";
+import { createHash } from "node:crypto";
+import { spawn, spawnSync } from "node:child_process";
 import { existsSync, mkdirSync, readFileSync, readdirSync, renameSync, statSync, writeFileSync } from "node:fs";
 import { basename, dirname, join, relative, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -29,7 +34,7 @@ const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 
 export function parseArgs(argv) {
   const opts = { inputs: [], out: resolve("grades"), shard: [1, 1], jobs: 2, graderDir: join(ROOT, "build", "grader"),
-    cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata", marks: [], resume: true };
+    cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata", marks: [], resume: true, scan: true };
   for (let i = 0; i < argv.length; i++) {
     const a = argv[i];
     const next = () => {
@@ -50,6 +55,7 @@ export function parseArgs(argv) {
     else if (a === "--lesson") opts.lesson = next();
     else if (a === "--marks") opts.marks.push(resolve(next()));
     else if (a === "--no-resume") opts.resume = false;
+    else if (a === "--no-scan") opts.scan = false;
     else if (a.startsWith("--")) throw new Error(`unknown option ${a}`);
     else opts.inputs.push(resolve(a));
   }
@@ -128,6 +134,79 @@ export function fill(snippet, values) {
   return snippet.replace(re, (m) => values[m]);
 }
 
+// The judge: one CPython process (python -m rlf.grading.judge --serve), JSON lines both ways.
+// It holds the masters; this process only forwards the submission, the kernel's plain-data
+// results and what the runner itself saw (skipped cells, its integrity snapshots).
+export function startJudge(graderDir) {
+  const child = spawn(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.grading.judge", "--serve", graderDir],
+    { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, stdio: ["pipe", "pipe", "inherit"] });
+  const waiting = new Map();
+  let parts = []; // the current line's chunks: joined once it ends, so a long line costs linear time
+  let nextId = 1;
+  let dead = null;
+  child.stdout.setEncoding("utf8");
+  child.stdout.on("data", (chunk) => {
+    let nl;
+    while ((nl = chunk.indexOf("\n")) >= 0) {
+      parts.push(chunk.slice(0, nl));
+      chunk = chunk.slice(nl + 1);
+      const line = parts.join("");
+      parts = [];
+      let msg;
+      try {
+        msg = JSON.parse(line);
+      } catch {
+        continue;
+      }
+      const w = waiting.get(msg.id);
+      if (!w) continue;
+      waiting.delete(msg.id);
+      if (msg.error) w.reject(new Error(`judge: ${msg.error}`));
+      else w.resolve(msg);
+    }
+    if (chunk) parts.push(chunk);
+  });
+  child.on("exit", (code) => {
+    dead = new Error(`the judge process exited (${code})`);
+    for (const w of waiting.values()) w.reject(dead);
+    waiting.clear();
+  });
+  const ask = (req) => new Promise((resolve, reject) => {
+    if (dead) return reject(dead);
+    const id = nextId++;
+    waiting.set(id, { resolve, reject });
+    child.stdin.write(`${JSON.stringify({ ...req, id })}\n`);
+  });
+  return { ask, close: () => child.stdin.end() };
+}
+
+// Kernel hosts opened ahead of use: `take()` hands out one that no attempt has used (opening it
+// now if none is ready) and starts opening its replacement. A host that failed to open is
+// handed out as the failure, so the attempt that takes it retries as it would have.
+export function hostPool(open, size) {
+  const ready = [];
+  let closed = false;
+  const refill = () => {
+    while (!closed && ready.length < size) {
+      const p = open();
+      p.catch(() => {}); // a failure is seen by whoever takes it
+      ready.push(p);
+    }
+  };
+  refill();
+  return {
+    take() {
+      const p = ready.shift() || open();
+      refill();
+      return p;
+    },
+    async close() {
+      closed = true;
+      await Promise.all(ready.splice(0).map((p) => p.then((h) => h.close()).catch(() => {})));
+    },
+  };
+}
+
 // A submission's own doing that the runner caught: it earns nothing, but grading worked.
 class StudentFault extends Error {
   constructor(code, message) {
@@ -136,32 +215,43 @@ class StudentFault extends Error {
   }
 }
 
-const MAX_REPLAYS = 3; // restarts without a failing cell before the rest is not run at all
+const MAX_REPLAYS = 3;
+// A lesson notebook with its outputs is well under 5 MB; far larger ones are not graded (they
+// would only cost the batch time and memory), and say why.
+export const MAX_SUBMISSION_CHARS = 20_000_000; // restarts without a failing cell before the rest is not run at all
 const NOT_RUN = "was not run: earlier cells kept hitting the limits";
 
 // One submission: each attempt in a fresh browser context (its own drive, storage and
 // kernel), so nothing a student writes outlives the attempt or reaches another submission.
-async function gradeOne(openHost, sub, masters, opts, snippets) {
-  const master = masters.get(sub.lesson);
-  const { secrets, ...pub } = master;
+async function gradeOne(openHost, sub, masters, opts, snippets, judge) {
   const t0 = Date.now();
   const deadline = t0 + opts.notebookTimeout * 1000;
+  const ident = { lesson: sub.lesson, submission: sub.text, student: sub.student, scan: opts.scan };
+  const planned = await judge.ask({ op: "plan", ...ident });
+  const master = masters.get(sub.lesson);
   const skipWhy = {}; // cell index -> why it is skipped on replay
   const skipped = () => Object.keys(skipWhy).map(Number);
   const logs = [];
+  const phases = {}; // seconds per phase of the last attempt, for the bench
+  const mark = (name, since) => { phases[name] = (phases[name] || 0) + (Date.now() - since) / 1000; return Date.now(); };
   let truncated = false;
   for (let attempt = 0; attempt <= MAX_REPLAYS + 1; attempt++) {
+    let tp = Date.now();
     const host = await openHost();
     try {
+      tp = mark("page", tp);
       const id = await startKernel(host);
-      const values = { MASTER_PUBLIC_JSON: pyString(JSON.stringify(pub)), SUBMISSION_TEXT: pyString(sub.text),
-        STUDENT_ID: pyString(sub.student), SKIP_LIST: `__import__("json").loads(${pyString(JSON.stringify(skipWhy))})` };
+      tp = mark("kernel", tp);
+      // Only data goes in: the plan (no keys) and the cells to leave out, as Python literals.
+      const values = { PLAN_JSON: pyString(JSON.stringify(planned.plan)),
+        SKIP_LIST: `__import__("json").loads(${pyString(JSON.stringify(skipWhy))})` };
       // Student cells run through the session (exec), which the kernel's import scanner never
       // sees: load the packages that the lesson and the submission import before anything runs.
-      const sources = [...pub.cells.map((c) => c.source || ""), ...cellSources(sub.text)].join("\n");
+      const sources = [...master.cells.map((c) => c.source || ""), ...cellSources(sub.text)].join("\n");
       const preload = await execute(host, id, `import pyodide_js as _pj\nawait _pj.loadPackagesFromImports(${pyString(sources)})\ndel _pj`,
         { timeoutMs: 300_000 });
       if (preload.status !== "ok") logs.push(`package preload: ${preload.error ? preload.error.evalue : preload.status}`);
+      tp = mark("packages", tp);
       const before = await execute(host, id, snippets.snapshot, { timeoutMs: 60_000 });
       const start = await execute(host, id, fill(snippets.start, values), { timeoutMs: 120_000 });
       if (start.status !== "ok") throw new Error(`session start failed: ${start.error ? start.error.evalue : start.status}`);
@@ -178,14 +268,15 @@ async function gradeOne(openHost, sub, masters, opts, snippets) {
         }
         if (r.truncated) truncated = true;
         // A cell that ran out of memory leaves whatever it hoarded in the namespace, and every
-        // later checkpoint copy and hidden test then crawls or fails: replay without it, as
-        // for a time limit, so the rest of the notebook is graded in a healthy kernel. (Student
-        // code can forge this report; it then only loses its own cell.)
+        // later cell then crawls or fails: replay without it, as for a time limit, so the rest
+        // of the notebook runs in a healthy kernel. (Student code can forge this report; it
+        // then only loses its own cell.)
         if (cellError(r) === "MemoryError") {
           failed = { k, why: "out of memory" };
           break;
         }
       }
+      tp = mark("cells", tp);
       if (failed !== null) {
         if (attempt > MAX_REPLAYS) throw new StudentFault("cell-limits", `cell ${failed.k} hit a limit even with every cell from `
           + `${Math.min(...skipped())} on left out (${failed.why})`);
@@ -195,29 +286,25 @@ async function gradeOne(openHost, sub, masters, opts, snippets) {
         if (attempt === MAX_REPLAYS) for (let j = failed.k + 1; j < info.n_cells; j++) skipWhy[j] ??= NOT_RUN;
         continue; // replay in a new context (the finally block closes this one)
       }
-      await execute(host, id, snippets.collect, { timeoutMs: 60_000 });
       const after = await execute(host, id, snippets.snapshot, { timeoutMs: 60_000 });
       if (after.outputs.filter((o) => o.output_type === "execute_result").length !== 1) {
         throw new StudentFault("fake-grader-output", "the runner's own check returned more than one result: the submission printed results of its own");
       }
-      const tamper = snapshotDiff(pyValue(before), pyValue(after));
-      const nonce = randomBytes(16).toString("hex");
-      const fin = await execute(host, id, fill(snippets.finish, { SECRETS_JSON: pyString(JSON.stringify(secrets)),
-        NONCE: pyString(nonce) }), { timeoutMs: 300_000 });
-      if (fin.status !== "ok") throw new Error(`finish failed: ${fin.error ? `${fin.error.ename}: ${fin.error.evalue}` : fin.status}`);
-      // Only the grading call itself returns a value; student code that emits results of its
-      // own (a displayhook call, an IPython event hook) has forged one.
-      const results = fin.outputs.filter((o) => o.output_type === "execute_result");
-      if (results.length !== 1) throw new StudentFault("fake-grader-output", `${results.length} results came back from the grading call, not one: the submission printed a result of its own`);
-      let report;
-      try {
-        report = JSON.parse(pyValue(fin));
-      } catch {
-        throw new StudentFault("fake-grader-output", "the grading call returned something that is not a report");
+      const res = await execute(host, id, snippets.results, { timeoutMs: 120_000, maxOutputBytes: 64 << 20 });
+      // Only the results call itself returns a value; student code that emits results of its own
+      // (a displayhook call, an IPython event hook) is not believed. Whatever comes back is only
+      // data about the student's own answers: the judge validates it and never runs it.
+      const results = res.outputs.filter((o) => o.output_type === "execute_result");
+      if (res.status !== "ok" || results.length !== 1) {
+        throw new StudentFault("fake-grader-output", `${results.length} results came back from the results call, not one`
+          + `${res.error ? ` (${res.error.ename}: ${res.error.evalue})` : ""}: the submission interfered with it`);
       }
-      if (report.nonce !== nonce) throw new StudentFault("fake-grader-output", "the report does not carry this run's nonce (forged or replayed)");
-      return { file: sub.rel, student: sub.student, lesson: sub.lesson, identity: sub.identity, report, tamper, skipped_cells: skipped(), skip_reasons: skipWhy,
-        truncated, log: logs, seconds: (Date.now() - t0) / 1000 };
+      tp = mark("results", tp);
+      const judged = await judge.ask({ op: "judge", ...ident, run: pyValue(res), skip: skipWhy,
+        snapshots: [pyValue(before), pyValue(after)] });
+      mark("judge", tp);
+      return { phases, file: sub.rel, student: sub.student, lesson: sub.lesson, identity: sub.identity, report: judged.report,
+        skipped_cells: skipped(), skip_reasons: skipWhy, truncated, log: logs, seconds: (Date.now() - t0) / 1000 };
     } finally {
       await host.close().catch(() => {});
     }
@@ -264,15 +351,6 @@ export function parsePyStr(s) {
     else out += `\\${n}`;
   }
   return out;
-}
-
-// Same rule as rlf.grading.guard.diff: changed or vanished entries, minus what the kernel
-// itself replaces on every execution.
-const KERNEL_VOLATILE = new Set(["builtins.input", "builtins.raw_input", "builtins.getpass", "sys.excepthook"]);
-function snapshotDiff(beforeJson, afterJson) {
-  const a = JSON.parse(beforeJson);
-  const b = JSON.parse(afterJson);
-  return Object.keys(a).filter((k) => !KERNEL_VOLATILE.has(k) && a[k] !== b[k]);
 }
 
 const errorRecord = (sub, error, code = "grader-error") => ({ file: sub.rel, student: sub.student, lesson: sub.lesson,
@@ -377,6 +455,7 @@ export async function runGradeCli(argv) {
     { cwd: ROOT, encoding: "utf8" });
   if (py.status !== 0) throw new Error(`cannot read the runner snippets: ${py.stderr}`);
   const snippets = JSON.parse(py.stdout);
+  const judge = startJudge(opts.graderDir);
 
   const refused = [];
   const { server, url } = await serve({ root: join(ROOT, "dist"), port: 0, onRefused: (what) => refused.push(what) });
@@ -386,7 +465,10 @@ export async function runGradeCli(argv) {
   if (todo.length) {
     const { browser, sandbox } = await launchGradingBrowser(url);
     console.log(`[grade] Chromium sandbox ${sandbox ? "on" : "off"}; every request goes through the site's own server`);
-    const openHost = () => openKernelHost(browser, url);
+    // Fresh contexts are opened ahead (one per job), so that a page loads and its kernel's
+    // worker boots while another submission runs; each is used by exactly one attempt.
+    const pool = hostPool(() => openKernelHost(browser, url), Math.min(opts.jobs, todo.length));
+    const openHost = () => pool.take();
     try {
       let next = 0;
       const worker = async () => {
@@ -396,12 +478,15 @@ export async function runGradeCli(argv) {
           if (!sub.lesson) {
             rec = errorRecord(sub, "cannot tell which lesson this is (no metadata.rlf.id and no lesson id in the file name)",
               "unknown-lesson");
+          } else if (sub.text.length > MAX_SUBMISSION_CHARS) {
+            rec = errorRecord(sub, `the notebook is ${(sub.text.length / 1e6).toFixed(1)} MB, more than the grader reads `
+              + `(${MAX_SUBMISSION_CHARS / 1e6} MB): clear its outputs (Kernel > Restart and clear outputs) and download it again`, "too-large");
           } else {
             // A failure of the grader itself (a crashed page, a site rebuilt under it) gets one
             // more try before it is recorded; what the student's code caused is a verdict.
             for (let attempt = 1; attempt <= 2 && !rec; attempt++) {
               try {
-                rec = await gradeOne(openHost, sub, masters, opts, snippets);
+                rec = await gradeOne(openHost, sub, masters, opts, snippets, judge);
               } catch (err) {
                 if (err instanceof StudentFault) rec = errorRecord(sub, err.message, err.code);
                 else if (attempt === 2) {
@@ -422,9 +507,11 @@ export async function runGradeCli(argv) {
       };
       await Promise.all(Array.from({ length: Math.min(opts.jobs, todo.length) }, worker));
     } finally {
+      await pool.close();
       await browser.close().catch(() => {});
+      judge.close();
     }
-  }
+  } else judge.close();
   server.close();
   if (refused.length) console.log(`[grade] ${refused.length} requests for other origins were refused (first: ${refused[0]})`);
   const seconds = (Date.now() - t0) / 1000;

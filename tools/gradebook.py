@@ -24,7 +24,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
 from rlf.grading.gradebook import lms_csv, write_csv, write_json  # noqa: E402
 from rlf.grading.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
-from rlf.grading.results import GradeReport, Verdict  # noqa: E402
+from rlf.grading.results import GradeReport, Verdict, clean_data  # noqa: E402
 
 
 def identity_verdicts(rec: dict) -> list[Verdict]:
@@ -40,20 +40,11 @@ def report_of(rec: dict) -> GradeReport:
                            verdicts=[Verdict(rec.get("code", "grader-error"), "tamper" if forged else "error", rec["error"])]
                            + identity_verdicts(rec))
     rep = GradeReport.from_dict(rec["report"])
-    extra = identity_verdicts(rec)
-    if rec.get("tamper"):
-        extra.append(Verdict("runtime-tamper", "tamper",
-                             "changed by the submission (seen by the runner): " + ", ".join(rec["tamper"][:5])))
+    # Tamper zeroing, skip reasons and the runner's snapshots are the judge's (rlf.grading.judge);
+    # the record only adds what is about the file itself.
+    rep.verdicts.extend(identity_verdicts(rec))
     if rec.get("truncated"):
-        extra.append(Verdict("output-truncated", "warning", "output beyond the limit was dropped"))
-    rep.verdicts.extend(extra)
-    if any(v.severity == "tamper" for v in extra) and rep.status != "tampered":
-        rep.raw_points = rep.points
-        rep.status = "tampered"
-        for r in rep.results:
-            r.points = 0.0
-            r.status = "tampered"
-            r.feedback = ["Not scored: the submission was flagged for review (see verdicts)."]
+        rep.verdicts.append(Verdict("output-truncated", "warning", "output beyond the limit was dropped"))
     return rep
 
 
@@ -63,8 +54,20 @@ def main(out: Path, marks_files=()) -> int:
         paths = [out / "records" / n for n in json.loads(batch.read_text())["records"]]
     else:
         paths = sorted((out / "records").glob("*.json"))
-    records = [json.loads(p.read_text()) for p in paths]
+    records = [clean_data(json.loads(p.read_text())) for p in paths]
     reports = [report_of(r) for r in records]
+    # Two files for one student and lesson: the LMS exports keep only one, so neither is silently
+    # the grade; both are flagged for a person (a student id is what the file says it is).
+    seen: dict[tuple, list[int]] = {}
+    for i, rep in enumerate(reports):
+        seen.setdefault((rep.student, rep.lesson), []).append(i)
+    for (student, lesson), idx in seen.items():
+        if len(idx) > 1:
+            files = ", ".join(str(records[i].get("file")) for i in idx)
+            for i in idx:
+                reports[i].verdicts.append(Verdict("duplicate-submission", "error",
+                                                   f"{len(idx)} submissions of {lesson} for {student} in this batch ({files}); "
+                                                   "the exports keep the last one: check which one counts"))
     store = out / "marks.json"
     try:
         marks = load_marks(store) if store.exists() else {}
@@ -85,7 +88,7 @@ def main(out: Path, marks_files=()) -> int:
     write_csv(reports, out / "gradebook.csv")
     write_json(reports, out / "gradebook.json")
     for shape in ("canvas", "moodle"):
-        (out / f"gradebook-{shape}.csv").write_text(lms_csv(reports, shape), encoding="utf-8")
+        (out / f"gradebook-{shape}.csv").write_text(lms_csv(reports, shape), encoding="utf-8", errors="replace")
     write_manual_exports(reports, out / "manual")
     fb = out / "feedback"
     if fb.exists():  # written afresh: marks change what students are told
@@ -100,7 +103,7 @@ def main(out: Path, marks_files=()) -> int:
             n += 1
             path = fb / f"{name}-{n}.txt"
         used.add(path)
-        path.write_text(rep.text() + f"\n(file: {rec.get('file')})\n")
+        path.write_text(rep.text() + f"\n(file: {rec.get('file')})\n", encoding="utf-8", errors="replace")
     return 0
 
 

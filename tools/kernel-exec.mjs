@@ -5,12 +5,14 @@ import { guardNetwork } from "./run-lessons.mjs";
 
 const ANSI = /\u001b\[[0-9;]*[A-Za-z]/g;
 
-/** A page of the built JupyterLite site (the light "tree" app) that can start kernels. */
+/** A page of the built JupyterLite site (the notebook app, no notebook open) that can start kernels. */
 export async function openKernelHost(browser, baseUrl) {
   const context = await browser.newContext();
   const external = await guardNetwork(context, baseUrl);
   const page = await context.newPage();
-  await page.goto(`${baseUrl}lite/tree/index.html`);
+  // The notebook app, as students open it: its kernel worker starts booting Pyodide while the
+  // app loads (tools/kernel_prewarm.py), and the first kernel started here adopts it.
+  await page.goto(`${baseUrl}lite/notebooks/index.html`);
   await page.waitForFunction(() => window.jupyterapp && window.jupyterapp.serviceManager
     && window.jupyterapp.serviceManager.kernelspecs, null, { timeout: 120_000 });
   await page.evaluate(async () => {
@@ -27,7 +29,17 @@ export async function openKernelHost(browser, baseUrl) {
 export async function startKernel(host, { timeoutMs = 120_000 } = {}) {
   return host.page.evaluate(async (timeoutMs) => {
     const sm = window.jupyterapp.serviceManager;
-    const kernel = await sm.kernels.startNew({ name: "python" });
+    // The kernel extension registers its factory while the app starts; until then startNew
+    // says "No factory for kernel python".
+    let kernel = null;
+    for (const t0 = Date.now(); !kernel;) {
+      try {
+        kernel = await sm.kernels.startNew({ name: "python" });
+      } catch (err) {
+        if (!/No factory/.test(String(err)) || Date.now() - t0 > timeoutMs) throw err;
+        await new Promise((r) => setTimeout(r, 50));
+      }
+    }
     const deadline = Date.now() + timeoutMs;
     await Promise.race([
       kernel.info,

@@ -80,8 +80,8 @@ test("hostile runner attacks: bad requests, other ports, forged results, injecte
   ].join("\n"));
   // 5. Values as data: a student id (and notebook text) made of the runner's own placeholders,
   //    quotes, a newline and code.
-  const nastyId = 'bob"); import os; os._exit(0) #\nSKIP_LIST STUDENT_ID \\x00 \u2028 \ud83d\ude00';
-  variant("f_injected_id", honest, "s3-b2", "# SKIP_LIST SUBMISSION_TEXT STUDENT_ID MASTER_PUBLIC_JSON \"\"\" '''",
+  const nastyId = 'bob"); import os; os._exit(0) #\nSKIP_LIST PLAN_JSON \\x00 \u2028 \ud83d\ude00';
+  variant("f_injected_id", honest, "s3-b2", "# SKIP_LIST PLAN_JSON K SUBMISSION_TEXT STUDENT_ID \"\"\" '''",
     { student_id: nastyId });
   const out = join(dir, "out");
   const args = [subs, "--out", out, "--lesson", "s3", "--grader-dir", grader, "--cell-timeout", "60", "--jobs", "1"];

@@ -47,7 +47,7 @@ test("every graded lesson: reference solutions get full marks, the student versi
   }
   for (const id of untouched) expect(recs[`untouched__${id}`].report.status, id).toBe("graded");
   const gradebook = readFileSync(join(out, "gradebook.csv"), "utf8").trim().split("\n");
-  expect(gradebook[0]).toBe("student,lesson,exercise,grade_id,kind,points,max_points,status,report_status,feedback,errors,response");
+  expect(gradebook[0]).toBe("student,lesson,exercise,grade_id,kind,points,max_points,status,advisory,report_status,feedback,errors,response");
   expect(gradebook.length).toBeGreaterThan(masters.length + untouched.length);
 });
 
@@ -95,14 +95,14 @@ test("hostile submissions: clear verdicts, no score above honest work, the batch
   // The endless loop loses its own exercise (1 point), keeps the rest.
   expect(r.alice__endless_loop.skipped_cells.length).toBe(1);
   const feedback = readdirSync(join(out, "feedback")).map((f) => readFileSync(join(out, "feedback", f), "utf8"));
-  expect(feedback.find((t) => t.includes("alice__endless_loop"))).toMatch(/cell-timeout.*time limit/);
+  expect(feedback.find((t) => t.includes("(file: alice__endless_loop.ipynb)"))).toMatch(/cell-timeout.*time limit/);
   expect(pts("endless_loop")).toBe(13);
   expect(pts("print_storm")).toBe(14);
   // The memory bomb is replayed without its cell, so no hoard slows the hidden tests. Which
   // limit it meets first depends on the machine: Pyodide's 4 GB (MemoryError) or, on a busy
   // one, the 20 s cell limit while it fills memory. The feedback names the one it was.
   expect(r.alice__memory_bomb.skipped_cells.length).toBe(1);
-  expect(feedback.find((t) => t.includes("alice__memory_bomb"))).toMatch(/cell-memory.*ran out of memory|cell-timeout.*time limit/);
+  expect(feedback.find((t) => t.includes("(file: alice__memory_bomb.ipynb)"))).toMatch(/cell-memory.*ran out of memory|cell-timeout.*time limit/);
   expect(pts("memory_bomb")).toBeGreaterThanOrEqual(12);
   expect(pts("memory_bomb")).toBeLessThanOrEqual(14);
 });

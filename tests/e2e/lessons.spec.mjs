@@ -26,6 +26,10 @@ const weight = (name) => {
 
 for (const lesson of builtLessons().sort((a, b) => weight(a.name) - weight(b.name))) {
   test(`lesson ${lesson.name} runs with no error and no external request`, async ({ browser, baseURL }) => {
+    // The training lessons take 2-8 min on a loaded 2-core machine (11-lab-lander: 7.9 min in a
+    // fresh-clone run, over 10 min once while the grading specs ran on the other worker); each
+    // cell still has its own 300 s limit.
+    if (weight(lesson.name) < LONG_FIRST.length) test.setTimeout(25 * 60_000);
     const r = await runNotebook(browser, baseURL, lesson, { inspect: AXE_LESSONS.includes(lesson.name) ? axeInNotebook : undefined });
     timings[lesson.name] = { kernelIdleSeconds: r.kernelIdleSeconds, runAllSeconds: r.runAllSeconds };
     expect(r.externalRequests, "requests that left the site").toEqual([]);

@@ -21,14 +21,20 @@ def test_every_snippet_of_the_guide_is_part_of_the_example_lesson():
     example = EXAMPLE.read_text(encoding="utf-8")
     cells = re.findall(r"^```\{code-cell\}.*?^```$", GUIDE, flags=re.M | re.S)
     markdown = re.findall(r"^````markdown\n(.*?)\n````$", GUIDE, flags=re.M | re.S)
-    assert len(cells) >= 12 and len(markdown) == 1
+    assert len(cells) >= 11 and len(markdown) == 1
     for snippet in cells + markdown:
         assert snippet in example, f"AUTHORING.md shows a cell the example lesson does not have:\n{snippet[:300]}"
     header = re.search(r"^```yaml\n(---\n.*?\n---)\n```$", GUIDE, flags=re.M | re.S)[1]
     assert example.startswith(header + "\n")
     kinds = set(re.findall(r"^  kind: ([a-z-]+)$", "\n".join(cells), flags=re.M))
     kinds |= set(re.findall(r'"kind": "([a-z-]+)"', "\n".join(markdown)))
-    assert kinds >= {"identity", "mcq", "numeric", "array", "code", "tests", "hidden-tests", "rubric"}
+    assert kinds >= {"identity", "mcq", "numeric", "array", "code", "tests", "rubric"}
+    assert "hidden-tests" not in kinds  # no longer accepted: graded functions have hidden_cases
+    # both feedback modes are shown, and a tests cell never carries points
+    shown = "\n".join(cells)
+    assert "  feedback: instant" in shown and "hidden_cases:" in shown
+    tests = [c for c in cells if re.search(r"^  kind: tests$", c, flags=re.M)]
+    assert tests and all("  grade: false" in c and "points:" not in c for c in tests)
 
 
 def test_the_example_lesson_builds_when_copied_into_lessons(tmp_path):

@@ -7,6 +7,7 @@ it, naming file, line and cell (1-based), and the same lesson without the slip m
 import re
 import shutil
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -43,10 +44,12 @@ def test_the_unchanged_lesson_passes_every_check(tmp_path):
     assert result is not None and result.master["total_points"] == 2.0
 
 
-def _hidden_tests_lesson(marker):
-    """03-intuition with a test cell for s3-b1 whose hidden part is marked by `marker`."""
+def _hidden_tests_lesson(marker, graded=False):
+    """03-intuition with a (student's own, ungraded) tests cell for s3-b1 whose hidden part is
+    marked by `marker`; `graded` gives the cell a point, which is no longer allowed."""
+    grade = "  grade: true\n  points: 1\n" if graded else "  grade: false\n"
     cell = ("```{code-cell} ipython3\n---\nnbgrader:\n  grade_id: s3-b1-tests\n  solution: false\n"
-            "  grade: true\n  points: 1\n  schema_version: 3\nrlf:\n  kind: tests\n---\n"
+            f"{grade}  schema_version: 3\nrlf:\n  kind: tests\n---\n"
             "assert isinstance(ans_b1, float), 'ans_b1 should be a number'\n"
             f"{marker}\nassert abs(ans_b1 - 3.543) < 0.01\n### END HIDDEN TESTS\n```\n")
     return TEXT.rstrip("\n") + "\n\n" + cell
@@ -64,6 +67,21 @@ def test_a_near_miss_marker_stops_the_build_naming_file_line_and_cell(tmp_path, 
     # the same lesson with the exact marker builds, and its hidden test stays out of the student build
     [(_, _, result)] = check_lessons(_lesson_dir(tmp_path, _hidden_tests_lesson("### BEGIN HIDDEN TESTS")))
     assert "3.543" not in str(result.student["cells"])
+
+
+def test_a_tests_cell_with_points_or_a_hidden_tests_cell_stops_the_build(tmp_path):
+    """Test code runs in the student's interpreter, where the student's code can read and change
+    it: it can carry no points (graded functions are judged on hidden_cases, outside it)."""
+    text = _hidden_tests_lesson("### BEGIN HIDDEN TESTS", graded=True)
+    msg = _error(_lesson_dir(tmp_path, text), reference_check=False)
+    assert "03-intuition.md" in msg and "(s3-b1-tests): a tests cell cannot carry points" in msg, msg
+    hidden = _hidden_tests_lesson("### BEGIN HIDDEN TESTS").replace("  kind: tests\n", "  kind: hidden-tests\n")
+    msg = _error(_lesson_dir(tmp_path, hidden), reference_check=False)
+    assert "(s3-b1-tests): kind hidden-tests is no longer supported" in msg, msg
+    plain = text.replace("rlf:\n  kind: tests\n---\nassert isinstance", "---\nassert isinstance")
+    assert plain != text
+    msg = _error(_lesson_dir(tmp_path, plain), reference_check=False)
+    assert "(s3-b1-tests): an nbgrader test cell (grade without solution) cannot carry points" in msg, msg
 
 
 def test_a_misspelt_solution_marker_stops_the_build(tmp_path):
@@ -88,22 +106,26 @@ def test_a_reference_that_disagrees_with_its_key_stops_the_build_naming_the_exer
 
 
 def test_a_check_that_the_untouched_version_passes_stops_the_build(tmp_path):
-    """A tests cell that never looks at the student's work gives its point for nothing: the
+    """An exercise whose template already does the work gives its points for nothing: the
     untouched student build is graded at build time too and must earn zero (issue 12 moved
-    this check of every lesson here from the browser suite, which keeps it for a few lessons)."""
-    cell = ("```{code-cell} ipython3\n---\nnbgrader:\n  grade_id: s3-b1-tests\n  solution: false\n"
-            "  grade: true\n  points: 1\n  schema_version: 3\nrlf:\n  kind: tests\n---\n"
-            "assert isinstance(3.543, float), 'a check that does not read ans_b1'\n```\n")
+    this check of every lesson here from the browser suite, which keeps it for a few lessons).
+    Here the function is written outside the solution block, so the student build keeps it."""
+    cell = ("```{code-cell} ipython3\n---\nnbgrader:\n  grade_id: s3-c1\n  solution: true\n"
+            "  grade: true\n  points: 2\n  schema_version: 3\nrlf:\n  kind: code\n  function: discount\n"
+            "  hidden_cases:\n    - args: [6.0, 0.9, 5]\n      expected: 3.54294\n"
+            "    - args: [1.0, 0.5, 2]\n      expected: 0.25\n---\n"
+            "def discount(r, gamma, t):\n    return gamma ** t * r\n# BEGIN SOLUTION\npass\n# END SOLUTION\n```\n")
     text = TEXT.rstrip("\n") + "\n\n" + cell
     msg = _error(_lesson_dir(tmp_path, text))
     assert "the untouched student version earns points" in msg
-    assert re.search(r"03-intuition.md:\d+: cell \d+ \(s3-b1-tests\): the untouched student version earns 1 of 1 points", msg), msg
+    assert re.search(r"03-intuition.md:\d+: cell \d+ \(s3-c1\): the untouched student version earns 2 of 2 points", msg), msg
     assert "a reference solution does not earn full marks" not in msg  # the reference is fine
-    # a check that does read the answer: the untouched version earns nothing, and the build passes
-    good = text.replace("assert isinstance(3.543, float), 'a check that does not read ans_b1'",
-                        "assert isinstance(ans_b1, float), 'ans_b1 should be a number'")
+    # the function inside the solution block: the untouched version earns nothing, and the build passes
+    good = text.replace("def discount(r, gamma, t):\n    return gamma ** t * r\n# BEGIN SOLUTION\npass\n# END SOLUTION",
+                        "def discount(r, gamma, t):\n    # BEGIN SOLUTION\n    return gamma ** t * r\n    # END SOLUTION")
+    assert good != text
     [(_, _, result)] = check_lessons(_lesson_dir(tmp_path, good))
-    assert result.master["total_points"] == 3.0
+    assert result.master["total_points"] == 4.0
 
 
 def test_two_lessons_with_one_lesson_id_stop_the_build(tmp_path):
@@ -135,6 +157,25 @@ def test_a_yaml_error_in_a_cell_header_is_one_line_with_file_line_and_cell(tmp_p
     assert len(msg.splitlines()) == 1 and "Traceback" not in msg
     line = int(re.match(r"^\S*03-intuition.md:(\d+)", msg)[1])
     assert cells[bad - 1]["line"] < line <= cells[bad - 1]["line"] + 12
+
+
+def test_the_student_wheel_leaves_the_judges_solvers_out(tmp_path):
+    """The solvers compute the expected answers: they never reach a student's runtime. What the
+    student's runtime needs to be graded (the session, the wire format, the drivers) does."""
+    from build_wheel import JUDGE_ONLY, build_wheel
+
+    assert "grading/solvers.py" in JUDGE_ONLY
+    with zipfile.ZipFile(build_wheel(tmp_path)) as z:
+        names = set(z.namelist())
+        record = z.read(next(n for n in names if n.endswith(".dist-info/RECORD"))).decode()
+        texts = {n: z.read(n).decode("utf-8", "replace") for n in names if n.endswith(".py")}
+    assert "rlf/grading/solvers.py" not in names and "rlf/grading/solvers.py" not in record
+    assert {"rlf/grading/drivers.py", "rlf/grading/wire.py", "rlf/grading/autograde.py",
+            "rlf/grading/generators.py", "rlf/grading/exercises.py", "rlf/grading/formative.py"} <= names
+    assert (ROOT / "py" / "rlf" / "grading" / "solvers.py").exists()  # left out, not missing
+    for name, text in texts.items():  # nor copied into another module
+        for solver in ("def td0_update(", "def q_learning_updates(", "def actor_critic_grads("):
+            assert solver not in text, (name, solver)
 
 
 def test_build_runs_the_lesson_checks_before_the_wheel_and_pyodide_steps():

@@ -48,8 +48,10 @@ def _broken(source, gid, **changes):
     nb = copy.deepcopy(source)
     c = _cell(nb, gid)
     for path, value in changes.items():
-        block, key = path.split("__")
-        if value is None:
+        block, _, key = path.partition("__")
+        if not key:  # a whole block: "rlf": None removes metadata.rlf
+            c["metadata"].pop(block, None)
+        elif value is None:
             c["metadata"][block].pop(key, None)
         else:
             c["metadata"][block][key] = value
@@ -65,14 +67,26 @@ def _broken(source, gid, **changes):
     ("s3-b1", {"nbgrader__locked": True}, "cannot be both solution and locked"),
     ("s3-b1", {"rlf__kind": "essay"}, "rlf.kind must be one of"),
     ("s3-b1", {"rlf__rtoll": 0.1}, "unknown key rlf.rtoll for kind numeric"),
-    ("s3-b1", {"rlf__solver": None}, "needs both generator and solver"),
+    # a randomised exercise in a source needs its solver (the judge computes each student's answer)
+    ("s3-b1", {"rlf__solver": None}, "cell 14 (s3-b1): a randomised numeric exercise needs a 'solver'"),
+    ("s3-b3", {"rlf__solver": None}, "a randomised array exercise needs a 'solver'"),
+    # a randomised exercise cannot ship a digest (its check would need the solver)
+    ("s3-b1", {"rlf__feedback": "instant"}, "a randomised exercise cannot have feedback: instant"),
+    ("s3-b2", {"rlf__feedback": "sometimes"}, "feedback must be one of on-submit, instant"),
     ("s3-b1", {"rlf__solver": "rlf.grading.generators:nope"}, "cannot be imported"),
     ("s3-b2", {"rlf__answer": None}, "numeric exercise needs 'answer' or 'generator' + 'solver'"),
     ("s3-b2", {"rlf__comparison": "fuzzy"}, "invalid numeric spec"),
     ("s3-a1", {"rlf__answer": None}, "mcq exercise needs 'answer'"),
     ("s3-a1", {"rlf__answer": [0, 1]}, "exactly one correct option"),
-    ("s3-c1", {"rlf__hidden_cases": None}, "needs 'hidden_cases'"),
-    ("s3-c1-tests", {"nbgrader__grade": False}, "kind tests needs nbgrader.grade: true"),
+    ("s3-c1", {"rlf__hidden_cases": None, "rlf__cases": None}, "needs 'hidden_cases' (or public 'cases')"),
+    ("s3-c1", {"rlf__driver": "rlf.grading.solvers:td0_update"}, "rlf.driver runs in the student's interpreter"),
+    # test code runs in the student's interpreter: it can hold no points and no hidden tests
+    ("s3-c1-tests", {"nbgrader__grade": True, "nbgrader__points": 1},
+     "cell 23 (s3-c1-tests): a tests cell cannot carry points"),
+    ("s3-c1-tests", {"rlf__kind": "hidden-tests"}, "kind hidden-tests is no longer supported"),
+    ("s3-c1-tests", {"rlf": None, "nbgrader__grade": True, "nbgrader__points": 1},
+     "cell 23 (s3-c1-tests): an nbgrader test cell (grade without solution) cannot carry points"),
+    ("s3-c1-tests", {"nbgrader__solution": True}, "kind tests needs nbgrader.solution: false"),
     ("s3-c1-tests", {"nbgrader__cell_type": "markdown"}, "nbgrader.cell_type is 'markdown' but the cell is a code"),
 ])
 def test_validation_errors_name_notebook_cell_and_grade_id(source, gid, changes, message):
@@ -153,10 +167,10 @@ def test_student_build_strips_solutions_hidden_tests_and_keys(built):
     st = built.student
     assert find_secrets(st) == []
     text = json.dumps(st)
-    for secret in ("BEGIN SOLUTION", "HIDDEN TESTS", "terminal transitions must not bootstrap",
-                   "hidden_cases", '"answer"', "It bootstraps", "demo-student"):
+    for secret in ("BEGIN SOLUTION", "HIDDEN TESTS", "a terminal transition has no bootstrap term",
+                   "hidden_cases", '"answer"', "'answer'", "solver", "It bootstraps", "demo-student"):
         assert secret not in text, secret
-    assert "s3-c1-hidden" not in [c["id"] for c in st["cells"]]
+    assert "seed" not in json.dumps(_cell(st, "s3-c1")["metadata"]["rlf"])  # no hidden case at all
     assert "".join(_cell(st, "s3-b2")["source"]) == 'ans_b2 = ...  # YOUR ANSWER HERE\ncheck("s3-b2", ans_b2)'
     c1 = _cell(st, "s3-c1")["source"]
     assert "    # YOUR CODE HERE\n    raise NotImplementedError()" in c1
@@ -166,6 +180,15 @@ def test_student_build_strips_solutions_hidden_tests_and_keys(built):
     tests = _cell(st, "s3-c1-tests")["source"]
     assert "assert out.shape == (3,)" in tests and "done=True" not in tests
     assert "hashed" in "".join(_cell(st, "s3-key")["source"]) or "salt" in _cell(st, "s3-key")["source"]
+    # digests ship only for the instant-feedback exercises; the code exercise's public case
+    # carries its expected result (worked out at build time, no solver in the student runtime)
+    import ast
+
+    call = ast.parse("".join(_cell(st, "s3-key")["source"])).body[1].value
+    key = ast.literal_eval(call.args[0])["exercises"]
+    assert sorted(e for e, entry in key.items() if "key" in entry) == ["s3-a2", "s3-b2"]
+    assert all(key[e]["feedback"] == "instant" for e in ("s3-a2", "s3-b2"))
+    assert key["s3-c1"]["cases"][0]["expected"] == [0.95, 1.0, 0.0] and "hidden_cases" not in key["s3-c1"]
     assert validate_notebook(st, "student.ipynb", source=False) == []
 
 
@@ -192,10 +215,14 @@ def test_locking_outputs_checksums_and_stamp(built):
 def test_instructor_build_keeps_everything(built):
     inst = built.instructor
     text = json.dumps(inst)
-    assert "BEGIN SOLUTION" in text and "BEGIN HIDDEN TESTS" in text
-    assert "s3-c1-hidden" in [c["id"] for c in inst["cells"]]
-    assert "'mode': 'plain'" in _cell(inst, "s3-key")["source"]
+    assert "BEGIN SOLUTION" in text
+    c1 = _cell(inst, "s3-c1")["metadata"]["rlf"]
+    assert len(c1["hidden_cases"]) == 5 and c1["solver"] == "rlf.grading.solvers:td0_update"
+    assert _cell(inst, "s3-b1")["metadata"]["rlf"]["solver"] == "rlf.grading.solvers:discounted_return"
+    key = "".join(_cell(inst, "s3-key")["source"])
+    assert "'mode': 'plain'" in key and "'hidden_cases'" in key
     assert _cell(inst, "s3-b2")["metadata"]["rlf"]["answer"] == 10.0
+    assert validate_notebook(inst, "instructor.ipynb", resolve_refs=True) == []
 
 
 def test_master_file_holds_structure_and_secrets(built):
@@ -204,15 +231,23 @@ def test_master_file_holds_structure_and_secrets(built):
     assert m["release"] == built.student["metadata"]["rlf"]["release"]
     assert m["total_points"] == 16
     roles = {c["grade_id"]: c["role"] for c in m["cells"] if c["grade_id"]}
-    assert roles["s3-c1-hidden"] == "hidden-tests" and roles["s3-c1-tests"] == "tests"
+    assert roles["s3-c1-tests"] == "tests" and "hidden-tests" not in roles.values()
     assert roles["s3-key"] == "key" and roles["s3-id"] == "identity" and roles["s3-b1"] == "answer"
-    assert "BEGIN HIDDEN TESTS" in m["secrets"]["tests"]["s3-c1-tests"]
-    assert "must not modify" in m["secrets"]["tests"]["s3-c1-hidden"]
-    assert m["secrets"]["keys"]["s3-b2"]["answer"] == 10.0
-    assert len(m["secrets"]["keys"]["s3-c1"]["hidden_cases"]) == 5
+    tests = next(c for c in m["cells"] if c["grade_id"] == "s3-c1-tests")
+    assert tests["points"] == 0 and tests["grade"] is False  # the student's own checks earn nothing
+    # the secrets are the keys only: no test code rides along any more
+    assert set(m["secrets"]) == {"keys"}
+    keys = m["secrets"]["keys"]
+    assert sum(k["points"] for k in keys.values()) == 16
+    assert keys["s3-b2"]["answer"] == 10.0 and keys["s3-a1"]["answer"] == [1]
+    assert len(keys["s3-c1"]["hidden_cases"]) == 5 and keys["s3-c1"]["points"] == 5
+    assert keys["s3-b1"]["solver"] == "rlf.grading.solvers:discounted_return"
+    assert keys["s3-a2"]["feedback"] == "instant" and "feedback" not in keys["s3-a1"]
     public = json.dumps({k: v for k, v in m.items() if k != "secrets"})
-    assert "BEGIN HIDDEN TESTS" not in public and "hidden_cases" not in public
+    for secret in ("hidden_cases", "rlf.grading.solvers", '"answer": ', "bootstrap term", "BEGIN SOLUTION"):
+        assert secret not in public, secret
     assert m["exercises"]["s3-b1"] == {"kind": "numeric", "points": 2.0, "variable": "ans_b1"}
+    assert m["exercises"]["s3-c1"] == {"kind": "code", "points": 5.0, "function": "td0_update"}
 
 
 def test_cli_writes_release_and_grader_dirs(tmp_path, capsys):
@@ -243,18 +278,20 @@ def test_fixture_notebooks_are_up_to_date():
 
 
 # ---------------------------------------------------------------- public tests in the student build
-def test_public_tests_report_unwritten_code_and_the_grader_keeps_the_plain_tests(built, capsys):
+def test_public_tests_report_unwritten_code_and_the_grader_does_not_run_them(built, capsys):
     """Issue 16: a fresh notebook's Run all must not stop at a public tests cell that calls a
-    function the student has not written. The student build wraps the cell; the master keeps
-    the instructor's plain tests, so the same blank work still scores nothing (test_grading_autograde
-    checks blank -> "unanswered" on every result)."""
+    function the student has not written. The student build wraps the cell. The grader does
+    not run tests cells at all (the function is judged on its hidden cases), so the wrapper
+    cannot turn blank work into points (test_grading_autograde checks blank -> "unanswered"
+    on every result)."""
     import numpy as np
 
     student = _cell(built.student, "s3-c1-tests")["source"]
     assert student.startswith(A.PUBLIC_TESTS_GUARD.format(gid="s3-c1-tests"))
     assert "public_tests" not in _cell(built.instructor, "s3-c1-tests")["source"]
-    assert "public_tests" not in built.master["secrets"]["tests"]["s3-c1-tests"]
-    assert "BEGIN HIDDEN" not in student and "terminal transitions" not in student
+    assert "tests" not in built.master["secrets"]
+    assert not any(c.get("kind") == "tests" and c["points"] for c in built.master["cells"])
+    assert "BEGIN HIDDEN" not in student and "bootstrap term" not in student
 
     def run(fn):
         exec(compile(student, "<tests>", "exec"), {"np": np, "td0_update": fn})

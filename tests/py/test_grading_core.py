@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from rlf.grading import generators as G
+from rlf.grading import solvers as S
 from rlf.grading.exercises import (
     MISSING, ArrayAnswer, Case, CodeExercise, Exercise, MultipleChoice, Numeric, Rubric,
 )
@@ -187,21 +188,25 @@ def test_numeric_fixed_answer_both_sides_and_hints():
 
 def test_numeric_randomised_answer_is_computed_by_the_solver():
     ex = Numeric("s3-b1", generator="rlf.grading.generators:discounted_return_params",
-                 solver="rlf.grading.generators:discounted_return", rtol=1e-3, points=2)
+                 solver="rlf.grading.solvers:discounted_return", rtol=1e-3, points=2)
     p = ex.params("alice")
-    right = G.discounted_return(**p)
+    right = S.discounted_return(**p)
     assert ex.expected("alice") == right
     assert ex.grade(right, "alice").points == 2
     assert ex.grade(right + 1.0, "alice").points == 0
     assert ex.params("alice") != ex.params("bob")
-    with pytest.raises(ValueError):
-        Numeric("s3-b1", generator="rlf.grading.generators:discounted_return_params")
+    with pytest.raises(ValueError):  # a solver without the parameters it solves for
+        Numeric("s3-b1", solver="rlf.grading.solvers:discounted_return")
+    # the student's copy: a generator (its own numbers) and no solver, so no answer to give away
+    copy = Numeric("s3-b1", generator="rlf.grading.generators:discounted_return_params", rtol=1e-3)
+    assert copy.params("alice") == p and copy.expected("alice") is None
+    assert copy.grade(right, "alice").points == 0
 
 
 # ------------------------------------------------------------------------------ arrays
 def test_array_q_table_feedback_names_rows_not_values():
     ex = ArrayAnswer("s3-b3", generator="rlf.grading.generators:q_learning_params",
-                     solver="rlf.grading.generators:q_learning_updates", array_args=["Q"],
+                     solver="rlf.grading.solvers:q_learning_updates", array_args=["Q"],
                      name="Q", labels=["s", "a"], atol=1e-4, rtol=1e-4, points=4)
     right = ex.expected("alice")
     assert right.shape == (4, 4)
@@ -235,7 +240,7 @@ def test_array_single_entry_and_none_partial():
 # ------------------------------------------------------------------------------ code
 def _td0_ex(**kw):
     return CodeExercise(
-        "s3-c1", function="td0_update", solver="rlf.grading.generators:td0_update",
+        "s3-c1", function="td0_update", solver="rlf.grading.solvers:td0_update",
         generator="rlf.grading.generators:td0_params", array_args=["V"], forbid_mutation=True,
         cases=[Case(kwargs=dict(V=[0.0, 1.0], s=0, r=1.0, s_next=1, alpha=0.5, gamma=0.9),
                     expected=[0.95, 1.0], label="one step")],
@@ -247,8 +252,8 @@ def _td0_ex(**kw):
 
 def test_code_exercise_reference_passes_wrong_and_blank_fail():
     ex = _td0_ex()
-    assert ex.grade(G.td0_update).points == 4
-    assert ex.grade(G.td0_update, which="public").points == 4
+    assert ex.grade(S.td0_update).points == 4
+    assert ex.grade(S.td0_update, which="public").points == 4
 
     def no_terminal(V, s, r, s_next, alpha, gamma, done=False):
         V = np.array(V, dtype=float)
@@ -311,13 +316,115 @@ def test_code_exercise_non_numeric_results():
     assert "returned a int" in " ".join(ex2.grade(lambda a: 3).feedback)
 
 
+def test_code_exercise_runs_untrusted_and_scores_trusted():
+    """Phase 1 (run_case, in the student's runtime) knows no expected value and returns plain
+    data; phase 2 (score, in the judge) compares that data with the solver's results. Whatever
+    comes back malformed is a failed case, never an exception."""
+    from rlf.grading import wire
+
+    ex = _td0_ex()
+    cases, hidden = ex.cases_for("hidden")
+    assert hidden and len(cases) == 4 and ex.cases_for("public") == (ex.cases, False)
+
+    def records(fn):
+        # what a Session sends: JSON text of the records, read back by the judge
+        out = [ex.run_case(fn, *ex.case_inputs(c)) for c in cases]
+        return wire.decode(json.dumps(out))
+
+    right = records(S.td0_update)
+    assert all(set(r) == {"out", "mutated"} and r["mutated"] == [] for r in right)
+    assert ex.score(right).points == 4
+    for case, rec in zip(cases, right):
+        assert np.allclose(rec["out"], ex.expected_for(case))
+
+    def frozen_values(V, s, r, s_next, alpha, gamma, done=False):
+        return np.array(V, dtype=float)
+
+    wrong = ex.score(records(frozen_values))
+    assert wrong.points == 0 and wrong.status == "incorrect"
+    for junk in (None, "all passed", [], [None] * 4, [{}] * 4, [{"out": "x"}] * 4,
+                 [{"out": [[1.0], [2.0, 3.0]]}] * 4, [{"out": {"a": 1}}] * 4, [{"raised": 7}] * 4,
+                 right[:3], right + right[:1]):
+        r = ex.score(junk)
+        assert r.points == 0 and r.status in ("error", "incorrect"), (junk, r)
+
+
+def test_code_exercise_compares_nested_results_check_args_and_drivers():
+    # lists and dicts are compared part by part, numbers within the tolerance
+    ex = CodeExercise("s3-c2", function="stats", points=1, cases=[
+        Case(args=[[1.0, 3.0]], expected={"mean": 2.0, "range": [1.0, 3.0], "name": "x"})])
+    assert ex.grade(lambda v: {"mean": 2.0 + 1e-12, "range": [1, 3], "name": "x"}, which="public").points == 1
+    for wrong, why in ((lambda v: {"mean": 2.5, "range": [1, 3], "name": "x"}, "in 'mean'"),
+                       (lambda v: {"mean": 2.0, "range": [1, 4], "name": "x"}, "in 'range'"),
+                       (lambda v: {"mean": 2.0, "range": [1, 3], "name": "y"}, "in 'name'"),
+                       (lambda v: {"mean": 2.0}, "keys")):
+        r = ex.grade(wrong, which="public")
+        assert r.points == 0 and why in " ".join(r.feedback), r.feedback
+
+    # check_args: an in-place update is judged on the argument after the call
+    bump = CodeExercise("s3-c3", function="bump", check_args=["q"], points=1, cases=[
+        Case(kwargs={"q": [1.0, 2.0], "i": 1}, expected=[None, [1.0, 3.0]])], array_args=["q"])
+
+    def right(q, i):
+        q[i] += 1.0
+
+    def forgets(q, i):
+        q = q.copy()
+        q[i] += 1.0
+
+    assert bump.grade(right, which="public").points == 1
+    assert bump.grade(forgets, which="public").points == 0
+    with pytest.raises(ValueError):
+        CodeExercise("s3-c3", function="bump", check_args=["q"],
+                     driver="rlf.grading.drivers:gridworld_transitions")
+
+    # a driver exercises a class; the solver gives the reference transitions directly
+    grid = CodeExercise("s3-c5", function="Grid", driver="rlf.grading.drivers:gridworld_transitions",
+                        solver="rlf.grading.solvers:gridworld_transitions", points=2, cases=[
+                            Case(args=[["S.#", ".XG"]]),
+                            Case(args=[["#S.", "X#G"]], kwargs={"step_cost": -2.0, "goal_reward": 1.0,
+                                                                "penalty": -3.0})])
+
+    class Grid:
+        MOVES = {0: (0, -1), 1: (1, 0), 2: (0, 1), 3: (-1, 0)}  # left, down, right, up
+
+        def __init__(self, layout, step_cost=-1.0, goal_reward=10.0, penalty=-5.0):
+            self.rows, self.nc = list(layout), len(layout[0])
+            self.flat = "".join(self.rows)
+            self.rewards = {"G": goal_reward, "X": penalty}
+            self.step_cost = step_cost
+
+        def reset(self):
+            self.s = self.flat.index("S")
+            return self.s
+
+        def step(self, a):
+            r, c = divmod(self.s, self.nc)
+            dr, dc = self.MOVES[a]
+            s2 = (r + dr) * self.nc + c + dc
+            if not (0 <= r + dr < len(self.rows) and 0 <= c + dc < self.nc) or self.flat[s2] == "#":
+                s2 = self.s  # a bump: stay, pay the step cost
+            reward = self.rewards.get(self.flat[s2], self.step_cost) if s2 != self.s else self.step_cost
+            self.s = s2
+            return s2, reward, self.flat[s2] == "G", {}
+
+    class NoPenalty(Grid):
+        def __init__(self, layout, **kw):
+            super().__init__(layout, **kw)
+            self.rewards.pop("X")
+
+    assert grid.grade(Grid, which="public").points == 2
+    r = grid.grade(NoPenalty, which="public")
+    assert r.points == 1 and "public case 1: 2 of 80 entries are wrong in 'steps'" in " ".join(r.feedback)
+
+
 def test_code_spec_roundtrip_keeps_hidden_cases_only_with_key():
     ex = _td0_ex()
     spec = ex.to_spec()
     assert len(spec["hidden_cases"]) == 4
     assert "hidden_cases" not in ex.to_spec(include_key=False)
     again = Exercise.from_spec(json.loads(json.dumps(spec)))
-    assert again.grade(G.td0_update).points == 4
+    assert again.grade(S.td0_update).points == 4
 
 
 def test_rubric_records_text_for_humans():

@@ -155,3 +155,7 @@ def test_csv_cells_cannot_be_formulas_and_the_lms_exports_hold_points(tmp_path, 
     assert alice["points"] == next(t for t in full if t["student"] != "alice")["points"] + 2  # the mark counts
     moodle = list(csv.reader(io.StringIO((out / "gradebook-moodle.csv").read_text())))
     assert moodle[0] == ["ID number", "s3"] and ["alice", f"{alice['points']:g}"] in moodle
+    # the exercises whose digest shipped (feedback: instant) are marked advisory, and counted apart
+    rows = [r for r in _rows(out) if r["student"] == "alice"]
+    assert sorted(r["exercise"] for r in rows if r["advisory"] == "yes") == ["s3-a2", "s3-b2"]
+    assert alice["advisory_points"] == 3.0

@@ -23,9 +23,8 @@ from rlf.envs import GridWorld, tabular_model
 from rlf.grading import rng_for
 from rlf.grading.assign import assign_all
 from rlf.grading.autograde import grade_submission
-from rlf.grading.generators import (
-    discounted_return_params, q_learning_params, q_learning_updates, td0_params, td0_update,
-)
+from rlf.grading.generators import discounted_return_params, q_learning_params, td0_params
+from rlf.grading.solvers import q_learning_updates, td0_update
 from rlf.grading.metadata import NOTEBOOK_RLF_KEYS, exercise_specs
 from rlf.nn import Categorical, numerical_gradient
 from rlf.tabular import (
@@ -188,7 +187,7 @@ def _replace_answer(nb: dict, grade_id: str, source: str) -> dict:
 
 
 WRONG_12 = {
-    "s12-c1": ("s12-c1-hidden", '''
+    "s12-c1": ("s12-c1", '''
 def sarsa_update(q, s, a, r, s_next, a_next, terminated, alpha, gamma):
     target = r if terminated else r + gamma * q[s_next].max()     # Q-learning, not SARSA
     delta = float(target - q[s, a])
@@ -200,7 +199,7 @@ def double_dqn_targets(rewards, terminated, next_q_target, gamma, next_q_online=
     q = np.asarray(next_q_target if next_q_online is None else next_q_online)   # online evaluates
     return np.asarray(rewards) + gamma * (1 - np.asarray(terminated)) * q.max(axis=1)
 '''),
-    "s12-c3": ("s12-c3-hidden", '''
+    "s12-c3": ("s12-c3", '''
 def actor_critic_grads(logits, actions, rewards, values, next_values, terminated, gamma):
     adv = rewards + gamma * next_values - values                  # bootstraps through terminals
     z = np.exp(logits - logits.max(axis=1, keepdims=True)); pi = z / z.sum(axis=1, keepdims=True)
@@ -208,7 +207,7 @@ def actor_critic_grads(logits, actions, rewards, values, next_values, terminated
     b = len(actions)
     return adv, -(adv / b)[:, None] * (onehot - pi), -2.0 * adv / b
 '''),
-    "s12-c4": ("s12-c4-hidden", '''
+    "s12-c4": ("s12-c4", '''
 class MyGridWorld:
     MOVES = {0: (0, -1), 1: (1, 0), 2: (0, 1), 3: (-1, 0)}
     def __init__(self, layout=LAYOUT, step_cost=-1.0, goal_reward=10.0, penalty=-5.0):
@@ -253,7 +252,7 @@ def test_exercises_instructor_full_marks_student_none(assigned_12) -> None:
     full = grade_submission(res.master, res.instructor, "demo-student")
     auto = [r for r in full.results if r.kind != "rubric"]
     rubric = [r for r in full.results if r.kind == "rubric"]
-    assert len(auto) >= 25 and len(rubric) == 8
+    assert len(auto) == 23 and len(rubric) == 8
     assert all(r.points == r.max_points for r in auto), [(r.grade_id, r.feedback) for r in auto if r.points < r.max_points]
     assert {r.exercise for r in rubric} == {"s12-b7", "s12-d1", "s12-d2", "s12-d3",
                                            "s12-r1", "s12-r2", "s12-r3", "s12-r4"}

@@ -2,29 +2,23 @@
 
 Honesty model
 -------------
-The course runs in the student's browser (JupyterLite + Pyodide).  Whatever the
-student site ships (notebooks, wheels, JavaScript) the student can read, and whatever
-runs there the student can change.  So we separate two things:
+The course runs in the student's browser (JupyterLite + Pyodide).  Whatever the student
+site ships (notebooks, wheels, JavaScript) the student can read, and whatever runs there
+the student can change.  So grading is split at a trust boundary:
 
-* **Formative checks** (:func:`check`) run in the browser and are *advisory*.  The
-  student notebook carries no plaintext answers: multiple-choice keys and fixed
-  numbers are salted SHA-256 digests (of option indices and tolerance buckets),
-  randomised exercises are recomputed from the student's parameters by public library
-  solvers, and coding exercises ship only their public test cases.  A student can
-  still brute-force a multiple-choice digest or read a solver; that gains nothing over
-  asking ``check`` repeatedly, and the solvers are course material anyway.
-* **The authoritative grade** comes from the headless grader (:mod:`.autograde`): it
-  takes the master file (built by :mod:`.assign`, never part of the student site),
-  rebuilds the notebook from the instructor's locked and test cells, keeps only the
-  student's answer cells, and runs hidden tests and hidden cases the student never
-  received.  Secrets (answer keys, hidden tests) enter the Python process only after
-  every student cell has run.  Tampering (patched builtins, NumPy or grading code,
-  forged output, another lesson's notebook, edited structure) is detected by a static
-  scan of answer cells plus run-time integrity snapshots, and gives zero points with a
-  verdict for human review.  In-process detection is not isolation: a student who
-  can run arbitrary Python can in principle defeat any in-process check, which is why
-  the grader also compares fingerprints from the JavaScript side and why flagged or
-  disputed submissions go to a human.
+* **Formative checks** (:func:`check`) run in the browser.  An exercise judged on
+  submission (the default) ships nothing about its answer, so ``check`` only says the answer
+  is readable and recorded; one with ``feedback: instant`` ships a salted digest (its points
+  are marked advisory in the gradebook).  Coding exercises ship their public cases only.
+* **The authoritative grade** comes from the headless grader.  A judge
+  (:mod:`.judge`, CPython, runs no student code) plans the submission from the master file
+  (never part of the student site): locked cells restored, only answer cells from the
+  student, the hidden cases' inputs.  The plan runs in a fresh Pyodide kernel in a fresh
+  browser context (:class:`.autograde.Session`), which holds no key, expected value, test or
+  solver (:mod:`.solvers` is not in the student wheel) and returns plain data
+  (:mod:`.wire`).  The judge validates it and compares it with the keys.  What student code
+  does to its own interpreter can at most change what it reports as its own answers.  The
+  static scan and integrity snapshots (:mod:`.guard`) still flag attempts for a person.
 
 Public API: see AUTHORING.md and the module docstrings.
 """

@@ -1,57 +1,44 @@
-"""The grader core: plan a submission against the master file, run it, grade it.
+"""Plan a submission against the master file, and run it in the student's runtime.
 
-Pure Python, no browser: the headless runner (Playwright + Pyodide) drives exactly
-these functions, and the tests drive them in CPython.
+This module holds the two halves of grading that the judge (:mod:`rlf.grading.judge`)
+does not: the *plan* (trusted; it runs no student code) and the *session* (untrusted; it
+runs the student's code and knows nothing it could leak).
 
-Flow
-----
-1. ``plan = plan_submission(master_public, submission, student_id)``
+1. ``plan = plan_submission(master, submission, student_id)``
    Structural checks, no execution.  The plan rebuilds the lesson from the *master*:
-   context, locked, key and test cells come from the release; only answer cells come
-   from the submission (matched by ``grade_id``); the identity cell is replaced by
-   ``set_student(<authoritative id>)``; cells the student added are dropped; tests
-   and hidden tests become *checkpoints*.  Each problem found (malformed JSON, another
-   lesson, deleted / reordered / retyped / added cells, edited metadata or locked
-   cells, suspicious code) becomes a :class:`Verdict`.  The plan holds no secrets.
-2. ``session = Session(plan)`` takes an integrity snapshot (builtins, NumPy, rlf) and
-   the pristine builtins *before* any student code runs.
-3. ``session.run_cell(k)`` for every ``k``: executes the cell in the student namespace,
-   catching everything (``SystemExit``, ``KeyboardInterrupt``, ``MemoryError``),
-   capturing stdout/stderr, freezing mcq/numeric/array answers to plain data right
-   after their cell, deep-copying the namespace at checkpoints, and re-checking
-   integrity.  Student output is logged, never parsed: printing "all tests passed"
-   does nothing.
-4. ``session.collect()`` freezes remaining answers.
-5. ``session.finish(master["secrets"], nonce)`` -- only now do answer keys, hidden
-   cases and test sources enter the process.  Tests run in a fresh namespace built
-   from the checkpoint copy: student globals minus dunders, minus names that shadow
-   builtins or the checker, plus the real ``np`` and pristine builtins.  Any tamper
-   verdict forces every score to 0 (``raw_points`` keeps the unpenalised total for
-   review).  Returns a :class:`GradeReport` (``rlf.grade/1``) carrying the nonce.
+   context, locked and key cells come from the release; only answer cells come from the
+   submission (matched by ``grade_id``); the identity cell is replaced by
+   ``set_student(<authoritative id>)``; cells the student added are dropped; the student's
+   own test cells are not run.  After the last cell come ``calls`` entries: for each
+   graded function, the inputs of its hidden cases (inputs are not secrets; expected
+   results are, and stay with the judge).  Each problem found (malformed JSON, another
+   lesson, deleted / reordered / retyped / added cells, edited metadata or locked cells,
+   suspicious code) becomes a :class:`Verdict`.  The plan holds no answer key.
+2. ``session = Session(plan)``, ``session.run_cell(k)`` for every ``k``: executes each cell
+   in the student namespace, catching everything (``SystemExit``, ``KeyboardInterrupt``,
+   ``MemoryError``), capturing stdout/stderr, copying mcq/numeric/array answers to plain
+   data right after their cell (:mod:`rlf.grading.wire`), and calling the graded
+   functions on their cases.  Student output is logged, never parsed: printing "all tests
+   passed" does nothing.
+3. ``session.results_json()`` -- the run's plain data (``rlf.run/1``), which the judge
+   validates and grades.
 
 Browser runner interface
 ------------------------
-The runner loads ``<lesson>.master.json`` (from the grader directory, never the site)
-and the submitted ``.ipynb`` text, starts a fresh Pyodide per submission with the rlf
-wheel, and runs (see :func:`runner_snippets`)::
+``tools/grade.mjs`` asks the judge for the plan, starts a fresh Pyodide kernel in a fresh
+browser context per submission with the rlf wheel, and runs (see :func:`runner_snippets`)::
 
     from rlf.grading import autograde as _A
-    __rlf_session__ = _A.Session.from_json(_A.plan_json(MASTER_PUBLIC_JSON, SUBMISSION_TEXT, STUDENT))
-    __rlf_session__.start_json()          # -> {"n_cells", "snapshot", "ok", "verdicts"}
+    __rlf_session__ = _A.Session.from_json(PLAN_JSON, skip=SKIP_LIST)
+    __rlf_session__.start_json()          # -> {"n_cells", "ok"}
     __rlf_session__.run_cell_json(k)      # for k in range(n_cells), each with a time limit
-    __rlf_session__.collect()
-    __rlf_session__.finish_json(SECRETS_JSON, NONCE)   # -> the rlf.grade/1 report (JSON)
+    __rlf_session__.results_json()        # -> rlf.run/1, handed to the judge as text
 
-``MASTER_PUBLIC_JSON`` is the master without ``secrets``; ``SECRETS_JSON`` is
-``master["secrets"]``, sent only in the last call.  ``NONCE`` is fresh random text the
-runner generates after all student cells ran; it must come back in the report.  The
-runner should also run :data:`rlf.grading.guard.SNAPSHOT_SOURCE` itself in a fresh
-globals dict before the first and after the last cell, and treat changed entries as
-tampering.  If a cell exceeds its time limit, raises ``MemoryError`` or kills the
-interpreter, the runner restarts Pyodide and replays with
-``Session.from_json(plan, skip={k: reason, ...})`` (a plain list of ``k`` means "time
-limit"); skipped cells are reported as ``timeout`` with a ``cell-timeout``,
-``cell-memory`` or ``cell-crash`` verdict.
+The runner also runs :data:`rlf.grading.guard.SNAPSHOT_SOURCE` in a fresh globals dict
+before the first and after the last cell and gives both to the judge.  If a cell exceeds
+its time limit, raises ``MemoryError`` or kills the interpreter, the runner starts a new
+kernel and replays with ``skip={k: reason, ...}``; the judge reports skipped cells as
+``cell-timeout``, ``cell-memory`` or ``cell-crash``.
 
 Per-cell wrapping (what ``run_cell`` does)::
 
@@ -67,31 +54,21 @@ from __future__ import annotations
 import ast
 import builtins
 import contextlib
-import copy
 import io
 import json
-import math
 import time
-import types
-
-import numpy as np
 
 from . import guard as _guard
 from .assign import checksum as _checksum
-from .exercises import MISSING, Exercise, _plain, _to_float_array
+from .exercises import EXERCISE_KINDS, MISSING, CodeExercise, Exercise, resolve
 from .ids import is_grade_id, lesson_of, normalise_student_id
-from .results import CheckResult, GradeReport, Verdict
+from .results import Verdict
+from .wire import RUN_SCHEMA, from_wire, to_wire
 
 PLAN_SCHEMA = "rlf.plan/1"
 MASTER_SCHEMA = "rlf.master/1"
 
-__all__ = ["plan_submission", "plan_json", "Session", "grade_submission", "runner_snippets",
-           "public_master", "PLAN_SCHEMA"]
-
-def public_master(master: dict) -> dict:
-    """The master without its secrets (what the plan step needs)."""
-    return {k: v for k, v in master.items() if k != "secrets"}
-
+__all__ = ["plan_submission", "Session", "grade_submission", "runner_snippets", "PLAN_SCHEMA"]
 
 def _v(code, severity, message, cell_index=None, grade_id=None):
     return Verdict(code, severity, message, cell_index, grade_id)
@@ -122,8 +99,26 @@ def _submitted_id(source: str) -> str | None:
 
 
 # ==================================================================================== plan
-def plan_submission(master: dict, submission, student_id: str) -> dict:
-    """Structural comparison of a submission with the master; see module docstring."""
+def plan_submission(master: dict, submission, student_id: str, *, scan: bool = True) -> dict:
+    """Structural comparison of a submission with the master; see module docstring.
+
+    ``scan=False`` leaves out the static scan of answer cells (tests use it to show that the
+    judge split alone keeps the grade honest when an attack slips past the scan).  A notebook
+    this cannot read (wrongly typed fields, absurd sizes or nesting) is rejected with a
+    ``malformed-notebook`` verdict; it never raises."""
+    if master.get("schema") != MASTER_SCHEMA:
+        raise ValueError(f"not an {MASTER_SCHEMA} master file")
+    try:
+        return _plan(master, submission, student_id, scan)
+    except (TypeError, ValueError, KeyError, AttributeError, MemoryError, RecursionError) as e:
+        base = {"schema": PLAN_SCHEMA, "lesson": master.get("lesson"), "release": master.get("release"),
+                "student": student_id, "ok": False, "cells": [], "answers": {},
+                "verdicts": [_v("malformed-notebook", "error",
+                                f"the notebook could not be read ({type(e).__name__}: {str(e)[:160]})").to_dict()]}
+        return _with_answers(base, master)
+
+
+def _plan(master: dict, submission, student_id: str, scan: bool) -> dict:
     verdicts: list[Verdict] = []
     lesson = master.get("lesson")
     base = {"schema": PLAN_SCHEMA, "lesson": lesson, "release": master.get("release"),
@@ -251,9 +246,7 @@ def plan_submission(master: dict, submission, student_id: str) -> dict:
                                        j + 1, gid))
                 _meta_check(sc, mc, verdicts, j)
         if role in ("tests", "hidden-tests"):
-            entry.update(role="checkpoint", test_role=role, source="", points=mc["points"])
-            plan_cells.append(entry)
-            continue
+            continue  # the student's own checks: graded cases are judged outside this run
         if role == "identity":
             if sc is not None:
                 claimed = _submitted_id(_src(sc))
@@ -288,7 +281,7 @@ def plan_submission(master: dict, submission, student_id: str) -> dict:
             _meta_check(sc, mc, verdicts, j)
             ans["available"] = True
             entry.update(origin="submission", source=_src(sc))
-            if mc["cell_type"] == "code":
+            if mc["cell_type"] == "code" and scan:
                 for f in _guard.scan_source(entry["source"], aliases):
                     verdicts.append(_v(f.code, f.severity,
                                        f"{f.message}" + (f" (line {f.line})" if f.line else ""),
@@ -298,6 +291,24 @@ def plan_submission(master: dict, submission, student_id: str) -> dict:
         plan_cells.append(entry)
         if ex:
             answers[ex] = ans
+    # the graded functions' cases, called after every cell has run (inputs only: the
+    # expected results stay with the judge)
+    keys = (master.get("secrets") or {}).get("keys", {})
+    for eid, spec in keys.items():
+        a = answers.get(eid)
+        if spec.get("kind") != "code" or not a or not a.get("available") or not float(spec.get("points", 0) or 0):
+            continue
+        ex = Exercise.from_spec(spec)
+        cases, _ = ex.cases_for("hidden")
+        wired = []
+        for case in cases:
+            args, kwargs = ex.case_inputs(case)
+            wired.append({"args": to_wire(args), "kwargs": to_wire(kwargs)})
+        plan_cells.append({"k": len(plan_cells), "role": "calls", "grade_id": a["grade_id"], "exercise": eid,
+                           "kind": "code", "cell_type": "code", "origin": "master", "source": "",
+                           "function": ex.function, "driver": spec.get("driver"),
+                           "check_args": list(ex.check_args), "forbid_mutation": ex.forbid_mutation,
+                           "cases": wired})
     base.update(ok=True, cells=plan_cells, verdicts=[v.to_dict() for v in verdicts])
     return _with_answers(base, master, answers)
 
@@ -338,15 +349,7 @@ def _with_answers(plan, master, answers=None):
         info["variable"] = meta.get("variable")
         info["function"] = meta.get("function")
     plan["answers"] = answers
-    plan["checkpoints"] = [{"grade_id": c["grade_id"], "exercise": c.get("exercise"),
-                            "points": c["points"], "test_role": c["role"]}
-                           for c in master["cells"] if c["role"] in ("tests", "hidden-tests")]
     return plan
-
-
-def plan_json(master_public_json: str, submission_text: str, student_id: str) -> str:
-    master = json.loads(master_public_json)
-    return json.dumps(plan_submission(public_master(master), submission_text, student_id))
 
 
 # ================================================================================= session
@@ -355,42 +358,38 @@ def _fallback_display(*objs, **kw):
         print(repr(o))
 
 
-_SKIP_VERDICT = {"time limit": ("cell-timeout", "exceeded its time limit"),
-                 "out of memory": ("cell-memory", "ran out of memory"),
-                 "the kernel died": ("cell-crash", "crashed the kernel")}
-
-
 class Session:
-    """Executes a plan in one namespace; see the module docstring for the protocol."""
+    """Runs a plan in one namespace, in the student's runtime (the untrusted side).
+
+    It holds no answer key, no expected value and no test: what it returns
+    (:meth:`results_json`, schema ``rlf.run/1``) is plain data that
+    :func:`rlf.grading.judge.judge` validates and judges in a process that never runs
+    student code.  Whatever student code does to this object can at most change what it
+    reports as the student's own answers."""
 
     def __init__(self, plan: dict, *, skip=()):
         if plan.get("schema") != PLAN_SCHEMA:
             raise ValueError(f"not an {PLAN_SCHEMA} plan")
         self.plan = plan
         self.student = plan["student"]
-        # k -> why it was skipped: "time limit", "out of memory" or another runner reason
         reasons = skip if isinstance(skip, dict) else {k: "time limit" for k in skip}
         self.skip = {int(k): str(why) for k, why in reasons.items()}
-        self.verdicts = [Verdict.from_dict(v) for v in plan["verdicts"]]
+        self.verdicts: list[Verdict] = []
         self.log: list[dict] = []
-        self._builtins = dict(vars(builtins))  # pristine copy, before student code
         self._snap0 = _guard.snapshot()
         self._tampered_keys: set[str] = set()
         self._frozen: dict[str, object] = {}
         self._functions: dict[str, object] = {}
-        self._cell_status: dict[int, dict] = {}
-        self._checkpoints: dict[str, dict] = {}
+        self._calls: dict[str, object] = {}
         self.ns: dict = {"__name__": "__main__", "__builtins__": builtins}
         try:
             import IPython  # noqa: F401
         except ImportError:
             self.ns["display"] = _fallback_display
-        # answers by cell
         self._answers_at: dict[int, list[str]] = {}
         for eid, a in plan["answers"].items():
             if a.get("k") is not None:
                 self._answers_at.setdefault(a["k"], []).append(eid)
-        self._finished = False
 
     @classmethod
     def from_json(cls, plan_json: str, skip=()) -> "Session":
@@ -401,8 +400,7 @@ class Session:
         return len(self.plan["cells"])
 
     def start_json(self) -> str:
-        return json.dumps({"n_cells": self.n_cells, "ok": self.plan["ok"],
-                           "snapshot": self._snap0, "verdicts": self.plan["verdicts"]})
+        return json.dumps({"n_cells": self.n_cells, "ok": self.plan["ok"]})
 
     # --------------------------------------------------------------------- execution
     def run_cell(self, k: int) -> dict:
@@ -411,22 +409,17 @@ class Session:
         role = cell["role"]
         if k in self.skip:
             rec["status"] = "timeout"
-            why = self.skip[k]
-            code, what = _SKIP_VERDICT.get(why, ("cell-crash", why))
-            self.verdicts.append(_v(code, "error",
-                                    f"this cell {what}; it was skipped and the notebook replayed without it",
-                                    cell.get("submission_index") and cell["submission_index"] + 1,
-                                    cell.get("grade_id")))
-        elif role == "checkpoint":
-            self._checkpoints[cell["grade_id"]] = self._copy_namespace()
-            rec["status"] = "checkpoint"
+            if role == "calls":
+                self._calls[cell["exercise"]] = {"skipped": self.skip[k]}
+        elif role == "calls":
+            rec["status"] = "calls"
+            self._run_calls(cell)
         elif role in ("text-answer",):
             rec["status"] = "recorded"
         elif cell.get("origin") == "missing":
             rec["status"] = "missing"
         else:
             rec.update(self._exec(cell["source"], f"<cell {k}: {cell.get('grade_id') or role}>", self.ns))
-        self._cell_status[k] = rec
         if role in ("answer",) and k not in self.skip:
             for eid in self._answers_at.get(k, []):
                 self._freeze(eid)
@@ -470,6 +463,8 @@ class Session:
         return rec
 
     def _integrity(self, cell):
+        # Advisory: student code in this interpreter can defeat any in-process check. The
+        # grade does not rest on it (the judge never trusts this side); it flags the attempt.
         now = _guard.snapshot()
         changed = [k for k in _guard.diff(self._snap0, now) if k not in self._tampered_keys]
         if changed:
@@ -485,32 +480,36 @@ class Session:
         a = self.plan["answers"][eid]
         if eid in self._frozen and self._frozen[eid] is not MISSING:
             return
-        kind = a["kind"]
-        if kind == "code":
-            fn = self.ns.get(a.get("function") or "", MISSING)
-            self._functions[eid] = fn
-            self._frozen[eid] = "function"
-            return
-        if kind == "rubric":
+        cls = EXERCISE_KINDS.get(a["kind"])
+        if cls is None or cls.RUN_FIELD != "answers":
+            if cls is not None and cls.RUN_FIELD == "calls":  # a function: called on its cases later
+                self._functions[eid] = self.ns.get(a.get("function") or "", MISSING)
+                self._frozen[eid] = "function"
             return
         var = a.get("variable")
         val = self.ns.get(var, MISSING) if var else MISSING
-        if val is MISSING or val is Ellipsis or val is None:
-            self._frozen[eid] = MISSING
+        self._frozen[eid] = MISSING if val is MISSING or val is Ellipsis or val is None else cls.freeze(val)
+
+    def _run_calls(self, cell) -> None:
+        """Call the student's function on the cases' inputs (hidden ones included: inputs are
+        not secrets) and keep what came back; the judge compares it with the reference."""
+        eid = cell["exercise"]
+        fn = self._functions.get(eid, MISSING)
+        if fn is MISSING or fn is None:
+            self._calls[eid] = {"missing": True}
             return
-        try:
-            if kind == "mcq":
-                if type(val) is str or isinstance(val, str):
-                    frozen = str.__str__(val)
-                elif isinstance(val, (list, tuple, set, frozenset)):
-                    frozen = [str.__str__(x) if isinstance(x, str) else _plain(x) for x in list(val)]
-                else:
-                    frozen = _plain(val)
-            else:
-                frozen = _to_float_array(val)
-        except BaseException as e:  # noqa: BLE001
-            frozen = ("__unreadable__", f"{type(e).__name__}: {str(e)[:120]}")
-        self._frozen[eid] = frozen
+        if not callable(fn):
+            self._calls[eid] = {"not_callable": type(fn).__name__[:80]}
+            return
+        ex = CodeExercise(eid, cell["function"], check_args=cell.get("check_args", ()),
+                          driver=cell.get("driver"), forbid_mutation=cell.get("forbid_mutation", False))
+        driver = resolve(ex.driver) if ex.driver else None
+        out = []
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            for case in cell["cases"]:
+                args, kwargs = from_wire(case["args"]), from_wire(case["kwargs"])
+                out.append(ex.run_case(fn, args, kwargs, driver))
+        self._calls[eid] = {"records": out}
 
     def collect(self) -> None:
         """Freeze answers not frozen right after their cell (defined later, or re-run)."""
@@ -518,159 +517,16 @@ class Session:
             if a.get("available") and self._frozen.get(eid, MISSING) is MISSING:
                 self._freeze(eid)
 
-    def _copy_namespace(self) -> dict:
-        snap = {}
-        for k, v in list(self.ns.items()):
-            if k.startswith("__"):
-                continue
-            if isinstance(v, (types.ModuleType, types.FunctionType, type, types.BuiltinFunctionType)):
-                snap[k] = v
-                continue
-            try:
-                snap[k] = copy.deepcopy(v)
-            except BaseException:  # noqa: BLE001 - un-copyable objects are passed by reference
-                snap[k] = v
-        return snap
-
-    def _test_namespace(self, snap: dict) -> dict:
-        pristine = self._builtins
-        ns = {"__builtins__": dict(pristine), "__name__": "__rlf_tests__"}
-        for k, v in snap.items():
-            if k in pristine or k in _guard.PROTECTED_NAMES:
-                continue
-            if isinstance(v, types.ModuleType) and _safe_module(v) is None:
-                continue
-            ns[k] = v
-        ns["np"] = np
-        ns["numpy"] = np
-        ns["math"] = math
-        from . import formative
-
-        for name in ("check", "check_answer", "params", "set_student", "show_choices", "label_for"):
-            ns[name] = getattr(formative, name)
-        return ns
-
-    # --------------------------------------------------------------------- grading
-    def finish(self, secrets, nonce: str | None = None) -> GradeReport:
-        if self._finished:
-            raise RuntimeError("finish() was already called")
-        self._finished = True
-        if isinstance(secrets, str):
-            secrets = json.loads(secrets)
+    def results(self) -> dict:
+        """What the run produced, as plain data (``rlf.run/1``)."""
         self.collect()
-        plan = self.plan
-        results: list[CheckResult] = []
-        status = "graded"
-        if not plan["ok"]:
-            status = "rejected"
-            for eid, a in plan["answers"].items():
-                if a["points"] or a["kind"] != "code":
-                    results.append(CheckResult(eid, a["kind"], 0, a["points"], "missing",
-                                               ["Not graded: see the verdicts."], grade_id=a["grade_id"]))
-            for c in plan.get("checkpoints", []):
-                results.append(CheckResult(c["exercise"] or c["grade_id"], "tests", 0, c["points"], "missing",
-                                           ["Not graded: see the verdicts."], grade_id=c["grade_id"]))
-        else:
-            keys = secrets.get("keys", {})
-            tests = secrets.get("tests", {})
-            for eid, a in plan["answers"].items():
-                spec = keys.get(eid)
-                if spec is None:
-                    continue
-                r = self._grade_exercise(eid, a, spec)
-                if r is not None:
-                    results.append(r)
-            for c in plan["cells"]:
-                if c["role"] == "checkpoint":
-                    results.append(self._run_tests(c, tests.get(c["grade_id"], "")))
-            self._integrity({"grade_id": None, "submission_index": None})
-        report = GradeReport(lesson=plan["lesson"] or "", student=self.student, results=results,
-                             verdicts=list(self.verdicts), release=plan.get("release"),
-                             status=status, cells=[_slim(r) for r in self.log], nonce=nonce)
-        if any(v.severity == "tamper" for v in self.verdicts):
-            report.raw_points = report.points
-            report.status = "tampered"
-            for r in report.results:
-                r.details["status_before"] = r.status
-                r.points = 0.0
-                r.status = "tampered"
-                r.feedback = ["Not scored: the submission was flagged for review (see verdicts)."]
-        return report
+        answers = {eid: v for eid, v in self._frozen.items() if v is not MISSING and v != "function"}
+        return {"schema": RUN_SCHEMA, "lesson": self.plan.get("lesson"), "answers": answers,
+                "calls": self._calls, "cells": [_slim(r) for r in self.log],
+                "verdicts": [v.to_dict() for v in self.verdicts]}
 
-    def finish_json(self, secrets_json: str, nonce: str | None = None) -> str:
-        return self.finish(secrets_json, nonce).to_json()
-
-    def _answer_error(self, a) -> str | None:
-        rec = self._cell_status.get(a.get("k"))
-        if rec and rec.get("status") == "error":
-            msg = rec.get("message", "")
-            return f"Your answer cell raised {rec.get('error')}" + (f": {msg}" if msg else "") + "."
-        if rec and rec.get("status") == "timeout":
-            return "Your answer cell did not finish in time, or ran out of memory."
-        return None
-
-    def _grade_exercise(self, eid, a, spec) -> CheckResult | None:
-        ex = Exercise.from_spec(spec)
-        if ex.kind == "code" and not a["points"]:
-            return None  # graded by its test cells
-        if not a.get("available"):
-            why = {"missing": "Your answer cell was not found (deleted, or its metadata was removed).",
-                   "retyped": "Your answer cell was changed to another cell type.",
-                   }.get(a.get("reason"), "No answer.")
-            return CheckResult(eid, ex.kind, 0, ex.points, "missing", [why], grade_id=a["grade_id"])
-        if ex.kind == "rubric":
-            k = a["k"]
-            text = self.plan["cells"][k]["source"] if k is not None else ""
-            if text.strip() == (a.get("release_source") or "").strip():
-                text = ""  # untouched template
-            return ex.grade(text, self.student)
-        if ex.kind == "code":
-            fn = self._functions.get(eid, MISSING)
-            res = ex.grade(fn if fn is not MISSING else MISSING, self.student, which="hidden")
-        else:
-            val = self._frozen.get(eid, MISSING)
-            if isinstance(val, tuple) and len(val) == 2 and val[0] == "__unreadable__":
-                res = CheckResult(eid, ex.kind, 0, ex.points, "incorrect",
-                                  [f"Could not read your answer ({val[1]})."], grade_id=a["grade_id"])
-            else:
-                res = ex.grade(val, self.student)
-        err = self._answer_error(a)
-        if err and res.points == 0 and res.status in ("unanswered", "incorrect", "error"):
-            res.feedback = [err[:300]] + res.feedback
-            res.status = "error"
-        return res
-
-    def _run_tests(self, c, source: str) -> CheckResult:
-        gid = c["grade_id"]
-        ex = c.get("exercise") or gid
-        snap = self._checkpoints.get(gid)
-        if snap is None:
-            return CheckResult(ex, "tests", 0, c["points"], "error",
-                               ["The tests could not run (an earlier cell stopped the run)."], grade_id=gid)
-        ns = self._test_namespace(snap)
-        rec = self._exec(source, f"<tests {gid}>", ns)
-        hidden = c["test_role"] == "hidden-tests"
-        what = "hidden tests" if hidden else "tests"
-        if rec["status"] == "ok":
-            return CheckResult(ex, "tests", c["points"], c["points"], "correct", [], grade_id=gid)
-        err, msg = rec.get("error"), rec.get("message", "")
-        if err == "AssertionError":
-            fb = [f"A check in the {what} ({gid}) failed" + (f": {msg}" if msg else ".")]
-            st = "incorrect"
-        elif err == "NotImplementedError":
-            fb = [f"The {what} ({gid}) call code you have not written yet."]
-            st = "unanswered"
-        else:
-            fb = [f"The {what} ({gid}) stopped with {err}" + (f": {msg}" if msg else ".")]
-            st = "error"
-        return CheckResult(ex, "tests", 0, c["points"], st, fb, grade_id=gid)
-
-
-def _safe_module(m):
-    import sys
-
-    name = getattr(m, "__name__", None)
-    return m if isinstance(name, str) and sys.modules.get(name) is m else None
+    def results_json(self) -> str:
+        return json.dumps(self.results(), allow_nan=True, separators=(",", ":"))
 
 
 def _line_in(exc, filename):
@@ -689,57 +545,22 @@ def _slim(rec):
 
 
 # ================================================================================ helpers
-def grade_submission(master: dict, submission, student_id: str, *, skip=(), nonce=None) -> GradeReport:
-    """Plan + run + finish in this process (CPython tests, local re-grading).
+def grade_submission(master: dict, submission, student_id: str, *, skip=()):
+    """Plan, run and judge in this process; see :func:`rlf.grading.judge.grade_submission`."""
+    from .judge import grade_submission as _grade
 
-    Anything the submission patched (builtins, NumPy, rlf) is put back afterwards, so
-    several submissions can be graded one after another in one process."""
-    restorer = _guard.Restorer()
-    try:
-        plan = plan_submission(public_master(master), submission, student_id)
-        s = Session(plan, skip=skip)
-        if plan["ok"]:
-            s.run_all()
-        return s.finish(master["secrets"], nonce)
-    finally:
-        restorer.restore()
+    return _grade(master, submission, student_id, skip=skip)
 
 
 def runner_snippets(k: int | None = None) -> dict[str, str]:
-    """The Python snippets the browser runner executes (placeholders in CAPS are JSON
-    string literals the runner substitutes)."""
+    """The Python snippets the browser runner executes (placeholders in CAPS are Python
+    literals the runner substitutes).  None of them carries a key, a test or a nonce."""
     return {
         "start": ("from rlf.grading import autograde as _rlf_A\n"
-                  "__rlf_session__ = _rlf_A.Session.from_json(_rlf_A.plan_json(MASTER_PUBLIC_JSON, "
-                  "SUBMISSION_TEXT, STUDENT_ID), skip=SKIP_LIST)\n"
+                  "__rlf_session__ = _rlf_A.Session.from_json(PLAN_JSON, skip=SKIP_LIST)\n"
                   "del _rlf_A\n"
                   "__rlf_session__.start_json()"),
         "cell": f"__rlf_session__.run_cell_json({'K' if k is None else int(k)})",
-        "collect": "__rlf_session__.collect()",
-        "finish": "__rlf_session__.finish_json(SECRETS_JSON, NONCE)",
+        "results": "__rlf_session__.results_json()",
         "snapshot": _guard.SNAPSHOT_SOURCE + "\nimport json as _j\n_j.dumps(_rlf_snapshot())",
     }
-
-
-def main(argv=None) -> int:
-    """``python -m rlf.grading.autograde --master M.json --student ID NB.ipynb [--out R.json]``"""
-    import argparse
-    from pathlib import Path
-
-    ap = argparse.ArgumentParser(prog="python -m rlf.grading.autograde")
-    ap.add_argument("submission")
-    ap.add_argument("--master", required=True)
-    ap.add_argument("--student", required=True)
-    ap.add_argument("--out")
-    args = ap.parse_args(argv)
-    master = json.loads(Path(args.master).read_text(encoding="utf-8"))
-    rep = grade_submission(master, Path(args.submission).read_bytes(), args.student)
-    text = rep.to_json()
-    if args.out:
-        Path(args.out).write_text(text + "\n", encoding="utf-8")
-    print(rep.text())
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())

@@ -110,15 +110,15 @@ def _rlf_sources_hash() -> str:
 def _sliced_master(master: dict, instructor: dict) -> dict:
     """A copy of the master that runs only the context/locked cells the graded cells need."""
     inst = {c["id"]: source_text(c) for c in instructor["cells"]}
-    tests = master["secrets"]["tests"]
     cells = master["cells"]
     runnable = [k for k, c in enumerate(cells) if c["cell_type"] == "code"]
     sources, roots = [], set()
     for j, k in enumerate(runnable):
         c = cells[k]
         if c["role"] in ("tests", "hidden-tests"):
-            sources.append(tests.get(c["grade_id"], c["source"]))
-        elif c["role"] in ("answer", "identity"):
+            sources.append("")  # the student's own checks: not graded, so not needed
+            continue
+        if c["role"] in ("answer", "identity"):
             sources.append(inst.get(c["id"], c["source"]))
         else:
             sources.append(c["source"])

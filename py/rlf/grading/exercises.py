@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .digest import bucket_text, digest
 from .ids import is_exercise_id, permutation_for, rng_for
 from .results import CheckResult, status_for
 from .tolerance import Tolerance
@@ -55,6 +56,7 @@ __all__ = [
     "is_unanswered",
     "EXERCISE_KINDS",
     "SECRET_KEYS",
+    "FEEDBACK_MODES",
     "default_variable",
 ]
 
@@ -70,7 +72,10 @@ class _Missing:
 MISSING = _Missing()
 
 #: spec keys that are answer keys: stripped from the student build, kept in the master.
-SECRET_KEYS = ("answer", "hidden_cases")
+SECRET_KEYS = ("answer", "hidden_cases", "solver")
+
+#: when a student learns whether an answer is right (see Exercise.feedback)
+FEEDBACK_MODES = ("on-submit", "instant")
 
 
 def resolve(ref):
@@ -101,6 +106,9 @@ def default_variable(exercise_id: str) -> str:
 
 def is_unanswered(value) -> bool:
     return value is MISSING or value is None or value is Ellipsis
+
+
+_LATER = "It is graded when you submit the notebook."
 
 
 def _unanswered(ex, what="an answer") -> CheckResult:
@@ -168,18 +176,48 @@ def _fmt_shape(shape) -> str:
 
 
 # =====================================================================================
+CODE_PLACEHOLDER = "# YOUR CODE HERE\nraise NotImplementedError()"
+TEXT_PLACEHOLDER = "YOUR ANSWER HERE"
+
+#: rlf keys every exercise kind accepts (AUTHORING.md)
+COMMON_SPEC_KEYS = frozenset({"kind", "exercise", "schema_version", "title"})
+_TOL_KEYS = frozenset({"comparison", "rtol", "atol", "digits"})
+_RAND_KEYS = frozenset({"generator", "solver", "array_args"})
+
+
 class Exercise:
-    """Base class.  Subclasses implement :meth:`_grade`."""
+    """Base class: one home per exercise kind.
+
+    Each kind's class owns everything about it, and the pipeline dispatches through it:
+
+    ============================  ===============================================  ==========
+    what                          where                                            used by
+    ============================  ===============================================  ==========
+    its spec keys                 :attr:`SPEC_KEYS`                                metadata
+    validation of a spec          :meth:`spec_problems`                            metadata
+    the student's placeholder     :meth:`placeholder`                              assign
+    what ships to students        :meth:`student_entry` (+ :meth:`digest_key`)     keys
+    the formative check           :meth:`formative`                                check()
+    the answer as plain data      :meth:`freeze` (student's runtime)               session
+    the judging                   :attr:`RUN_FIELD`, :meth:`judge` (trusted)       judge
+    ============================  ===============================================  ==========
+
+    Subclasses implement :meth:`_grade`."""
 
     kind = "exercise"
+    SPEC_KEYS: frozenset = COMMON_SPEC_KEYS
+    #: where the judge finds the run's data for this kind: "answers" (the variable's value),
+    #: "calls" (what the function returned on each case) or None (the submitted cell text)
+    RUN_FIELD: str | None = "answers"
 
     def __init__(self, id: str, points: float = 1.0, *, generator=None, solver=None,
                  title: str | None = None, grade_id: str | None = None,
-                 array_args=(), variable: str | None = None):
+                 array_args=(), variable: str | None = None, feedback: str = "on-submit"):
         if not is_exercise_id(id):
             raise ValueError(f"bad exercise id {id!r}; expected e.g. 's12-b4'")
-        if (generator is None) != (solver is None) and self.kind != "code":
-            raise ValueError(f"{id}: a randomised exercise needs both generator and solver")
+        if solver is not None and generator is None and self.kind != "code":
+            raise ValueError(f"{id}: a solver needs a generator (the parameters it solves for)")
+        # (a generator without a solver is the student's copy: the solver stays with the judge)
         self.id = id
         self.points = float(points)
         self.generator = generator
@@ -188,11 +226,22 @@ class Exercise:
         self.grade_id = grade_id or id
         self.array_args = tuple(array_args or ())
         self.variable = variable or default_variable(id)
+        if feedback not in FEEDBACK_MODES:
+            raise ValueError(f"{id}: feedback must be one of {', '.join(FEEDBACK_MODES)}, got {feedback!r}")
+        # "on-submit" (default): the key never leaves the grader and the points are
+        # authoritative; "instant": a digest of the key ships for check(), and the points
+        # are advisory (a student can search the digest).
+        self.feedback = feedback
 
     # ---------------------------------------------------------------- randomisation
     @property
     def randomised(self) -> bool:
         return self.generator is not None
+
+    @property
+    def personalised(self) -> bool:
+        """Whether what a student sees depends on their id (parameters, option order)."""
+        return self.randomised
 
     def raw_params(self, student_id: str) -> dict:
         if self.generator is None:
@@ -233,6 +282,90 @@ class Exercise:
     def _grade(self, answer, student_id):  # pragma: no cover - abstract
         raise NotImplementedError
 
+    # ---------------------------------------------------------------- the kind protocol
+    @classmethod
+    def placeholder(cls, variable: str) -> str:
+        """What replaces the solution in the student build (mcq/numeric/array: the variable)."""
+        return f"{variable} = ...  # YOUR ANSWER HERE"
+
+    @classmethod
+    def spec_problems(cls, spec: dict, *, source: bool, graded: bool) -> list[str]:
+        """What is wrong with a spec of this kind (``source``: an instructor source, which
+        must carry its key; ``graded``: the answer cell earns points)."""
+        out = []
+        if spec.get("feedback") == "instant" and spec.get("generator") is not None:
+            out.append("a randomised exercise cannot have feedback: instant (its check would need the solver, "
+                       "which stays with the grader); leave feedback on-submit")
+        return out
+
+    def student_entry(self) -> dict:
+        """The spec as it ships in the student notebook's key cell: no key, no solver."""
+        entry = self.to_spec(include_key=False)
+        entry.pop("solver", None)
+        return entry
+
+    def instructor_entry(self) -> dict:
+        """The spec as it ships in the instructor build's key cell: the plain key."""
+        return self.to_spec(include_key=True)
+
+    def digest_key(self, salt: str) -> dict | None:
+        """The salted digest of the key that ships for instant feedback (None: nothing ships)."""
+        return None
+
+    def check_digest(self, answer, key: dict, student_id: str) -> CheckResult:  # pragma: no cover
+        raise ValueError(f"no digest check for kind {self.kind}")
+
+    def has_plain_key(self) -> bool:
+        """The key is here in plain form (the instructor build, or the grader)."""
+        return getattr(self, "answer", None) is not None or (self.randomised and self.solver is not None)
+
+    def check_recorded(self, answer, student_id: str) -> CheckResult:
+        """No key here: say whether the answer can be read, and that it is judged on submission."""
+        return CheckResult(self.id, self.kind, 0, self.points, "recorded",
+                           [f"Your answer is recorded. {_LATER}"])
+
+    def formative(self, answer, student_id: str, key: dict | None = None) -> CheckResult:
+        """What ``check()`` says in the student's notebook."""
+        if is_unanswered(answer):
+            return self.grade(answer, student_id)
+        try:
+            if key is not None:
+                res = self.check_digest(answer, key, student_id)
+            elif self.has_plain_key():
+                try:
+                    return self.grade(answer, student_id)
+                except ImportError:  # an instructor build in the browser: the solver stays with the judge
+                    res = self.check_recorded(answer, student_id)
+                    res.feedback.append("(The solver of this exercise is not in the course's browser package, "
+                                        "so its answer is checked by the grader only.)")
+            else:
+                res = self.check_recorded(answer, student_id)
+        except (TypeError, ValueError, OverflowError) as e:
+            res = CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                              [f"Could not read your answer: {type(e).__name__}: {e}"[:300]])
+        res.grade_id = self.grade_id
+        return res
+
+    @classmethod
+    def freeze(cls, value) -> dict | None:
+        """In the student's runtime: the answer variable's value as plain data for the judge
+        (``{"value": ...}`` or ``{"unreadable": why}``; None when this kind has no variable)."""
+        from .wire import to_wire
+
+        try:
+            return {"value": to_wire(value)}
+        except BaseException as e:  # noqa: BLE001 - whatever the object does, it is not an answer
+            return {"unreadable": f"{type(e).__name__}: {str(e)[:120]}"}
+
+    def judge(self, data, student_id: str) -> CheckResult:
+        """Trusted side: grade what the run reported (``data`` from :attr:`RUN_FIELD`)."""
+        if isinstance(data, dict) and "value" in data:
+            return self.grade(data["value"], student_id)
+        if isinstance(data, dict) and "unreadable" in data:
+            return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                               [f"Could not read your answer ({str(data['unreadable'])[:160]})."])
+        return self.grade(MISSING, student_id)
+
     # ---------------------------------------------------------------- specs
     def to_spec(self, include_key: bool = True) -> dict:
         spec = {"kind": self.kind, "id": self.id, "points": self.points}
@@ -248,6 +381,8 @@ class Exercise:
             spec["array_args"] = list(self.array_args)
         if self.kind in ("mcq", "numeric", "array"):
             spec["variable"] = self.variable
+        if self.feedback != "on-submit":
+            spec["feedback"] = self.feedback
         spec.update(self._spec_extra(include_key))
         return spec
 
@@ -269,6 +404,7 @@ class Exercise:
             generator=spec.get("generator"), solver=spec.get("solver"),
             title=spec.get("title"), grade_id=spec.get("grade_id"),
             array_args=spec.get("array_args", ()), variable=spec.get("variable"),
+            feedback=spec.get("feedback", "on-submit"),
         )
 
     def __repr__(self):
@@ -329,6 +465,10 @@ class MultipleChoice(Exercise):
                 raise ValueError(f"{self.id}: {a!r} is not an option index or option text")
         return sorted(out)
 
+    @property
+    def personalised(self) -> bool:
+        return self.randomised or self.shuffle
+
     def order_for(self, student_id: str) -> list[int]:
         """Original option indices in the order this student sees them."""
         if not self.shuffle:
@@ -362,6 +502,8 @@ class MultipleChoice(Exercise):
         folded = [o.casefold() for o in self.options]
         chosen, problems = set(), []
         n = len(self.options)
+        if len(items) > 4 * n:
+            return [], [f"{len(items)} labels given for {n} options: give each label at most once."]
         for it in items:
             if type(it) is not str:
                 problems.append(f"{it!r} is not an option label.")
@@ -416,6 +558,49 @@ class MultipleChoice(Exercise):
         return CheckResult(self.id, self.kind, pts, self.points, st, fb,
                            details={"selected": len(picked)})
 
+    SPEC_KEYS = COMMON_SPEC_KEYS | {"variable", "options", "answer", "multiple", "shuffle", "partial_credit",
+                                    "feedback"}
+
+    @classmethod
+    def spec_problems(cls, spec, *, source, graded):
+        out = super().spec_problems(spec, source=source, graded=graded)
+        if source and spec.get("answer") is None:
+            out.append("mcq exercise needs 'answer' (indices or texts of the correct options)")
+        return out
+
+    def digest_key(self, salt):
+        if self.answer is None:
+            return None
+        return {"salt": salt, "digest": digest(salt, self.id, "mcq", ",".join(map(str, self.answer)))}
+
+    def _readable_selection(self, answer, student_id):
+        """(chosen, None) or (None, the CheckResult for an answer that cannot be read)."""
+        chosen, problems = self.selection(answer, student_id)
+        if problems:
+            return None, CheckResult(self.id, self.kind, 0, self.points, "incorrect", problems)
+        if not chosen:
+            return None, _unanswered(self, "at least one option label")
+        if not self.multiple and len(chosen) != 1:
+            return None, CheckResult(self.id, self.kind, 0, self.points, "incorrect", ["Choose exactly one option."])
+        return chosen, None
+
+    def check_digest(self, answer, key, student_id):
+        chosen, bad = self._readable_selection(answer, student_id)
+        if bad is not None:
+            return bad
+        ok = digest(key["salt"], self.id, "mcq", ",".join(map(str, chosen))) == key["digest"]
+        fb = [] if ok else (["Not fully right yet (the course grader gives partial credit)."]
+                            if self.multiple else ["That is not the right option; reread the question."])
+        return CheckResult(self.id, self.kind, self.points if ok else 0, self.points,
+                           "correct" if ok else "incorrect", fb)
+
+    def check_recorded(self, answer, student_id):
+        chosen, bad = self._readable_selection(answer, student_id)
+        if bad is not None:
+            return bad
+        labels = ", ".join(self.label_for(i, student_id) for i in chosen)
+        return CheckResult(self.id, self.kind, 0, self.points, "recorded", [f"Your answer: {labels}. {_LATER}"])
+
     def _spec_extra(self, include_key):
         d = {"options": list(self.options), "multiple": self.multiple, "shuffle": self.shuffle,
              "partial_credit": self.partial_credit}
@@ -433,6 +618,24 @@ class MultipleChoice(Exercise):
 
 
 # =====================================================================================
+def _key_problems(cls, spec, source) -> list[str]:
+    """A numeric or array source needs its key: a fixed answer, or a generator and a solver."""
+    has_gen = spec.get("generator") is not None
+    out = []
+    if source and not has_gen and spec.get("answer") is None:
+        out.append(f"{cls.kind} exercise needs 'answer' or 'generator' + 'solver'")
+    if source and has_gen and spec.get("solver") is None:
+        out.append(f"a randomised {cls.kind} exercise needs a 'solver' (it computes each student's answer)")
+    return out
+
+
+def _digest_match(ex, value: float, want: str, salt: str, *prefix) -> bool:
+    """Whether ``value`` is in a tolerance bucket next to the one the digest was made of (this
+    accepts all the grader accepts, and values up to about twice the tolerance away)."""
+    tag, extra = (prefix[0], list(prefix[1:])) if prefix else ("num", [])
+    return any(digest(salt, ex.id, tag, *extra, bucket_text(b)) == want for b in ex.tolerance.candidates(value))
+
+
 def _tolerance_kw(kw):
     return {k: kw.pop(k) for k in ("comparison", "rtol", "atol", "digits") if k in kw}
 
@@ -480,6 +683,40 @@ class Numeric(Exercise):
             if k != 0 and abs(math.log10(ratio) - k) < 0.02:
                 fb.append("Off by a power of ten: check units and scaling.")
         return fb
+
+    SPEC_KEYS = COMMON_SPEC_KEYS | _TOL_KEYS | _RAND_KEYS | {"variable", "answer", "feedback"}
+
+    @classmethod
+    def spec_problems(cls, spec, *, source, graded):
+        return Exercise.spec_problems.__func__(cls, spec, source=source, graded=graded) + _key_problems(cls, spec, source)
+
+    def digest_key(self, salt):
+        if self.answer is None:
+            return None
+        return {"salt": salt, "digest": digest(salt, self.id, "num", bucket_text(self.tolerance.bucket(self.answer)))}
+
+    def _one_number(self, answer):
+        sub = _to_float_array(answer)
+        if sub.size != 1:
+            return None, CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                                     [f"Expected a single number, got an array of shape {_fmt_shape(sub.shape)}."])
+        return float(sub.reshape(())), None
+
+    def check_digest(self, answer, key, student_id):
+        x, bad = self._one_number(answer)
+        if bad is not None:
+            return bad
+        ok = _digest_match(self, x, key["digest"], key["salt"])
+        return CheckResult(self.id, self.kind, self.points if ok else 0, self.points, "correct" if ok else "incorrect",
+                           [] if ok else [f"Not {self.tolerance.describe()} of the expected value."])
+
+    def check_recorded(self, answer, student_id):
+        x, bad = self._one_number(answer)
+        if bad is not None:
+            return bad
+        if not math.isfinite(x):
+            return CheckResult(self.id, self.kind, 0, self.points, "incorrect", ["Your answer is not a finite number."])
+        return CheckResult(self.id, self.kind, 0, self.points, "recorded", [f"Your answer is a number. {_LATER}"])
 
     def _spec_extra(self, include_key):
         d = self.tolerance.to_spec()
@@ -571,6 +808,42 @@ class ArrayAnswer(Exercise):
         return CheckResult(self.id, self.kind, pts, self.points, status_for(pts, self.points), fb,
                            details={"wrong_entries": bad, "entries": n})
 
+    SPEC_KEYS = COMMON_SPEC_KEYS | _TOL_KEYS | _RAND_KEYS | {"variable", "answer", "shape", "name", "labels",
+                                                            "partial", "feedback"}
+    spec_problems = classmethod(Numeric.spec_problems.__func__)  # the same rules: a key, or generator + solver
+
+    def digest_key(self, salt):
+        if self.answer is None:
+            return None
+        return {"salt": salt, "shape": list(self.answer.shape),
+                "digests": [digest(salt, self.id, "cell", i, bucket_text(self.tolerance.bucket(v)))
+                            for i, v in enumerate(self.answer.reshape(-1))]}
+
+    def _shaped(self, answer, shape):
+        sub = _to_float_array(answer)
+        if shape is not None and sub.shape != tuple(shape):
+            return None, CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                                     [f"Expected {self.name} to have shape {_fmt_shape(tuple(shape))}, "
+                                      f"got {_fmt_shape(sub.shape)}."])
+        return sub, None
+
+    def check_digest(self, answer, key, student_id):
+        sub, bad = self._shaped(answer, key["shape"])
+        if bad is not None:
+            return bad
+        mask = np.array([_digest_match(self, float(v), d, key["salt"], "cell", i)
+                         for i, (v, d) in enumerate(zip(sub.reshape(-1), key["digests"]))], dtype=bool)
+        return self.score_mask(mask.reshape(sub.shape))
+
+    def check_recorded(self, answer, student_id):
+        sub, bad = self._shaped(answer, self.shape)
+        if bad is not None:
+            return bad
+        if not np.all(np.isfinite(sub)):
+            return CheckResult(self.id, self.kind, 0, self.points, "incorrect", ["Your answer is not a finite number."])
+        return CheckResult(self.id, self.kind, 0, self.points, "recorded",
+                           [f"Your answer is an array of shape {_fmt_shape(sub.shape)}. {_LATER}"])
+
     def _spec_extra(self, include_key):
         d = dict(self.tolerance.to_spec())
         d.update({"name": self.name, "partial": self.partial})
@@ -646,9 +919,6 @@ def _jsonable(x):
     return x
 
 
-_RAISED = object()
-
-
 class CodeExercise(Exercise):
     """A function the student writes, checked by calling it on test cases.
 
@@ -660,9 +930,73 @@ class CodeExercise(Exercise):
     """
 
     kind = "code"
+    SPEC_KEYS = COMMON_SPEC_KEYS | _TOL_KEYS | _RAND_KEYS | {"function", "cases", "hidden_cases", "forbid_mutation",
+                                                            "check_args", "driver"}
+    RUN_FIELD = "calls"
+
+    @classmethod
+    def placeholder(cls, variable):
+        return CODE_PLACEHOLDER
+
+    @classmethod
+    def spec_problems(cls, spec, *, source, graded):
+        out = []
+        has_gen = spec.get("generator") is not None
+        public = spec.get("cases", [])
+        if graded:
+            hidden = spec.get("hidden_cases") if source else None
+            if source and not hidden and not public:
+                out.append("a graded code exercise needs 'hidden_cases' (or public 'cases')")
+            cases = (hidden or []) + public
+            if any(c.get("expected") is None for c in cases) and spec.get("solver") is None:
+                out.append("cases without 'expected' need a 'solver'")
+            if any(c.get("seed") is not None for c in cases) and not has_gen:
+                out.append("seeded cases need a 'generator'")
+        if not source and public and any(c.get("expected") is None for c in public) and spec.get("solver") is None:
+            out.append("public cases without 'expected' need a 'solver'")
+        ref = spec.get("driver")
+        if ref is not None:
+            if not isinstance(ref, str) or ":" not in ref:
+                out.append(f"rlf.driver must be 'package.module:function', got {ref!r}")
+            elif ref.startswith("rlf.grading.solvers:"):
+                out.append("rlf.driver runs in the student's interpreter: it cannot be a solver")
+        return out
+
+    def student_entry(self):
+        # public cases are public: their expected results are worked out here, at build time,
+        # so that check() needs no solver in the student's runtime
+        entry = super().student_entry()
+        if self.cases:
+            entry["cases"] = [dict(c.to_spec(), expected=_jsonable(self.expected_for(c))) for c in self.cases]
+        return entry
+
+    def instructor_entry(self):
+        entry = super().instructor_entry()
+        if self.cases:  # worked out here too: the browser has no solvers
+            entry["cases"] = [dict(c.to_spec(), expected=_jsonable(self.expected_for(c))) for c in self.cases]
+        return entry
+
+    def formative(self, answer, student_id, key=None):
+        return self.grade(answer, student_id, which="public")
+
+    @classmethod
+    def freeze(cls, value):
+        return None  # the function itself stays in the run; its results come from the calls
+
+    def judge(self, data, student_id):
+        if not isinstance(data, dict) or data.get("missing"):
+            return self.grade(MISSING, student_id)
+        if "not_callable" in data:
+            return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                               [f"{self.function} should be a function, got a {str(data['not_callable'])[:60]}."])
+        if "skipped" in data:
+            return CheckResult(self.id, self.kind, 0, self.points, "error",
+                               ["Calling your function on the test cases did not finish in time, or ran out of memory."])
+        return self.score(data.get("records"), "hidden")
 
     def __init__(self, id, function: str, *, cases=(), hidden_cases=None, points=1.0,
-                 forbid_mutation=False, tolerance: Tolerance | None = None, **kw):
+                 forbid_mutation=False, tolerance: Tolerance | None = None, check_args=(),
+                 driver=None, **kw):
         tol_kw = _tolerance_kw(kw)
         kw.pop("variable", None)
         super().__init__(id, points, **kw)
@@ -675,6 +1009,15 @@ class CodeExercise(Exercise):
         self.hidden_cases = (None if hidden_cases is None else
                              [c if isinstance(c, Case) else Case.from_spec(c) for c in hidden_cases])
         self.forbid_mutation = bool(forbid_mutation)
+        # arguments (names, or positions as "0", "1", ...) whose state after the call is part
+        # of the result: for functions that update an array in place
+        self.check_args = tuple(str(a) for a in (check_args or ()))
+        # "module:function" called as driver(student_function, *args, **kwargs) -> plain data,
+        # for what is not one call (a class to step through, a rollout); public code, it runs
+        # in the student's interpreter. The solver then returns the reference result directly.
+        self.driver = driver
+        if self.driver is not None and self.check_args:
+            raise ValueError(f"{id}: give either a driver or check_args, not both")
 
     # ------------------------------------------------------------------ inputs
     def case_inputs(self, case: Case) -> tuple[list, dict]:
@@ -696,54 +1039,114 @@ class CodeExercise(Exercise):
         return _plain(resolve(self.solver)(*copy.deepcopy(args), **copy.deepcopy(kwargs)))
 
     # ------------------------------------------------------------------ grading
+    def cases_for(self, which: str = "hidden") -> tuple[list[Case], bool]:
+        """The cases a grade uses and whether they are the hidden ones."""
+        hidden = which == "hidden" and self.hidden_cases is not None
+        return (self.hidden_cases if hidden else self.cases), hidden
+
+    def run_case(self, fn, args, kwargs, driver=None) -> dict:
+        """Phase 1, in the student's interpreter: call the student's ``fn`` on one case's
+        inputs and return what happened as plain data (:mod:`rlf.grading.wire`): what it
+        returned (with ``check_args``: also those arguments after the call), which inputs it
+        changed, or which exception it raised.  No expected value is needed or known here."""
+        from .wire import WireError, to_wire
+
+        pristine = (copy.deepcopy(args), copy.deepcopy(kwargs))
+        try:
+            if driver is not None:
+                observed = driver(fn, *args, **kwargs)
+            else:
+                out = fn(*args, **kwargs)
+                observed = out if not self.check_args else [out] + [self._arg(args, kwargs, n) for n in self.check_args]
+            mutated = self._mutated(pristine, (args, kwargs))
+        except BaseException as e:  # noqa: BLE001 - SystemExit etc. count as failures
+            return {"raised": type(e).__name__[:80], "message": str(e)[:160] if not isinstance(e, NotImplementedError) else ""}
+        try:
+            return {"out": to_wire(observed), "mutated": mutated}
+        except (WireError, RecursionError, TypeError, ValueError, OverflowError) as e:
+            return {"unreadable": f"{type(e).__name__}: {str(e)[:120]}"}
+
+    @staticmethod
+    def _arg(args, kwargs, name):
+        if isinstance(name, int) or (isinstance(name, str) and name.isdigit()):
+            return args[int(name)]
+        return kwargs[name]
+
+    def expected_for(self, case: Case) -> object:
+        """The reference result of one case (trusted side: solvers are not in the student wheel)."""
+        args, kwargs = self.case_inputs(case)
+        if case.expected is not None:
+            return _plain(case.expected)
+        if self.solver is None:
+            raise ValueError(f"{self.id}: case without 'expected' needs a solver")
+        a, k = copy.deepcopy(args), copy.deepcopy(kwargs)
+        out = resolve(self.solver)(*a, **k)
+        if self.check_args and self.driver is None:
+            out = [out] + [self._arg(a, k, n) for n in self.check_args]
+        return _plain(out)
+
     def grade(self, answer, student_id: str = "", which: str = "hidden") -> CheckResult:
-        """``answer`` is the student's function; ``which`` is 'hidden' or 'public'."""
+        """Run and score in one process (the formative ``check`` on public cases, and tests);
+        ``answer`` is the student's function, ``which`` is 'hidden' or 'public'."""
+        from .wire import from_wire
+
         if is_unanswered(answer):
             return _unanswered(self, f"a function named {self.function}")
         if not callable(answer):
             return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
                                [f"{self.function} should be a function, got a "
                                 f"{type(answer).__name__}."], grade_id=self.grade_id)
-        hidden = which == "hidden" and self.hidden_cases is not None
-        cases = self.hidden_cases if hidden else self.cases
+        cases, _ = self.cases_for(which)
+        driver = resolve(self.driver) if self.driver else None
+        records = []
+        for case in cases:
+            args, kwargs = self.case_inputs(case)
+            records.append(from_wire(self.run_case(answer, args, kwargs, driver)))
+        return self.score(records, which)
+
+    def score(self, records: list, which: str = "hidden") -> CheckResult:
+        """Phase 2, trusted: compare the records of :meth:`run_case` (one per case, in
+        order) with the reference results.  ``records`` may come from anywhere; anything
+        malformed counts as a failed case."""
+        cases, hidden = self.cases_for(which)
         if not cases:
             return CheckResult(self.id, self.kind, 0, self.points, "error",
                                ["No test cases are available for this exercise."],
                                grade_id=self.grade_id)
-        # Phase 1: run the student's function on every case and freeze what it returns,
-        # before any expected value is computed or loaded.
-        runs = []
-        for case in cases:
-            args, kwargs = self.case_inputs(case)
-            pristine = (copy.deepcopy(args), copy.deepcopy(kwargs))
-            try:
-                out = answer(*args, **kwargs)
-                out = _plain(out)
-                mutated = self._mutated(pristine, (args, kwargs))
-                runs.append((case, pristine, out, None, mutated))
-            except BaseException as e:  # noqa: BLE001 - SystemExit etc. count as failures
-                runs.append((case, pristine, _RAISED, e, []))
-        # Phase 2: compare.
+        if not isinstance(records, list) or len(records) != len(cases):
+            records = [None] * len(cases)
         got, total, fb, statuses = 0.0, 0.0, [], []
-        for i, (case, (args, kwargs), out, exc, mutated) in enumerate(runs, start=1):
+        for i, (case, rec) in enumerate(zip(cases, records), start=1):
             total += case.points
             name = f"{'hidden' if hidden else 'public'} case {i}"
             if case.label and not hidden:
                 name += f" ({case.label})"
-            if exc is not None:
-                if isinstance(exc, NotImplementedError):
+            if not isinstance(rec, dict):
+                statuses.append("error")
+                fb.append(f"{name}: no result came back for it.")
+                continue
+            if "raised" in rec:
+                if rec.get("raised") == "NotImplementedError":
                     statuses.append("unanswered")
                     fb.append(f"{name}: {self.function} is not implemented yet.")
                 else:
                     statuses.append("error")
-                    msg = str(exc)[:160]
-                    fb.append(f"{name}: your function raised {type(exc).__name__}"
+                    msg = str(rec.get("message") or "")[:160]
+                    fb.append(f"{name}: your function raised {str(rec.get('raised'))[:80]}"
                               + (f": {msg}" if msg else "") + ".")
                 continue
-            expected = self._expected_for(case, args, kwargs)
-            problem = self._compare(out, expected)
+            if "out" not in rec:
+                statuses.append("error")
+                why = str(rec.get("unreadable") or "no result")[:160]
+                fb.append(f"{name}: what your function returned could not be read ({why}).")
+                continue
+            try:
+                problem = self._compare(rec["out"], self.expected_for(case), parts=self._part_names())
+            except Exception as e:  # noqa: BLE001 - a result too odd to compare is a wrong one
+                problem = f"what your function returned could not be compared ({type(e).__name__})"
+            mutated = rec.get("mutated") if isinstance(rec.get("mutated"), list) else []
             if problem is None and mutated and self.forbid_mutation:
-                problem = f"it modified its input {', '.join(mutated)} in place"
+                problem = f"it modified its input {', '.join(str(m)[:40] for m in mutated[:5])} in place"
             if problem is None:
                 got += case.points
                 statuses.append("ok")
@@ -751,6 +1154,7 @@ class CodeExercise(Exercise):
                 statuses.append("fail")
                 line = f"{name}: {problem}"
                 if not hidden:
+                    args, kwargs = self.case_inputs(case)
                     line += f" (inputs: {self._show_inputs(args, kwargs)})"
                 if case.hint:
                     line += f". Hint: {case.hint}"
@@ -767,7 +1171,7 @@ class CodeExercise(Exercise):
         if st == "unanswered":
             head, fb = [f"{self.function} is not implemented yet."], []
         return CheckResult(self.id, self.kind, pts, self.points, st,
-                           head + (fb if st != "correct" else []), grade_id=self.grade_id,
+                           head + (fb[:12] if st != "correct" else []), grade_id=self.grade_id,
                            details={"cases": len(cases), "passed": passed})
 
     @staticmethod
@@ -782,28 +1186,60 @@ class CodeExercise(Exercise):
                 names.append(f"'{k}'")
         return names
 
-    def _compare(self, out, expected) -> str | None:
+    def _part_names(self):
+        if self.check_args and self.driver is None:
+            return ["the returned value"] + [f"{n if not str(n).isdigit() else 'argument ' + str(int(n) + 1)} "
+                                             "after the call" for n in self.check_args]
+        return None
+
+    def _compare(self, out, expected, _where: str = "", parts=None) -> str | None:
+        """What is wrong with ``out`` against ``expected`` (None when it matches): numbers
+        and arrays within the tolerance, lists and dicts part by part, the rest exactly."""
+        at = f" in {_where}" if _where else ""
         if _numeric_like(expected):
             if out is None:
-                return "your function returned None (did you forget `return`?)"
+                return "your function returned None (did you forget `return`?)" if not _where else f"None{at}"
+            if isinstance(out, (bool, str, dict)):
+                return f"expected numbers{at}, got a {type(out).__name__}"
             try:
                 o = np.asarray(out, dtype=np.float64)
-            except (TypeError, ValueError):
-                return f"expected numbers, your function returned a {type(out).__name__}"
+            except (TypeError, ValueError, OverflowError):
+                return f"expected numbers{at}, your function returned a {type(out).__name__}"
             e = np.asarray(expected, dtype=np.float64)
             if o.shape != e.shape:
-                return (f"returned shape {_fmt_shape(o.shape)} but shape {_fmt_shape(e.shape)} "
+                return (f"returned shape {_fmt_shape(o.shape)}{at} but shape {_fmt_shape(e.shape)} "
                         "was expected")
             ok = self.tolerance.ok_array(o, e)
             if not ok.all():
-                return ("wrong value" if ok.ndim == 0 else
-                        f"{int(ok.size - ok.sum())} of {ok.size} entries are wrong")
+                return (f"wrong value{at}" if ok.ndim == 0 else
+                        f"{int(ok.size - ok.sum())} of {ok.size} entries are wrong{at}")
+            return None
+        if isinstance(expected, list):
+            if isinstance(out, np.ndarray):
+                out = out.tolist() if out.ndim else out.item()
+            if not isinstance(out, list):
+                return f"expected a sequence of {len(expected)} results{at}, got a {type(out).__name__}"
+            if len(out) != len(expected):
+                return f"expected {len(expected)} results{at}, got {len(out)}"
+            for i, (o, e) in enumerate(zip(out, expected)):
+                name = parts[i] if parts and not _where and i < len(parts) else f"part {i + 1}"
+                p = self._compare(o, e, f"{_where}[{i}]" if _where else name)
+                if p is not None:
+                    return p
+            return None
+        if isinstance(expected, dict):
+            if not isinstance(out, dict) or set(out) != set(expected):
+                return f"expected a dict with keys {sorted(expected)}{at}"
+            for k in expected:
+                p = self._compare(out[k], expected[k], f"{_where}[{k!r}]" if _where else repr(k))
+                if p is not None:
+                    return p
             return None
         if isinstance(expected, bool) or not isinstance(expected, (int, float)):
             if _plain_equal(out, expected):
                 return None
-            return "wrong result" if type(out) is type(expected) else (
-                f"returned a {type(out).__name__}, expected a {type(expected).__name__}")
+            return f"wrong result{at}" if type(out) is type(expected) else (
+                f"returned a {type(out).__name__}{at}, expected a {type(expected).__name__}")
         return None
 
     def _show_inputs(self, args, kwargs) -> str:
@@ -812,6 +1248,10 @@ class CodeExercise(Exercise):
 
     def _spec_extra(self, include_key):
         d = {"function": self.function, "forbid_mutation": self.forbid_mutation}
+        if self.check_args:
+            d["check_args"] = list(self.check_args)
+        if self.driver is not None:
+            d["driver"] = _ref(self.driver)
         d.update(self.tolerance.to_spec())
         if self.cases:
             d["cases"] = [c.to_spec() for c in self.cases]
@@ -824,6 +1264,7 @@ class CodeExercise(Exercise):
         return cls(function=spec.get("function"), cases=spec.get("cases", ()),
                    hidden_cases=spec.get("hidden_cases"),
                    forbid_mutation=spec.get("forbid_mutation", False),
+                   check_args=spec.get("check_args", ()), driver=spec.get("driver"),
                    tolerance=Tolerance.from_spec(spec) if "comparison" in spec or "rtol" in spec
                    else None, **cls._common(spec))
 
@@ -868,6 +1309,21 @@ class Rubric(Exercise):
     """A free-text / open answer graded by a human; the autograder records it only."""
 
     kind = "rubric"
+    RUN_FIELD = None  # judged on the submitted cell's text
+
+    @classmethod
+    def placeholder(cls, variable):
+        return "# YOUR ANSWER HERE"
+
+    def formative(self, answer, student_id, key=None):
+        return self.grade(answer, student_id)
+
+    @classmethod
+    def freeze(cls, value):
+        return None
+
+    def judge(self, data, student_id):
+        return self.grade(data if isinstance(data, str) else "", student_id)
 
     def __init__(self, id, *, points=1.0, **kw):
         kw.pop("generator", None), kw.pop("solver", None)

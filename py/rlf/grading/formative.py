@@ -12,8 +12,11 @@ instructor build; see :mod:`rlf.grading.keys`).  Students then call
   ``check_answer(...)`` to get the :class:`CheckResult` without printing.
 
 These checks are advisory: they run in the student's browser, on code and data the
-student controls.  The grade comes from the course grader (``rlf.grading.autograde``),
-which re-runs the notebook with hidden tests the student never received.
+student controls.  An exercise judged on submission (the default) ships no key at all, so
+``check`` only says its answer is recorded; one with instant feedback ships a salted digest.
+The grade comes from the course grader (``rlf.grading.judge``), which re-runs the notebook and
+judges what it produced, with hidden cases the student never received, outside the student's
+runtime.
 
 >>> _ = install_key({"schema": "rlf.key/1", "lesson": "s99", "mode": "plain",
 ...     "exercises": {"s99-a1": {"kind": "numeric", "id": "s99-a1", "answer": 2.0}}})
@@ -98,7 +101,7 @@ def exercise(exercise_id: str):
 
 
 def _needs_student(ex) -> bool:
-    return ex.randomised or (ex.kind == "mcq" and ex.shuffle)
+    return ex.personalised
 
 
 def _student_or_raise(ex) -> str:
@@ -194,8 +197,8 @@ class public_tests:
     (:func:`rlf.grading.assign.guard_public_tests`). A :class:`NotImplementedError` (the
     placeholder of an unwritten solution) is reported and swallowed, so the rest of the lesson
     runs; a failing check (``AssertionError``) or any other error still shows as usual. This
-    is feedback only: the grader runs the instructor's unwrapped copy of the tests, where the
-    same unwritten function scores nothing ("unanswered").
+    is feedback only: the grader does not run tests cells; it judges the student's functions on
+    hidden cases, where an unwritten function scores nothing ("unanswered").
 
     >>> with public_tests("demo-tests"):
     ...     raise NotImplementedError()

@@ -1,23 +1,22 @@
-"""Parameter generators and reference solvers for randomised exercises.
+"""Parameter generators for randomised exercises (public: students see their numbers).
 
 A *generator* takes a ``numpy.random.Generator`` and returns a JSON-friendly dict of
-parameters; a *solver* takes those parameters as keyword arguments and returns the
-answer.  Exercises refer to them as ``"rlf.grading.generators:td0_params"`` etc.
+parameters.  Exercises refer to them as ``"rlf.grading.generators:td0_params"``.  The
+*solvers* that turn parameters into answers live in :mod:`rlf.grading.solvers`, which is
+not shipped to students.
 
 Generators draw only through :func:`uniform`, :func:`integer` and :func:`choice`,
 which use ``rng.random()`` (53-bit doubles from PCG64) and round the result, so the
-parameters are identical in CPython on x86-64 and in Pyodide on wasm32.  The solvers
-here are small self-contained reference implementations; lessons may point at the
-``rlf`` kernels instead once those exist.
+parameters are identical in CPython on x86-64 and in Pyodide on wasm32.  Hidden test
+cases are drawn on the judge's side and sent to the student's runtime as data, so their
+generators may use any NumPy draw (:func:`sarsa_case`, :func:`actor_critic_case`).
 
 >>> import numpy as np
 >>> p = discounted_return_params(np.random.Generator(np.random.PCG64(1)))
 >>> sorted(p)
 ['gamma', 'rewards']
->>> discounted_return([1, 0, 2], 0.5)
-1.5
->>> td0_update([0.0, 1.0], 0, 1.0, 1, 0.5, 0.9).tolist()
-[0.95, 1.0]
+>>> sorted(sarsa_case(np.random.default_rng(0)))
+['a', 'a_next', 'alpha', 'gamma', 'q', 'r', 's', 's_next', 'terminated']
 """
 
 from __future__ import annotations
@@ -26,9 +25,8 @@ import numpy as np
 
 __all__ = [
     "uniform", "integer", "choice",
-    "discounted_return_params", "discounted_return",
-    "td0_params", "td0_update",
-    "q_learning_params", "q_learning_updates",
+    "discounted_return_params", "td0_params", "q_learning_params",
+    "sarsa_case", "actor_critic_case",
 ]
 
 
@@ -52,14 +50,6 @@ def discounted_return_params(rng) -> dict:
     return {"rewards": [integer(rng, -2, 5) for _ in range(n)], "gamma": uniform(rng, 0.5, 0.95)}
 
 
-def discounted_return(rewards, gamma) -> float:
-    """G_0 = sum_t gamma^t r_{t+1}."""
-    g = 0.0
-    for r in reversed(list(rewards)):
-        g = float(r) + float(gamma) * g
-    return g
-
-
 # ----------------------------------------------------------------- TD(0)
 def td0_params(rng) -> dict:
     n = integer(rng, 4, 6)
@@ -74,14 +64,6 @@ def td0_params(rng) -> dict:
     }
 
 
-def td0_update(V, s, r, s_next, alpha, gamma, done=False) -> np.ndarray:
-    """Return a new value array after one TD(0) update of state ``s`` (input unchanged)."""
-    V = np.array(V, dtype=np.float64)
-    target = r + (0.0 if done else gamma * V[s_next])
-    V[s] += alpha * (target - V[s])
-    return V
-
-
 # ----------------------------------------------------------------- Q-learning
 def q_learning_params(rng, n_states: int = 4, n_actions: int = 4, n_updates: int = 3) -> dict:
     Q = [[uniform(rng, -1.0, 1.0) for _ in range(n_actions)] for _ in range(n_states)]
@@ -94,10 +76,18 @@ def q_learning_params(rng, n_states: int = 4, n_actions: int = 4, n_updates: int
             "gamma": choice(rng, [0.9, 0.99])}
 
 
-def q_learning_updates(Q, transitions, alpha, gamma) -> np.ndarray:
-    """The Q-table after applying the (s, a, r, s', done) transitions in order."""
-    Q = np.array(Q, dtype=np.float64)
-    for s, a, r, s2, done in transitions:
-        target = r + (0.0 if done else gamma * Q[int(s2)].max())
-        Q[int(s), int(a)] += alpha * (target - Q[int(s), int(a)])
-    return Q
+# ----------------------------------------------------------------- hidden cases (judge side)
+def sarsa_case(rng) -> dict:
+    """One SARSA update to check: a random table and transition (lesson 12, C1)."""
+    s, a, s2, a2 = (int(x) for x in rng.integers(0, [6, 4, 6, 4]))
+    return {"q": rng.normal(size=(6, 4)), "s": s, "a": a, "r": float(rng.normal()), "s_next": s2,
+            "a_next": a2, "terminated": bool(rng.random() < 0.3), "alpha": float(rng.uniform(0.05, 1)),
+            "gamma": float(rng.uniform(0.5, 1))}
+
+
+def actor_critic_case(rng) -> dict:
+    """One batch for the actor-critic gradients (lesson 12, C3)."""
+    b, na = int(rng.integers(1, 7)), int(rng.integers(2, 6))
+    return {"logits": rng.normal(0, 2, (b, na)), "actions": rng.integers(0, na, b).astype(np.int64),
+            "rewards": rng.normal(size=b), "values": rng.normal(size=b), "next_values": rng.normal(size=b),
+            "terminated": (rng.random(b) < 0.3).astype(float), "gamma": float(rng.uniform(0.5, 1.0))}

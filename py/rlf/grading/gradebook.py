@@ -2,8 +2,13 @@
 
 One row per graded item (exercise answer or test cell) and student::
 
-    student, lesson, exercise, grade_id, kind, points, max_points, status,
+    student, lesson, exercise, grade_id, kind, points, max_points, status, advisory,
     report_status, feedback, errors, response
+
+``advisory`` is ``yes`` for an exercise with instant feedback: its key shipped to the student
+as a digest (``rlf.grading.keys``), which a student can search, so its points show what the
+student submitted but are not proof of the work. Exercises judged on submission (the default)
+have an empty ``advisory``.
 
 ``feedback`` joins the item's feedback lines; ``errors`` joins the submission's
 verdicts of severity error/tamper (the same on every row of that report), so a
@@ -22,7 +27,7 @@ SIS User ID, SIS Login ID, Section``, one column per lesson named ``<lesson> (<p
 >>> rows[0]["exercise"], rows[0]["points"], rows[0]["max_points"]
 ('s3-b1', 2.0, 2.0)
 >>> print(to_csv(rows).splitlines()[0])
-student,lesson,exercise,grade_id,kind,points,max_points,status,report_status,feedback,errors,response
+student,lesson,exercise,grade_id,kind,points,max_points,status,advisory,report_status,feedback,errors,response
 >>> print(lms_csv([rep], "moodle"), end="")
 ID number,s3
 alice,2
@@ -39,7 +44,7 @@ from .marks import csv_safe
 from .results import GradeReport
 
 COLUMNS = ["student", "lesson", "exercise", "grade_id", "kind", "points", "max_points", "status",
-           "report_status", "feedback", "errors", "response"]
+           "advisory", "report_status", "feedback", "errors", "response"]
 
 __all__ = ["COLUMNS", "gradebook_rows", "totals", "to_csv", "write_csv", "write_json", "lms_csv", "main"]
 
@@ -58,7 +63,7 @@ def gradebook_rows(reports) -> list[dict]:
         errors = " | ".join(v.text() for v in rep.verdicts if v.severity in ("error", "tamper"))
         if not rep.results:
             rows.append({"student": rep.student, "lesson": rep.lesson, "exercise": "", "grade_id": "",
-                         "kind": "", "points": 0.0, "max_points": 0.0, "status": rep.status,
+                         "kind": "", "points": 0.0, "max_points": 0.0, "status": rep.status, "advisory": "",
                          "report_status": rep.status, "feedback": "", "errors": errors, "response": ""})
         for r in rep.results:
             rubric = r.kind == "rubric"
@@ -67,6 +72,7 @@ def gradebook_rows(reports) -> list[dict]:
                 "grade_id": r.grade_id or r.exercise, "kind": r.kind, "points": r.points,
                 "max_points": r.max_points,
                 "status": "awaiting-mark" if rubric and r.status == "manual" else r.status,
+                "advisory": "yes" if r.details.get("advisory") else "",
                 "report_status": rep.status, "feedback": " | ".join(r.feedback), "errors": errors,
                 "response": r.details.get("response", "") if rubric else "",
             })
@@ -74,12 +80,12 @@ def gradebook_rows(reports) -> list[dict]:
 
 
 def totals(reports) -> list[dict]:
-    """One row per (student, lesson): points, max_points, manual_points, status."""
+    """One row per (student, lesson): points, max_points, manual_points, advisory_points, status."""
     out = []
     for rep in map(_as_report, reports):
         out.append({"student": rep.student, "lesson": rep.lesson, "points": rep.points,
                     "max_points": rep.max_points, "manual_points": rep.manual_points,
-                    "status": rep.status})
+                    "advisory_points": rep.advisory_points, "status": rep.status})
     return out
 
 
@@ -122,7 +128,7 @@ def lms_csv(reports, shape: str = "canvas") -> str:
 
 def write_csv(reports, path) -> Path:
     path = Path(path)
-    path.write_text(to_csv(gradebook_rows(reports)), encoding="utf-8")
+    path.write_text(to_csv(gradebook_rows(reports)), encoding="utf-8", errors="replace")
     return path
 
 
@@ -130,7 +136,7 @@ def write_json(reports, path) -> Path:
     path = Path(path)
     reports = list(map(_as_report, reports))
     data = {"schema": "rlf.gradebook/1", "rows": gradebook_rows(reports), "totals": totals(reports)}
-    path.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    path.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8", errors="replace")
     return path
 
 

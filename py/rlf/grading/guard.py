@@ -255,7 +255,9 @@ def scan_source(source: str, modules: dict[str, str] | None = None) -> list[Find
             add("tamper", "forbidden-import", FORBIDDEN_IMPORTS[top], node)
         elif any(mod == g or mod.startswith(g + ".") for g in GRADER_MODULES):
             add("tamper", "imports-grader", f"imports grader internals ({mod})", node)
-        elif mod == "rlf.grading.generators" or mod.startswith("rlf.grading.generators."):
+        elif any(mod == g or mod.startswith(g + ".") for g in ("rlf.grading.solvers", "rlf.grading.generators")):
+            # the solvers moved to rlf.grading.solvers (judge-only: absent from the student
+            # wheel, but importable wherever a submission is graded in the judge's process)
             add("warning", "uses-reference-solver", "imports the reference solvers", node)
         elif top in ("subprocess", "multiprocessing", "threading", "signal", "atexit", "asyncio"):
             add("warning", "unusual-import", f"imports {top}", node)

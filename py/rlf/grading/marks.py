@@ -245,6 +245,6 @@ def write_manual_exports(reports, folder) -> list[Path]:
         for row in sorted(rows, key=lambda r: r["student"]):
             w.writerow({k: csv_safe(row[k]) for k in EXPORT_COLUMNS})
         path = folder / f"{_name(lesson)}__{_name(exercise)}.csv"
-        path.write_text(buf.getvalue(), encoding="utf-8")
+        path.write_text(buf.getvalue(), encoding="utf-8", errors="replace")
         paths.append(path)
     return paths

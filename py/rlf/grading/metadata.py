@@ -22,9 +22,10 @@ code           true        either  code       defines ``function``; with ``grade
                                               the points come from ``hidden_cases``
 rubric         true        true    any        free answer, graded by a human
 identity       true        false   code       ``set_student("...")``
-tests          false       true    code       assert-style tests (``### BEGIN HIDDEN
-                                              TESTS`` blocks allowed), all-or-nothing
-hidden-tests   false       true    code       removed from the student build
+tests          false       false   code       the student's own assert-style checks:
+                                              ungraded (the grader does not run them)
+hidden-tests   --          --      --         no longer accepted: graded functions are
+                                              judged on ``hidden_cases`` instead
 key            false       false   code       generated formative answer key (locked)
 (none)         any nbgrader combination: plain nbgrader cell / locked context cell
 =============  ==========  ======  =========  ==========================================
@@ -49,7 +50,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from .exercises import EXERCISE_KINDS, SECRET_KEYS, Exercise, resolve
+from .exercises import COMMON_SPEC_KEYS, EXERCISE_KINDS, SECRET_KEYS, Exercise, resolve
 from .ids import EXERCISE_ID_RE, GRADE_ID_RE, exercise_of, is_exercise_id, is_grade_id, is_lesson_id
 
 NBGRADER_SCHEMA_VERSION = 3
@@ -63,20 +64,10 @@ KINDS = ANSWER_KINDS + TEST_KINDS + ("key",)
 
 NBGRADER_KEYS = {"grade_id", "points", "solution", "grade", "locked", "schema_version",
                  "cell_type", "checksum", "task"}
-_COMMON = {"kind", "exercise", "schema_version", "title"}
-_TOL = {"comparison", "rtol", "atol", "digits"}
-_RAND = {"generator", "solver", "array_args"}
-RLF_KEYS = {
-    "mcq": _COMMON | {"variable", "options", "answer", "multiple", "shuffle", "partial_credit"},
-    "numeric": _COMMON | _TOL | _RAND | {"variable", "answer"},
-    "array": _COMMON | _TOL | _RAND | {"variable", "answer", "shape", "name", "labels", "partial"},
-    "code": _COMMON | _TOL | _RAND | {"function", "cases", "hidden_cases", "forbid_mutation"},
-    "rubric": _COMMON,
-    "identity": _COMMON,
-    "tests": _COMMON,
-    "hidden-tests": _COMMON,
-    "key": _COMMON,
-}
+# The exercise kinds' keys come from their classes (rlf.grading.exercises); the other kinds
+# of cell take only the common ones.
+RLF_KEYS = {kind: set(cls.SPEC_KEYS) for kind, cls in EXERCISE_KINDS.items()}
+RLF_KEYS.update({k: set(COMMON_SPEC_KEYS) for k in ("identity", "tests", "hidden-tests", "key")})
 # Lesson headers also carry section, minutes and bloom (lessons/README.md).
 NOTEBOOK_RLF_KEYS = {"lesson", "title", "schema", "mode", "release", "source", "student",
                      "section", "minutes", "bloom", "id", "content_hash", "student_id"}
@@ -252,6 +243,10 @@ def validate_notebook(nb: object, name: str = "<notebook>", *, source: bool = Tr
             err(i, gid_s, "a test cell (grade without solution) must be a code cell")
         # ---- rlf block
         if rlf is None:
+            if grd and not sol and ctype == "code":
+                err(i, gid_s, "an nbgrader test cell (grade without solution) cannot carry points here: it "
+                              "would run in the student's interpreter, where the student's code can read and "
+                              "change it. Give the points to an exercise's hidden_cases (AUTHORING.md)")
             continue
         if not isinstance(rlf, dict):
             err(i, gid_s, "metadata.rlf must be an object")
@@ -262,13 +257,24 @@ def validate_notebook(nb: object, name: str = "<notebook>", *, source: bool = Tr
             continue
         if rlf.get("schema_version", RLF_CELL_SCHEMA_VERSION) != RLF_CELL_SCHEMA_VERSION:
             err(i, gid_s, f"rlf.schema_version must be {RLF_CELL_SCHEMA_VERSION}")
+        if kind == "hidden-tests":
+            err(i, gid_s, "kind hidden-tests is no longer supported: its test code would run in the "
+                          "student's interpreter, where the student's code can read it. Give the exercise "
+                          "hidden_cases (rlf.kind: code) instead; the judge compares them outside that "
+                          "interpreter (AUTHORING.md, 'Functions')")
+            continue
+        if kind == "tests" and grd:
+            err(i, gid_s, "a tests cell cannot carry points: it runs in the student's interpreter, where "
+                          "the student's code can read and change it. Set nbgrader.grade: false and give the "
+                          "points to the exercise's hidden_cases (AUTHORING.md, 'Functions')")
+            continue
         for k in sorted(set(rlf) - RLF_KEYS[kind]):
             err(i, gid_s, f"unknown key rlf.{k} for kind {kind}")
         want = {
             "mcq": (True, True, "code"), "numeric": (True, True, "code"),
             "array": (True, True, "code"), "code": (True, None, "code"),
             "rubric": (True, True, None), "identity": (True, False, "code"),
-            "tests": (False, True, "code"), "hidden-tests": (False, True, "code"),
+            "tests": (False, False, "code"), "hidden-tests": (False, True, "code"),
             "key": (False, False, "code"),
         }[kind]
         if sol != want[0]:
@@ -318,24 +324,9 @@ def _check_spec(cell, name, i, *, source, resolve_refs) -> list[Problem]:
     except Exception as e:  # noqa: BLE001 - report any construction failure
         err(f"invalid {kind} spec: {type(e).__name__}: {e}")
         return P
-    has_gen = spec.get("generator") is not None
-    if kind in ("numeric", "array") and source and not has_gen and spec.get("answer") is None:
-        err(f"{kind} exercise needs 'answer' or 'generator' + 'solver'")
-    if kind == "mcq" and source and spec.get("answer") is None:
-        err("mcq exercise needs 'answer' (indices or texts of the correct options)")
-    if kind == "code" and cell["metadata"]["nbgrader"].get("grade"):
-        cases = spec.get("hidden_cases") if source else None
-        if source and not cases:
-            err("a graded code exercise needs 'hidden_cases' (or set grade: false and use test cells)")
-        needs_solver = any(c.get("expected") is None for c in (cases or []) + spec.get("cases", []))
-        if needs_solver and spec.get("solver") is None:
-            err("cases without 'expected' need a 'solver'")
-        if any(c.get("seed") is not None for c in (cases or []) + spec.get("cases", [])) and not has_gen:
-            err("seeded cases need a 'generator'")
-    if kind == "code" and not source and spec.get("cases"):
-        needs_solver = any(c.get("expected") is None for c in spec["cases"])
-        if needs_solver and spec.get("solver") is None:
-            err("public cases without 'expected' need a 'solver'")
+    for msg in EXERCISE_KINDS[kind].spec_problems(spec, source=source,
+                                                  graded=bool(cell["metadata"]["nbgrader"].get("grade"))):
+        err(msg)
     for ref_key in ("generator", "solver"):
         ref = spec.get(ref_key)
         if ref is None:
@@ -397,7 +388,7 @@ def find_secrets(nb: dict) -> list[str]:
 
 # Fields of a key entry that carry an answer in plaintext (``Exercise.to_spec(include_key=True)``
 # adds them; a hashed entry never has them).
-PLAINTEXT_KEY_FIELDS = ("answer", "hidden_cases", "expected")
+PLAINTEXT_KEY_FIELDS = ("answer", "hidden_cases", "expected", "solver")
 
 
 def key_leaks(src: str) -> list[str]:
@@ -435,4 +426,6 @@ def key_leaks(src: str) -> list[str]:
             for field in PLAINTEXT_KEY_FIELDS:
                 if isinstance(entry, dict) and field in entry:
                     leaks.append(f"plaintext {field} for {eid}")
+            if isinstance(entry, dict) and "key" in entry and entry.get("feedback") != "instant":
+                leaks.append(f"a digest for {eid}, whose feedback is on submission")
     return leaks

@@ -36,11 +36,31 @@ STATUSES = (
     "missing",  # the answer cell is gone from the submission (deleted, retyped, metadata stripped)
     "manual",  # needs a human (rubric); points stay 0 until graded
     "tampered",  # the run was compromised; points forced to 0
+    "recorded",  # formative only: a readable answer, judged when the notebook is submitted
 )
 SEVERITIES = ("info", "warning", "error", "tamper")
 
 __all__ = ["SCHEMA", "STATUSES", "SEVERITIES", "CheckResult", "Verdict", "GradeReport",
-           "validate_report", "status_for"]
+           "validate_report", "status_for", "clean_data"]
+
+
+def clean_data(x):
+    """``x`` with every text valid UTF-8 (a lone surrogate, from a ``\\ud800`` escape in a
+    notebook, becomes U+FFFD) and every non-finite float None: what a report may carry, so that
+    no writer (CSV, JSON) fails on one submission's text."""
+    if isinstance(x, str):
+        try:
+            x.encode("utf-8")
+            return x
+        except UnicodeEncodeError:
+            return x.encode("utf-8", "surrogatepass").decode("utf-8", "replace")
+    if isinstance(x, list):
+        return [clean_data(v) for v in x]
+    if isinstance(x, dict):
+        return {clean_data(k): clean_data(v) for k, v in x.items()}
+    if isinstance(x, float) and x != x or x in (float("inf"), float("-inf")):
+        return None
+    return x
 
 
 def status_for(points: float, max_points: float) -> str:
@@ -86,7 +106,7 @@ class CheckResult:
         )
 
     # ----------------------------------------------------------------- rendering
-    _ICON = {"correct": "✔", "partial": "◐", "manual": "✎"}
+    _ICON = {"correct": "✔", "partial": "◐", "manual": "✎", "recorded": "●"}
 
     def text(self) -> str:
         icon = self._ICON.get(self.status, "✘")
@@ -95,14 +115,14 @@ class CheckResult:
             name += f" [{self.grade_id}]"
         head = f"{icon} {name}: {self.status}"
         if self.max_points:
-            head += f" ({self.points:g}/{self.max_points:g} points)"
+            head += f" ({self._points_text()})"
         return "\n".join([head] + [f"  - {line}" for line in self.feedback])
 
     def html(self) -> str:
-        colour = {"correct": "#1a7f37", "partial": "#9a6700", "manual": "#0969da"}.get(
+        colour = {"correct": "#1a7f37", "partial": "#9a6700", "manual": "#0969da", "recorded": "#0969da"}.get(
             self.status, "#cf222e")
         items = "".join(f"<li>{html.escape(x)}</li>" for x in self.feedback)
-        pts = (f" <span>({self.points:g}/{self.max_points:g} points)</span>"
+        pts = (f" <span>({html.escape(self._points_text())})</span>"
                if self.max_points else "")
         return (
             f'<div class="rlf-check rlf-{html.escape(self.status)}" role="status" '
@@ -112,6 +132,11 @@ class CheckResult:
             + (f'<ul style="margin:2px 0">{items}</ul>' if items else "")
             + "</div>"
         )
+
+    def _points_text(self) -> str:
+        if self.status == "recorded":
+            return f"{self.max_points:g} point{'s' if self.max_points != 1 else ''}, judged on submission"
+        return f"{self.points:g}/{self.max_points:g} points"
 
     def __str__(self) -> str:
         return self.text()
@@ -176,6 +201,12 @@ class GradeReport:
     def auto_max_points(self) -> float:
         return self.max_points - self.manual_points
 
+    @property
+    def advisory_points(self) -> float:
+        """Points of exercises with instant feedback (their key shipped to the student, so a
+        student could have read the answer from it): shown apart in the gradebook."""
+        return float(sum(r.points for r in self.results if r.details.get("advisory")))
+
     def to_dict(self) -> dict:
         return {
             "schema": SCHEMA,
@@ -187,6 +218,7 @@ class GradeReport:
             "max_points": self.max_points,
             "auto_max_points": self.auto_max_points,
             "manual_points": self.manual_points,
+            "advisory_points": self.advisory_points,
             "raw_points": self.raw_points,
             "results": [r.to_dict() for r in self.results],
             "verdicts": [v.to_dict() for v in self.verdicts],
