@@ -274,10 +274,13 @@ class Exercise:
         try:
             res = self._grade(answer, student_id)
         except (TypeError, ValueError, OverflowError) as e:
-            res = CheckResult(self.id, self.kind, 0, self.points, "incorrect",
-                              [f"Could not read your answer: {type(e).__name__}: {e}"[:300]])
+            res = self._unreadable(e)
         res.grade_id = self.grade_id
         return res
+
+    def _unreadable(self, e: Exception) -> CheckResult:
+        return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
+                           [f"Could not read your answer: {type(e).__name__}: {e}"[:300]])
 
     def _grade(self, answer, student_id):  # pragma: no cover - abstract
         raise NotImplementedError
@@ -341,8 +344,7 @@ class Exercise:
             else:
                 res = self.check_recorded(answer, student_id)
         except (TypeError, ValueError, OverflowError) as e:
-            res = CheckResult(self.id, self.kind, 0, self.points, "incorrect",
-                              [f"Could not read your answer: {type(e).__name__}: {e}"[:300]])
+            res = self._unreadable(e)
         res.grade_id = self.grade_id
         return res
 

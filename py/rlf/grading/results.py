@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import html
 import json
+import math
 from dataclasses import asdict, dataclass, field
 
 SCHEMA = "rlf.grade/1"
@@ -58,7 +59,7 @@ def clean_data(x):
         return [clean_data(v) for v in x]
     if isinstance(x, dict):
         return {clean_data(k): clean_data(v) for k, v in x.items()}
-    if isinstance(x, float) and x != x or x in (float("inf"), float("-inf")):
+    if isinstance(x, float) and not math.isfinite(x):
         return None
     return x
 
