@@ -28,9 +28,12 @@ for (const lesson of builtLessons().sort((a, b) => weight(a.name) - weight(b.nam
   test(`lesson ${lesson.name} runs with no error and no external request`, async ({ browser, baseURL }) => {
     // The training lessons take 2-8 min on a loaded 2-core machine (11-lab-lander: 7.9 min in a
     // fresh-clone run, over 10 min once while the grading specs ran on the other worker); each
-    // cell still has its own 300 s limit.
-    if (weight(lesson.name) < LONG_FIRST.length) test.setTimeout(25 * 60_000);
-    const r = await runNotebook(browser, baseURL, lesson, { inspect: AXE_LESSONS.includes(lesson.name) ? axeInNotebook : undefined });
+    // cell still has a limit: 300 s, or 600 s in these (11-lab-lander's Double DQN cell ran past
+    // 300 s in CI at stop 21, with the grading specs on the other worker).
+    const long = weight(lesson.name) < LONG_FIRST.length;
+    if (long) test.setTimeout(25 * 60_000);
+    const r = await runNotebook(browser, baseURL, lesson, { cellTimeoutMs: (long ? 600 : 300) * 1000,
+      inspect: AXE_LESSONS.includes(lesson.name) ? axeInNotebook : undefined });
     timings[lesson.name] = { kernelIdleSeconds: r.kernelIdleSeconds, runAllSeconds: r.runAllSeconds };
     expect(r.externalRequests, "requests that left the site").toEqual([]);
     expect(r.ok, r.error ? formatFailure(r) : "").toBe(true);

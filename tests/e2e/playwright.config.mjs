@@ -18,7 +18,9 @@ export default defineConfig({
     baseURL: `http://127.0.0.1:${port}/`,
     browserName: "chromium",
     headless: true,
-    trace: "retain-on-failure",
+    // Traces are kept for failed tests, without the screencast: recording frames of every page
+    // made lesson 11 run 50% slower on its own (run-all 99.6 s against 66.5 s with no trace).
+    trace: { mode: "retain-on-failure", screenshots: false, snapshots: true, sources: true },
     launchOptions: { executablePath: findBrowser({ required: true }), args: CHROMIUM_ARGS },
   },
   // Tests tagged @heavy (a memory bomb that fills Pyodide's 4 GB, batches that keep both cores

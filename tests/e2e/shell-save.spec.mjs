@@ -118,13 +118,23 @@ async function scrollToAndClick(page, lessonId, pick, arg) {
     await page.waitForTimeout(200);
   }
   expect(at, `cell ${target} of ${lessonId} came into view`).not.toBeNull();
+  // Deferred windowing renders cells as they come into view and swaps estimated heights for
+  // real ones, so the page can still be moving for a while after the last wheel step on a
+  // loaded machine (CI, stop 21: the click hit cell 62 but it was not selected). Click only
+  // once the target stands still: the same place twice, 300 ms apart.
+  for (let i = 0; i < 30; i++) {
+    await page.waitForTimeout(300);
+    const again = await place(target);
+    if (again && Math.abs(again.x - at.x) < 1 && Math.abs(again.y - at.y) < 1) break;
+    at = again || at;
+  }
   const hit = await frame.evaluate(({ x, y }) => {
     const cell = document.elementFromPoint(x, y)?.closest(".jp-Cell");
     return cell ? window.jupyterapp.shell.currentWidget.content.widgets.findIndex((w) => w.node === cell) : null;
   }, at);
   await page.mouse.click(box.x + at.x, box.y + at.y);
   await expect.poll(() => frame.evaluate(() => window.jupyterapp.shell.currentWidget.content.activeCellIndex),
-    { message: `${lessonId}: a click on cell ${target} selects it (the point is on cell ${hit})`, timeout: 3000 }).toBe(target);
+    { message: `${lessonId}: a click on cell ${target} selects it (the point is on cell ${hit})`, timeout: 10_000 }).toBe(target);
 }
 
 test("after scrolling lesson 04c to its import cell, a click selects that cell, not cell 0", async ({ page }) => {
