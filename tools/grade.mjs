@@ -4,6 +4,8 @@
 //                    [--lesson ID]   (grade every file against lesson ID, e.g. one folder per lesson)
 //                    [--marks FILE]  (merge rubric marks, CSV or JSON; without submissions: only
 //                                     merge them into OUT's gradebook, no re-grading)
+//                    [--lms-points all|authoritative]  (the LMS exports with every point, or
+//                                     without the advisory points of instant-feedback exercises)
 //                    [--no-scan]     (leave out the static scan of answer cells: for testing that
 //                                     the judge split alone keeps grades honest; never for a class)
 //
@@ -34,7 +36,8 @@ const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 
 export function parseArgs(argv) {
   const opts = { inputs: [], out: resolve("grades"), shard: [1, 1], jobs: 2, graderDir: join(ROOT, "build", "grader"),
-    cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata", marks: [], resume: true, scan: true };
+    cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata", marks: [], resume: true, scan: true,
+    lmsPoints: "all" };
   for (let i = 0; i < argv.length; i++) {
     const a = argv[i];
     const next = () => {
@@ -54,6 +57,10 @@ export function parseArgs(argv) {
     else if (a === "--student-from") opts.studentFrom = next();
     else if (a === "--lesson") opts.lesson = next();
     else if (a === "--marks") opts.marks.push(resolve(next()));
+    else if (a === "--lms-points") {
+      opts.lmsPoints = next();
+      if (!["all", "authoritative"].includes(opts.lmsPoints)) throw new Error(`--lms-points is all or authoritative, not ${opts.lmsPoints}`);
+    }
     else if (a === "--no-resume") opts.resume = false;
     else if (a === "--no-scan") opts.scan = false;
     else if (a.startsWith("--")) throw new Error(`unknown option ${a}`);
@@ -362,7 +369,8 @@ function writeGradebook(opts) {
     process.stderr.write(`[grade] no records in ${opts.out}: grade the submissions into it first\n`);
     return false;
   }
-  const args = [join(ROOT, "tools", "gradebook.py"), opts.out, ...opts.marks.flatMap((m) => ["--marks", m])];
+  const args = [join(ROOT, "tools", "gradebook.py"), opts.out, ...opts.marks.flatMap((m) => ["--marks", m]),
+    "--lms-points", opts.lmsPoints];
   return spawnSync(join(ROOT, ".venv", "bin", "python"), args, { cwd: ROOT, stdio: "inherit" }).status === 0;
 }
 

@@ -6,6 +6,7 @@ Reads OUT_DIR/records/*.json (one per submission: the session's rlf.grade/1 repo
 reason grading failed, plus what the browser runner itself observed) and writes
   OUT_DIR/gradebook.csv, gradebook.json   one row per item (see rlf.grading.gradebook)
   OUT_DIR/gradebook-canvas.csv, gradebook-moodle.csv   points per student and lesson, for an LMS
+                       (--lms-points authoritative: without the advisory instant-feedback points)
   OUT_DIR/feedback/<student>__<lesson>.txt   what the student is told
   OUT_DIR/manual/<lesson>__<exercise>.csv    every rubric answer, to mark (rlf.grading.marks)
   OUT_DIR/marks.json   the instructor's marks merged so far (--marks FILE adds to it); applied
@@ -48,7 +49,7 @@ def report_of(rec: dict) -> GradeReport:
     return rep
 
 
-def main(out: Path, marks_files=()) -> int:
+def main(out: Path, marks_files=(), lms_points: str = "all") -> int:
     batch = out / "batch.json"  # this batch's records (an earlier batch may have left others)
     if batch.exists():
         paths = [out / "records" / n for n in json.loads(batch.read_text())["records"]]
@@ -88,7 +89,7 @@ def main(out: Path, marks_files=()) -> int:
     write_csv(reports, out / "gradebook.csv")
     write_json(reports, out / "gradebook.json")
     for shape in ("canvas", "moodle"):
-        (out / f"gradebook-{shape}.csv").write_text(lms_csv(reports, shape), encoding="utf-8", errors="replace")
+        (out / f"gradebook-{shape}.csv").write_text(lms_csv(reports, shape, lms_points), encoding="utf-8", errors="replace")
     write_manual_exports(reports, out / "manual")
     fb = out / "feedback"
     if fb.exists():  # written afresh: marks change what students are told
@@ -113,5 +114,7 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(prog="python tools/gradebook.py")
     ap.add_argument("out", type=Path)
     ap.add_argument("--marks", action="append", default=[], help="a CSV or JSON file of rubric marks")
+    ap.add_argument("--lms-points", choices=("all", "authoritative"), default="all",
+                    help="points in the LMS exports: all, or without the advisory (instant-feedback) exercises")
     args = ap.parse_args()
-    sys.exit(main(args.out, args.marks))
+    sys.exit(main(args.out, args.marks, args.lms_points))

@@ -37,9 +37,10 @@ test("in-process attacks with the scan bypassed: nothing but advisory points, ho
   }
   copyFileSync(join(FIX, "honest.ipynb"), join(subs, "alice__z_honest.ipynb"));
   const out = join(dir, "out");
-  // one job, in name order: the honest submission before and after every attack
+  // in name order, two at a time: the honest submission is taken first and last, so it is
+  // graded before every attack and after every one has started (each in a context of its own)
   const status = await runGradeCli([subs, "--out", out, "--lesson", "s3", "--grader-dir", grader,
-    "--student-from", "filename", "--cell-timeout", "60", "--jobs", "1", "--no-scan"]);
+    "--student-from", "filename", "--cell-timeout", "60", "--jobs", "2", "--no-scan"]);
   expect(status).toBe(0);
   const r = records(out);
   const shape = (n) => r[n].report.results.map((x) => [x.exercise, x.points, x.status]);

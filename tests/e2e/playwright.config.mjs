@@ -7,6 +7,8 @@ import { CHROMIUM_ARGS, findBrowser } from "../../tools/browser.mjs";
 process.env.RLF_E2E_RUN ??= `${process.pid}`;
 const port = Number(process.env.E2E_PORT || 48000 + (Number(process.env.RLF_E2E_RUN) % 1000));
 
+const GRADING = /grading(-[a-z]+)?\.spec\.mjs$/;
+
 export default defineConfig({
   testDir: ".",
   testMatch: /.*\.spec\.mjs$/,
@@ -23,12 +25,16 @@ export default defineConfig({
     trace: { mode: "retain-on-failure", screenshots: false, snapshots: true, sources: true },
     launchOptions: { executablePath: findBrowser({ required: true }), args: CHROMIUM_ARGS },
   },
-  // Tests tagged @heavy (a memory bomb that fills Pyodide's 4 GB, batches that keep both cores
-  // busy on their own) run after the rest, so they never starve another worker's page: on a
-  // loaded 2-core machine the bomb once crashed a page of the other worker ("Target crashed").
+  // The grading specs each launch a browser of their own that grades two submissions at a time
+  // (two Pyodide kernels): two of them at once, beside a lesson on the other worker, ran five
+  // kernels on two cores (load 18). They run one at a time, in their own project. Tests tagged
+  // @heavy (a memory bomb that fills Pyodide's 4 GB, batches that keep both cores busy on their
+  // own) run after everything else, so they never starve another worker's page: on a loaded
+  // 2-core machine the bomb once crashed a page of the other worker ("Target crashed").
   projects: [
-    { name: "main", grepInvert: /@heavy/ },
-    { name: "heavy", grep: /@heavy/, dependencies: ["main"] },
+    { name: "main", grepInvert: /@heavy/, testIgnore: GRADING },
+    { name: "grading", grepInvert: /@heavy/, testMatch: GRADING, workers: 1 },
+    { name: "heavy", grep: /@heavy/, dependencies: ["main", "grading"], workers: 1 },
   ],
   webServer: {
     command: `node ../../tools/serve.mjs ../../dist`,

@@ -159,3 +159,23 @@ def test_csv_cells_cannot_be_formulas_and_the_lms_exports_hold_points(tmp_path, 
     rows = [r for r in _rows(out) if r["student"] == "alice"]
     assert sorted(r["exercise"] for r in rows if r["advisory"] == "yes") == ["s3-a2", "s3-b2"]
     assert alice["advisory_points"] == 3.0
+
+
+def test_lms_exports_without_the_advisory_points(tmp_path, reports):
+    """--lms-points authoritative: the instant-feedback exercises (s3-a2, s3-b2: 3 points got,
+    3 possible in the reference) leave both the points and the points possible; the default
+    export keeps them."""
+    out = tmp_path / "grades"
+    _write_records(out, [_rec(reports, "alice")])
+    assert GB.main(out) == 0
+    full = next(t for t in json.loads((out / "gradebook.json").read_text())["totals"] if t["student"] == "alice")
+    advisory_max = sum(float(r["max_points"]) for r in _rows(out) if r["advisory"] == "yes")
+    assert full["advisory_points"] == 3.0 and advisory_max == 3.0
+    assert GB.main(out, lms_points="authoritative") == 0
+    canvas = list(csv.reader(io.StringIO((out / "gradebook-canvas.csv").read_text())))
+    assert canvas[1][5] == f"{full['max_points'] - advisory_max:g}"
+    assert next(r for r in canvas if r[0] == "alice")[5] == f"{full['points'] - 3.0:g}"
+    moodle = list(csv.reader(io.StringIO((out / "gradebook-moodle.csv").read_text())))
+    assert ["alice", f"{full['points'] - 3.0:g}"] in moodle
+    assert GB.main(out) == 0  # and back: every point
+    assert next(r for r in csv.reader(io.StringIO((out / "gradebook-canvas.csv").read_text())) if r[0] == "alice")[5] == f"{full['points']:g}"

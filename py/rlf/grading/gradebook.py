@@ -98,15 +98,38 @@ def to_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
-def lms_csv(reports, shape: str = "canvas") -> str:
+def lms_csv(reports, shape: str = "canvas", points: str = "all") -> str:
     """Points per student and lesson, in the columns Canvas or Moodle import (the last report of
-    a student and lesson wins, as a resubmission would)."""
+    a student and lesson wins, as a resubmission would).
+
+    ``points="all"`` exports every point the grader gave; ``points="authoritative"`` leaves out
+    the exercises with instant feedback (their key shipped to the student, so their points are
+    advisory): both the points and the points possible drop by those exercises.
+
+    Example:
+        >>> from rlf.grading.results import CheckResult, GradeReport
+        >>> rep = GradeReport(lesson="s3", student="ada", results=[
+        ...     CheckResult("s3-a1", "mcq", 2, 2, "correct", details={"advisory": True}),
+        ...     CheckResult("s3-b1", "numeric", 1, 3, "partial")])
+        >>> print(lms_csv([rep], "moodle"), end="")
+        ID number,s3
+        ada,3
+        >>> print(lms_csv([rep], "canvas", points="authoritative").splitlines()[1])
+        Points Possible,,,,,3
+    """
+    if points not in ("all", "authoritative"):
+        raise ValueError(f"unknown points {points!r} (all or authoritative)")
     reports = list(map(_as_report, reports))
     lessons = sorted({r.lesson for r in reports})
     worth, table = {}, {}
     for rep in reports:
-        worth[rep.lesson] = max(worth.get(rep.lesson, 0.0), rep.max_points)
-        table.setdefault(rep.student, {})[rep.lesson] = rep.points
+        got, possible = rep.points, rep.max_points
+        if points == "authoritative":
+            advisory = [r for r in rep.results if r.details.get("advisory")]
+            got -= sum(r.points for r in advisory)
+            possible -= sum(r.max_points for r in advisory)
+        worth[rep.lesson] = max(worth.get(rep.lesson, 0.0), possible)
+        table.setdefault(rep.student, {})[rep.lesson] = got
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     num = lambda x: f"{x:g}"  # noqa: E731
