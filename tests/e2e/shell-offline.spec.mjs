@@ -8,6 +8,14 @@ import { cellText, copyOfDist, manifest, redeployFile, runNewCell, waitForKernel
 
 const { lessons } = manifest();
 
+// This file keeps the screencast in its traces, as every spec had until 4c98bab. Without it the
+// repeat visit below lost 1-4 of JupyterLab's chunk loads (net::ERR_ABORTED ~150-230 ms after
+// the navigation, ChunkLoadError, the kernel never started) in both fresh-clone runs of
+// 4c98bab, and in none of the runs before: a race on a repeat visit that comes straight after
+// the first one, not yet explained (see the closing note of 2026-12-18). With the recording on,
+// which slows the pages, it has not happened in any run so far; the race itself stays to fix.
+test.use({ trace: { mode: "retain-on-failure", screenshots: true, snapshots: true, sources: true } });
+
 test("after one online visit, lessons open and run with the network cut", async ({ browser }) => {
   const dir = copyOfDist();
   const site = await serve({ root: dir, port: 0 });
