@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
-from rlf.grading.gradebook import lms_csv, write_csv, write_json  # noqa: E402
+from rlf.grading.gradebook import LMS_POINTS, lms_csv, write_csv, write_json  # noqa: E402
 from rlf.grading.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
 from rlf.grading.results import GradeReport, Verdict, clean_data  # noqa: E402
 
@@ -114,7 +114,7 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(prog="python tools/gradebook.py")
     ap.add_argument("out", type=Path)
     ap.add_argument("--marks", action="append", default=[], help="a CSV or JSON file of rubric marks")
-    ap.add_argument("--lms-points", choices=("all", "authoritative"), default="all",
+    ap.add_argument("--lms-points", choices=LMS_POINTS, default="all",
                     help="points in the LMS exports: all, or without the advisory (instant-feedback) exercises")
     args = ap.parse_args()
     sys.exit(main(args.out, args.marks, args.lms_points))

@@ -46,7 +46,7 @@ from .results import GradeReport
 COLUMNS = ["student", "lesson", "exercise", "grade_id", "kind", "points", "max_points", "status",
            "advisory", "report_status", "feedback", "errors", "response"]
 
-__all__ = ["COLUMNS", "gradebook_rows", "totals", "to_csv", "write_csv", "write_json", "lms_csv", "main"]
+__all__ = ["COLUMNS", "gradebook_rows", "totals", "to_csv", "write_csv", "write_json", "lms_csv", "LMS_POINTS", "main"]
 
 
 def _as_report(r) -> GradeReport:
@@ -98,6 +98,10 @@ def to_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+LMS_POINTS = ("all", "authoritative")
+"""What the LMS exports may hold: every point, or only the authoritative ones."""
+
+
 def lms_csv(reports, shape: str = "canvas", points: str = "all") -> str:
     """Points per student and lesson, in the columns Canvas or Moodle import (the last report of
     a student and lesson wins, as a resubmission would).
@@ -117,17 +121,16 @@ def lms_csv(reports, shape: str = "canvas", points: str = "all") -> str:
         >>> print(lms_csv([rep], "canvas", points="authoritative").splitlines()[1])
         Points Possible,,,,,3
     """
-    if points not in ("all", "authoritative"):
-        raise ValueError(f"unknown points {points!r} (all or authoritative)")
+    if points not in LMS_POINTS:
+        raise ValueError(f"unknown points {points!r} (one of {', '.join(LMS_POINTS)})")
     reports = list(map(_as_report, reports))
     lessons = sorted({r.lesson for r in reports})
     worth, table = {}, {}
     for rep in reports:
         got, possible = rep.points, rep.max_points
         if points == "authoritative":
-            advisory = [r for r in rep.results if r.details.get("advisory")]
-            got -= sum(r.points for r in advisory)
-            possible -= sum(r.max_points for r in advisory)
+            got -= rep.advisory_points
+            possible -= sum(r.max_points for r in rep.results if r.details.get("advisory"))
         worth[rep.lesson] = max(worth.get(rep.lesson, 0.0), possible)
         table.setdefault(rep.student, {})[rep.lesson] = got
     buf = io.StringIO()
