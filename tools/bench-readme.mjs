@@ -93,14 +93,52 @@ export function startupBlock(report) {
     + ` **${cold.mb_transferred} MB** before \`${cold.lesson}\` is interactive.`;
 }
 
-export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock };
+/** The grading block: submissions per minute for each (jobs, contexts opened ahead), run by run. */
+export function gradeBlock(report) {
+  const rows = (report.results || []).filter((r) => r.bench === "grade-throughput");
+  if (!rows.length) return "No grading rows in the committed report.";
+  const groups = new Map();
+  for (const r of rows) {
+    const k = `${r.jobs}|${r.ahead ?? r.jobs}`;
+    if (!groups.has(k)) groups.set(k, []);
+    groups.get(k).push(r);
+  }
+  const med = (xs) => {
+    const s = [...xs].sort((a, b) => a - b);
+    return s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2;
+  };
+  const lines = [
+    `Measured on ${machineLine(report)}`
+      + (report.argv ? ` (\`npm run bench -- ${report.argv.join(" ")}\`)` : "")
+      + `, the settings interleaved run by run. Each run grades ${rows[0].submissions} submissions (honest, blank and`
+      + " partial copies of the example lesson, references and untouched copies of 09-gate-corner), each in a fresh"
+      + " browser context with a fresh kernel, judged outside it; a submission that is not graded counts as a failure.",
+    "",
+    "| jobs | contexts opened ahead | submissions a minute, per run | median a minute | median seconds per submission | not graded | load at the start of each run |",
+    "|---|---|---|---|---|---|---|",
+  ];
+  for (const [k, rs] of [...groups].sort()) {
+    const [jobs, ahead] = k.split("|");
+    lines.push(`| ${jobs} | ${ahead} | ${rs.map((r) => r.per_minute.toFixed(2)).join(" / ")} | ${med(rs.map((r) => r.per_minute)).toFixed(2)}`
+      + ` | ${med(rs.map((r) => r.median_seconds)).toFixed(1)} | ${rs.reduce((a, r) => a + r.not_graded + (r.exit_status ? 1 : 0), 0)}`
+      + ` | ${rs.map((r) => (r.load_start || [])[0] ?? "?").join(" / ")} |`);
+  }
+  return lines.join("\n");
+}
+
+// Which committed report each block is generated from (bench/reports/NAME.json).
+export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock, grade: gradeBlock };
+const SOURCE = { "deep-rl": "bench", startup: "bench", grade: "grade" };
+export const REPORTS = { bench: REPORT, grade: join(ROOT, "bench", "reports", "grade.json") };
+// A block's report: `reports` is one report (for every block) or {bench, grade}.
+const reportFor = (reports, name) => (reports && reports.results ? reports : (reports || {})[SOURCE[name]] || {});
 
 const blockRe = (name) => new RegExp(`(<!-- bench:${name} -->\\n)([\\s\\S]*?)\\n?(<!-- /bench:${name} -->)`);
 
 /** README text with every generated block present in it rewritten from `report`. */
 export function renderReadme(readme, report) {
   let out = readme;
-  for (const [name, fn] of Object.entries(BLOCKS)) out = out.replace(blockRe(name), (_, a, _b, c) => `${a}${fn(report)}\n${c}`);
+  for (const [name, fn] of Object.entries(BLOCKS)) out = out.replace(blockRe(name), (_, a, _b, c) => `${a}${fn(reportFor(report, name))}\n${c}`);
   return out;
 }
 
@@ -111,7 +149,7 @@ export function staleBlocks(readme, report, required = ["deep-rl"]) {
     const m = readme.match(blockRe(name));
     if (!m) {
       if (required.includes(name)) bad.push(`${name} (missing)`);
-    } else if (m[2] !== fn(report)) bad.push(name);
+    } else if (m[2] !== fn(reportFor(report, name))) bad.push(name);
   }
   return bad;
 }
@@ -119,25 +157,29 @@ export function staleBlocks(readme, report, required = ["deep-rl"]) {
 export function runReadmeCli(argv) {
   const from = argv.includes("--from") ? resolve(argv[argv.indexOf("--from") + 1]) : null;
   if (from) {
-    JSON.parse(readFileSync(from, "utf8")); // a broken report is refused before it replaces the committed one
-    mkdirSync(dirname(REPORT), { recursive: true });
-    copyFileSync(from, REPORT);
-    console.log(`[bench] ${from} -> ${REPORT}`);
+    const fresh = JSON.parse(readFileSync(from, "utf8")); // a broken report is refused before it replaces a committed one
+    // a run of the grading bench alone becomes the grading block's report; any other, the rest's
+    const results = fresh.results || [];
+    const kind = results.length && results.every((r) => r.bench === "grade-throughput") ? "grade" : "bench";
+    mkdirSync(dirname(REPORTS[kind]), { recursive: true });
+    copyFileSync(from, REPORTS[kind]);
+    console.log(`[bench] ${from} -> ${REPORTS[kind]}`);
   }
   if (!existsSync(REPORT)) {
     console.error(`[bench] no ${REPORT}: run the bench, then \`npm run bench -- --readme --from reports/bench.json\``);
     return 1;
   }
-  const report = JSON.parse(readFileSync(REPORT, "utf8"));
+  const reports = Object.fromEntries(Object.entries(REPORTS).filter(([, f]) => existsSync(f))
+    .map(([k, f]) => [k, JSON.parse(readFileSync(f, "utf8"))]));
   const readme = readFileSync(README, "utf8");
   if (argv.includes("--check")) {
-    const bad = staleBlocks(readme, report);
-    console.log(bad.length ? `[bench] README.md is not what ${REPORT} generates: ${bad.join(", ")}` : "[bench] README.md is up to date");
+    const bad = staleBlocks(readme, reports);
+    console.log(bad.length ? `[bench] README.md is not what bench/reports/ generates: ${bad.join(", ")}` : "[bench] README.md is up to date");
     return bad.length ? 1 : 0;
   }
-  const next = renderReadme(readme, report);
+  const next = renderReadme(readme, reports);
   if (next !== readme) writeFileSync(README, next);
-  console.log(`[bench] README.md ${next === readme ? "already up to date" : "rewritten"} from ${REPORT}`);
+  console.log(`[bench] README.md ${next === readme ? "already up to date" : "rewritten"} from bench/reports/`);
   return 0;
 }
 

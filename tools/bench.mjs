@@ -365,21 +365,31 @@ async function gradeThroughput(opts) {
     copyFileSync(join(ROOT, "build", "instructor", "09-gate-corner.ipynb"), join(subs, `r${i}__09-gate-corner.ipynb`));
     copyFileSync(join(ROOT, "dist", "lite", "files", "lessons", "09-gate-corner.ipynb"), join(subs, `u${i}__09-gate-corner.ipynb`));
   }
-  const l0 = load();
-  const out = join(dir, "out");
-  const status = await runGradeCli([subs, "--out", out, "--grader-dir", grader, "--student-from", "filename",
-    "--jobs", String(opts.jobs || 2)]);
-  const summary = JSON.parse(readFileSync(join(out, "summary.json"), "utf8"));
-  const recs = readdirSync(join(out, "records")).map((f) => JSON.parse(readFileSync(join(out, "records", f), "utf8")));
-  const phases = {};
-  for (const r of recs) for (const [k, v] of Object.entries(r.phases || {})) (phases[k] ||= []).push(v);
-  const row = { bench: "grade-throughput", runtime: "pyodide", isolation: "fresh context + kernel per submission; judged outside",
-    exit_status: status, submissions: summary.submissions, jobs: opts.jobs || 2, seconds: +summary.seconds.toFixed(1),
-    per_minute: +summary.per_minute.toFixed(2), median_seconds: median(recs.map((r) => r.seconds || 0)),
-    phase_median_seconds: Object.fromEntries(Object.entries(phases).map(([k, v]) => [k, +median(v).toFixed(2)])),
-    not_graded: recs.filter((r) => !r.report).length, load_start: l0, load_end: load() };
-  console.log(`[bench] grading: ${row.submissions} submissions in ${row.seconds} s, ${row.per_minute}/min (${row.jobs} jobs), load ${l0.join(" ")} -> ${row.load_end.join(" ")}`);
-  return row;
+  // The grader's default (no contexts opened ahead) and its peer setting (one opened ahead per
+  // job, the default until 2026-12-18), interleaved run by run so that the load hits both.
+  const jobs = opts.jobs || 2;
+  const settings = opts.ahead != null ? [opts.ahead] : [0, jobs];
+  const rows = [];
+  for (let rep = 0; rep < (opts.gradeRepeats || 2); rep++) {
+    for (const ahead of settings) {
+      const l0 = load();
+      const out = join(dir, `out-${rep}-${ahead}`);
+      const status = await runGradeCli([subs, "--out", out, "--grader-dir", grader, "--student-from", "filename",
+        "--jobs", String(jobs), "--ahead", String(ahead)]);
+      const summary = JSON.parse(readFileSync(join(out, "summary.json"), "utf8"));
+      const recs = readdirSync(join(out, "records")).map((f) => JSON.parse(readFileSync(join(out, "records", f), "utf8")));
+      const phases = {};
+      for (const r of recs) for (const [k, v] of Object.entries(r.phases || {})) (phases[k] ||= []).push(v);
+      const row = { bench: "grade-throughput", runtime: "pyodide", isolation: "fresh context + kernel per submission; judged outside",
+        exit_status: status, submissions: summary.submissions, jobs, ahead, repeat: rep, seconds: +summary.seconds.toFixed(1),
+        per_minute: +summary.per_minute.toFixed(2), median_seconds: median(recs.map((r) => r.seconds || 0)),
+        phase_median_seconds: Object.fromEntries(Object.entries(phases).map(([k, v]) => [k, +median(v).toFixed(2)])),
+        not_graded: recs.filter((r) => !r.report).length, load_start: l0, load_end: load() };
+      console.log(`[bench] grading: ${row.submissions} submissions in ${row.seconds} s, ${row.per_minute}/min (${jobs} jobs, ${ahead} ahead), load ${l0.join(" ")} -> ${row.load_end.join(" ")}`);
+      rows.push(row);
+    }
+  }
+  return rows;
 }
 
 export async function runBenchCli(argv) {
@@ -400,6 +410,8 @@ export async function runBenchCli(argv) {
     else if (argv[i] === "--agents") opts.agents = argv[++i].split(","); // deep_bench agents, e.g. dqn,ppo
     else if (argv[i] === "--jobs") opts.jobs = Number(argv[++i]); // grade: submissions at a time
     else if (argv[i] === "--grade-n") opts.gradeN = Number(argv[++i]); // grade: copies of each of the 5 kinds
+    else if (argv[i] === "--ahead") opts.ahead = Number(argv[++i]); // grade: only this --ahead (default: 0 and --jobs, interleaved)
+    else if (argv[i] === "--grade-repeats") opts.gradeRepeats = Number(argv[++i]); // grade: runs of each setting (default 2)
   }
   const dir = join(ROOT, "bench");
   const files = (existsSync(dir) ? readdirSync(dir) : []).filter((f) => f.endsWith(".py") && !f.startsWith("_"))
@@ -455,7 +467,7 @@ export async function runBenchCli(argv) {
     }
     if (opts.pyodide && (!opts.only || opts.only === "grade")) {
       console.log("[bench] grading throughput (fresh browser context and kernel per submission)");
-      results.push(await gradeThroughput(opts));
+      results.push(...(await gradeThroughput(opts)));
     }
   } finally {
     if (browser) await browser.close();

@@ -6,6 +6,7 @@
 //                                     merge them into OUT's gradebook, no re-grading)
 //                    [--lms-points all|authoritative]  (the LMS exports with every point, or
 //                                     without the advisory points of instant-feedback exercises)
+//                    [--ahead N]     (open N fresh browser contexts ahead of need; default 0)
 //                    [--no-scan]     (leave out the static scan of answer cells: for testing that
 //                                     the judge split alone keeps grades honest; never for a class)
 //
@@ -37,7 +38,7 @@ const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 export function parseArgs(argv) {
   const opts = { inputs: [], out: resolve("grades"), shard: [1, 1], jobs: 2, graderDir: join(ROOT, "build", "grader"),
     cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata", marks: [], resume: true, scan: true,
-    lmsPoints: "all" };
+    lmsPoints: "all", ahead: 0 };
   for (let i = 0; i < argv.length; i++) {
     const a = argv[i];
     const next = () => {
@@ -51,6 +52,7 @@ export function parseArgs(argv) {
       if (!m || +m[1] < 1 || +m[1] > +m[2]) throw new Error("--shard takes i/n with 1 <= i <= n, e.g. --shard 2/8");
       opts.shard = [+m[1], +m[2]];
     } else if (a === "--jobs") opts.jobs = Math.max(1, Number(next()));
+    else if (a === "--ahead") opts.ahead = Math.max(0, Number(next()));
     else if (a === "--grader-dir") opts.graderDir = resolve(next());
     else if (a === "--cell-timeout") opts.cellTimeout = Number(next());
     else if (a === "--notebook-timeout") opts.notebookTimeout = Number(next());
@@ -235,6 +237,17 @@ async function gradeOne(openHost, sub, masters, opts, snippets, judge) {
   const deadline = t0 + opts.notebookTimeout * 1000;
   const ident = { lesson: sub.lesson, submission: sub.text, student: sub.student, scan: opts.scan };
   const planned = await judge.ask({ op: "plan", ...ident });
+  if (planned.needs_run === false) {
+    // Nothing that earns a point is judged on a run (a rejected submission, or a lesson of
+    // rubrics only): the judge grades the text without a kernel, as it decides (it checks the
+    // master again), and a lesson's minutes of training are not replayed for no point.
+    const tj = Date.now();
+    const judged = await judge.ask({ op: "judge", ...ident, run: null, skip: {}, snapshots: null });
+    return { phases: { judge: (Date.now() - tj) / 1000 }, file: sub.rel, student: sub.student, lesson: sub.lesson,
+      identity: sub.identity, report: judged.report, skipped_cells: [], skip_reasons: {}, truncated: false,
+      log: [planned.ok ? "not run: every graded answer is judged on its text" : "not run: the submission was rejected"],
+      seconds: (Date.now() - t0) / 1000 };
+  }
   const master = masters.get(sub.lesson);
   const skipWhy = {}; // cell index -> why it is skipped on replay
   const skipped = () => Object.keys(skipWhy).map(Number);
@@ -473,9 +486,11 @@ export async function runGradeCli(argv) {
   if (todo.length) {
     const { browser, sandbox } = await launchGradingBrowser(url);
     console.log(`[grade] Chromium sandbox ${sandbox ? "on" : "off"}; every request goes through the site's own server`);
-    // Fresh contexts are opened ahead (one per job), so that a page loads and its kernel's
-    // worker boots while another submission runs; each is used by exactly one attempt.
-    const pool = hostPool(() => openKernelHost(browser, url), Math.min(opts.jobs, todo.length));
+    // Each attempt takes a fresh context. With --ahead N, N of them are opened in advance, so
+    // that a page loads and its kernel's worker boots while other submissions run: on a
+    // machine with cores to spare. On 2 cores grading 2 at a time, that only oversubscribed
+    // them (npm run bench -- --only grade: see README), so the default is 0.
+    const pool = hostPool(() => openKernelHost(browser, url), Math.min(opts.ahead, todo.length));
     const openHost = () => pool.take();
     try {
       let next = 0;

@@ -3,9 +3,11 @@
 // a figure was typed by hand or the report changed without regenerating the README.
 import { readFileSync } from "node:fs";
 import { describe, expect, test } from "vitest";
-import { README, REPORT, deepBlock, renderReadme, staleBlocks } from "../../tools/bench-readme.mjs";
+import { README, REPORT, REPORTS, deepBlock, gradeBlock, renderReadme, staleBlocks } from "../../tools/bench-readme.mjs";
 
 const report = JSON.parse(readFileSync(REPORT, "utf8"));
+const gradeReport = JSON.parse(readFileSync(REPORTS.grade, "utf8"));
+const reports = { bench: report, grade: gradeReport };
 const readme = readFileSync(README, "utf8");
 
 const row = (agent, runtime, seed, steps, seconds, extra = {}) => ({ agent, runtime, seed, steps_to_475: steps,
@@ -19,7 +21,8 @@ const tiny = { date: "2026-12-18T01:00:00Z", machine: { cpu: "Test CPU", cpus: 2
 describe("README performance figures", () => {
   test("the README's generated blocks are what the committed report generates", () => {
     expect(readme).toContain("<!-- bench:deep-rl -->");
-    expect(staleBlocks(readme, report)).toEqual([]);
+    expect(staleBlocks(readme, reports)).toEqual([]);
+    expect(readme).toContain("<!-- bench:grade -->");
     // and the block names the machine and date of that report
     expect(readme).toContain(`${report.machine.cpu}, ${report.machine.cpus} cores, ${report.date.slice(0, 10)}`);
   });
@@ -28,12 +31,12 @@ describe("README performance figures", () => {
     const block = deepBlock(report);
     const edited = readme.replace(block, block.replace(/\d\.\d s \|/, "1.0 s |"));
     expect(edited).not.toBe(readme);
-    expect(staleBlocks(edited, report)).toEqual(["deep-rl"]);
+    expect(staleBlocks(edited, reports)).toEqual(["deep-rl"]);
     const changed = structuredClone(report);
     const r = changed.results.find((x) => "steps_to_475" in x && !x.tuning_seed);
     if (r.seconds_to_475 != null) r.seconds_to_475 += 7;
     else r.seconds += 7; // a failed seed: counted at the seconds it ran
-    expect(staleBlocks(readme, changed)).toEqual(["deep-rl"]);
+    expect(staleBlocks(readme, { ...reports, bench: changed })).toEqual(["deep-rl"]);
     expect(staleBlocks("no blocks here", report)).toEqual(["deep-rl (missing)"]);
   });
 
@@ -47,5 +50,19 @@ describe("README performance figures", () => {
     expect(text).toContain("`dqn` over CleanRL's `cleanrl-dqn` (1 torch thread) 0.5× in Pyodide");
     const rendered = renderReadme("a\n<!-- bench:deep-rl -->\nold\n<!-- /bench:deep-rl -->\nb", tiny);
     expect(rendered).toBe(`a\n<!-- bench:deep-rl -->\n${text}\n<!-- /bench:deep-rl -->\nb`);
+  });
+
+  test("the grading block lists each setting's runs and median, and a hand edit is caught", () => {
+    const run = (ahead, perMinute, load) => ({ bench: "grade-throughput", jobs: 2, ahead, submissions: 20, per_minute: perMinute,
+      median_seconds: 10, not_graded: 0, exit_status: 0, load_start: [load, 1, 1] });
+    const tinyGrade = { date: "2026-12-18T02:00:00Z", machine: tiny.machine,
+      results: [run(0, 12, 1), run(2, 9, 2), run(0, 10, 3), run(2, 10, 4), run(0, 11, 5), run(2, 11, 6)] };
+    const text = gradeBlock(tinyGrade);
+    expect(text).toContain("| 2 | 0 | 12.00 / 10.00 / 11.00 | 11.00 | 10.0 | 0 | 1 / 3 / 5 |");
+    expect(text).toContain("| 2 | 2 | 9.00 / 10.00 / 11.00 | 10.00 | 10.0 | 0 | 2 / 4 / 6 |");
+    const block = gradeBlock(gradeReport);
+    const edited = readme.replace(block, block.replace(/\| (\d+\.\d\d) \|/, "| 99.99 |"));
+    expect(edited).not.toBe(readme);
+    expect(staleBlocks(edited, reports)).toEqual(["grade"]);
   });
 });

@@ -28,13 +28,25 @@ from training_claims import BUG_VARIANTS, run_bug_variant, summary
 # differ by ~17 (no_zero_grad vs correct) against a standard error of the difference of ~4.5,
 # so a false failure (z ~ 3.8) is rarer than 1 in 10,000.
 BUG_SEEDS = list(range(6))
-# the tests share one module fixture (30 runs): keep them on one pytest-xdist process
-pytestmark = pytest.mark.xdist_group("dqn-bug-runs")
+# Two module fixtures of 12 and 18 runs, each kept on one pytest-xdist process by its group, so
+# that the two processes share the 30 runs (one fixture of all 30 was the suite's long pole).
+LEARNING, NOT_LEARNING = ["correct", "no_zero_grad"], ["online_target", "online_and_through", "chapter"]
+learning_group = pytest.mark.xdist_group("dqn-bug-runs-learning")
+not_learning_group = pytest.mark.xdist_group("dqn-bug-runs-others")
+
+
+def _runs(variants):
+    return {v: [summary(run_bug_variant(v, s)) for s in BUG_SEEDS] for v in variants}
 
 
 @pytest.fixture(scope="module")
-def dqn_bug_runs():
-    return {v: [summary(run_bug_variant(v, s)) for s in BUG_SEEDS] for v in BUG_VARIANTS}
+def learning_runs():
+    return _runs(LEARNING)
+
+
+@pytest.fixture(scope="module")
+def other_runs():
+    return _runs(NOT_LEARNING)
 
 
 def _median(runs, key="mean_last100"):
@@ -42,29 +54,38 @@ def _median(runs, key="mean_last100"):
 
 
 @pytest.mark.slow
-def test_online_target_alone_stops_learning(dqn_bug_runs):
+@not_learning_group
+def test_online_target_alone_stops_learning(other_runs):
     """06b: "the online-network target alone is enough to stop learning".
 
-    Every seed stays below 30 (a random policy: ~22); the correct DQN's median is above 80."""
-    assert max(r["best_mean100"] for r in dqn_bug_runs["online_target"]) < 30, dqn_bug_runs["online_target"]
-    assert _median(dqn_bug_runs["correct"]) > 80, dqn_bug_runs["correct"]
+    Every seed stays below 30 (a random policy: ~22)."""
+    assert max(r["best_mean100"] for r in other_runs["online_target"]) < 30, other_runs["online_target"]
 
 
 @pytest.mark.slow
-def test_missing_zero_grad_only_slows(dqn_bug_runs):
-    """06b: "the missing zero_grad alone only slows it down" (medians over seeds)."""
-    slow, good = _median(dqn_bug_runs["no_zero_grad"]), _median(dqn_bug_runs["correct"])
+@learning_group
+def test_correct_dqn_learns_and_missing_zero_grad_only_slows(learning_runs):
+    """06b: the correct DQN learns (median of the last 100 returns above 80), and "the missing
+    zero_grad alone only slows it down" (medians over seeds)."""
+    slow, good = _median(learning_runs["no_zero_grad"]), _median(learning_runs["correct"])
+    assert good > 80, learning_runs["correct"]
     assert 50 < slow < good, (slow, good)
 
 
 @pytest.mark.slow
-def test_online_target_with_gradient_through_it_learns(dqn_bug_runs):
+@not_learning_group
+def test_online_target_with_gradient_through_it_learns(other_runs):
     """06b: "the online-target bug together with the missing no_grad learns again"."""
-    assert _median(dqn_bug_runs["online_and_through"]) > 80, dqn_bug_runs["online_and_through"]
+    assert _median(other_runs["online_and_through"]) > 80, other_runs["online_and_through"]
 
 
 @pytest.mark.slow
-def test_chapter_three_bugs_stay_at_random_level(dqn_bug_runs):
+@not_learning_group
+def test_chapter_three_bugs_stay_at_random_level(other_runs):
     """06b: the chapter's snippet (online-net target, gradient through it, no zero_grad, MSE,
-    no clipping) never learns, on every seed, while the correct DQN does."""
-    assert max(r["best_mean100"] for r in dqn_bug_runs["chapter"]) < 30, dqn_bug_runs["chapter"]
+    no clipping) never learns, on every seed, while the correct DQN does (the test above)."""
+    assert max(r["best_mean100"] for r in other_runs["chapter"]) < 30, other_runs["chapter"]
+
+
+def test_the_two_fixtures_cover_every_bug_variant():
+    assert sorted(LEARNING + NOT_LEARNING) == sorted(BUG_VARIANTS)

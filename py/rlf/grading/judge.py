@@ -43,11 +43,11 @@ from pathlib import Path
 
 from . import guard as _guard
 from .autograde import Session, plan_submission
-from .exercises import MISSING, Exercise
+from .exercises import EXERCISE_KINDS, MISSING, Exercise
 from .results import SEVERITIES, CheckResult, GradeReport, Verdict, clean_data
 from .wire import RUN_SCHEMA, Limits, WireError, decode
 
-__all__ = ["judge", "grade_submission", "grade_isolated", "KERNEL_VOLATILE", "main"]
+__all__ = ["judge", "needs_run", "grade_submission", "grade_isolated", "KERNEL_VOLATILE", "main"]
 
 #: snapshot entries the kernel itself replaces on every execution (not tampering)
 KERNEL_VOLATILE = frozenset({"builtins.input", "builtins.raw_input", "builtins.getpass", "sys.excepthook"})
@@ -285,14 +285,46 @@ class _Masters:
         return self.cache[lesson]
 
 
+def needs_run(master: dict, plan: dict) -> bool:
+    """Whether grading this plan needs the submission to run at all: some exercise that earns
+    points is judged on what the run returns. A rejected plan, or a lesson whose graded
+    exercises are all judged on their text (rubrics), is judged without running a cell.
+
+    >>> rubric = {"id": "s9-r1", "kind": "rubric", "points": 5}
+    >>> needs_run({"secrets": {"keys": {"r1": rubric}}}, {"ok": True, "answers": {"r1": {}}})
+    False
+    >>> numeric = {"id": "s9-n1", "kind": "numeric", "points": 1, "answer": 0.5}
+    >>> needs_run({"secrets": {"keys": {"r1": rubric, "n1": numeric}}}, {"ok": True, "answers": {"r1": {}, "n1": {}}})
+    True
+    """
+    if not plan["ok"]:
+        return False
+    keys = master["secrets"]["keys"]
+    for eid in plan["answers"]:
+        spec = keys.get(eid)
+        if spec is None:
+            continue
+        kind = EXERCISE_KINDS.get(spec.get("kind"))
+        if kind is None or (kind.RUN_FIELD is not None and (spec.get("points", 1.0) or kind.RUN_FIELD != "calls")):
+            return True  # (an unknown kind: the judge reports it after a run, as before)
+    return False
+
+
+#: the run of a submission that did not need one (:func:`needs_run`)
+NOT_RUN = {"schema": RUN_SCHEMA, "answers": {}, "calls": {}, "cells": [], "verdicts": []}
+
+
 def _answer(masters: _Masters, req: dict) -> dict:
     master = masters.get(req["lesson"])
     submission, student = clean_data(req["submission"]), clean_data(req["student"])
     plan = plan_submission(master, submission, student, scan=req.get("scan", True) is not False)
     if req["op"] == "plan":
-        return {"plan": plan, "n_cells": len(plan["cells"]), "ok": plan["ok"]}
+        return {"plan": plan, "n_cells": len(plan["cells"]), "ok": plan["ok"], "needs_run": needs_run(master, plan)}
     if req["op"] == "judge":
-        rep = judge(master, plan, req.get("run") or "{}", skip=req.get("skip") or {},
+        run = req.get("run")
+        if run is None and not needs_run(master, plan):
+            run = NOT_RUN  # decided here, from the master: a runner cannot skip a run that counts
+        rep = judge(master, plan, run or "{}", skip=req.get("skip") or {},
                     snapshots=req.get("snapshots"))
         return {"report": clean_data(rep.to_dict())}
     raise ValueError(f"unknown op {req['op']!r}")
