@@ -84,7 +84,7 @@ function refreshManifest(cache) {
     let res = null;
     try {
       res = await fetch(url, { cache: "no-cache" });
-      if (res.ok) await cache.put(url, res.clone());
+      if (res.ok) await keep(cache, url, res.clone(), null);
       else res = null;
     } catch {
       res = null;
@@ -116,12 +116,13 @@ function bodyHeaders(original) {
   return headers;
 }
 
-// Keep a copy of a network response, tagged with its sha256 when that is the manifest's.
+// Keep a copy of a network response, tagged with its sha256 when that is the manifest's. Every
+// copy gets the headers of its decoded body, also one the manifest does not list: served later
+// (cache first for hashed names, or offline) with the wire's length, it would be cut off.
 async function keep(cache, request, response, want) {
-  if (!want) return cache.put(request, response);
   const body = await response.arrayBuffer();
   const headers = bodyHeaders(response.headers);
-  if ((await sha256Hex(body)) === want) headers.set(TAG, want);
+  if (want && (await sha256Hex(body)) === want) headers.set(TAG, want);
   return cache.put(request, new Response(body, { status: response.status, statusText: response.statusText, headers }));
 }
 

@@ -85,21 +85,25 @@ test("a repeat visit fetches only pages and the manifest; a redeployed file is f
     // shell's own no-cache reads; nothing of JupyterLite's or Pyodide's files
     expect(log.filter((p) => p.startsWith("/lite/build/") || p.startsWith("/lite/extensions/"))).toEqual([]);
     expect(log).toContain("/precache.json");
-    // the cached copies are decoded bodies: none may claim the wire's gzip encoding or length
+    // the cached copies are decoded bodies: none may claim the wire's gzip encoding or length,
+    // tagged or not (the manifest itself is kept untagged; served offline with the wire's
+    // length, a copy is cut off)
     const wrong = await page.evaluate(async () => {
       const cache = await caches.open("rlf-offline-v1");
       const bad = [];
       let tagged = 0;
+      let all = 0;
       for (const req of await cache.keys()) {
         const res = await cache.match(req);
-        if (!res.headers.get("x-rlf-sha256")) continue;
-        tagged++;
+        all++;
+        if (res.headers.get("x-rlf-sha256")) tagged++;
         if (res.headers.get("content-encoding") || res.headers.get("content-length")) bad.push(req.url);
       }
-      return { tagged, bad: bad.slice(0, 5) };
+      return { tagged, all, bad: bad.slice(0, 5), manifest: (await cache.keys()).some((r) => r.url.endsWith("/precache.json")) };
     });
     expect(wrong.bad).toEqual([]);
     expect(wrong.tagged).toBeGreaterThan(100);
+    expect(wrong.manifest).toBe(true);
     console.log(`[shell-offline] repeat visit asked the server for ${log.length} files: ${[...new Set(log)].join(" ")}`);
 
     // redeploy: the lock changes (as a new build would change it) and so does its manifest entry

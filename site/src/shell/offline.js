@@ -75,13 +75,14 @@ export async function registerServiceWorker() {
 // The copy as the service worker keeps it (site/sw.js): tagged x-rlf-sha256 when its bytes
 // are the manifest's version, so repeat visits take it from the cache without asking.
 async function withTag(response, want) {
-  if (!want || !(self.crypto && crypto.subtle) || response.headers.get(SHA_TAG) === want) return response;
+  if (want && response.headers.get(SHA_TAG) === want) return response; // the worker's own tagged copy
   const body = await response.arrayBuffer();
-  const hex = [...new Uint8Array(await crypto.subtle.digest("SHA-256", body))].map((b) => b.toString(16).padStart(2, "0")).join("");
+  const hex = want && self.crypto && crypto.subtle
+    ? [...new Uint8Array(await crypto.subtle.digest("SHA-256", body))].map((b) => b.toString(16).padStart(2, "0")).join("") : null;
   // as site/sw.js keeps it: the wire's encoding and length do not describe the decoded body
   const headers = new Headers(response.headers);
   for (const name of ["content-encoding", "content-length", "transfer-encoding", SHA_TAG]) headers.delete(name);
-  if (hex === want) headers.set(SHA_TAG, hex);
+  if (hex && hex === want) headers.set(SHA_TAG, hex);
   return new Response(body, { status: response.status, statusText: response.statusText, headers });
 }
 
