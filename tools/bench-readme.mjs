@@ -10,7 +10,7 @@
 import { copyFileSync, existsSync, mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
-import { countedSeconds, countedSteps, deepSummary } from "./bench-summary.mjs";
+import { countedSeconds, countedSteps, deepSummary, median as med } from "./bench-summary.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 export const REPORT = join(ROOT, "bench", "reports", "bench.json");
@@ -103,10 +103,6 @@ export function gradeBlock(report) {
     if (!groups.has(k)) groups.set(k, []);
     groups.get(k).push(r);
   }
-  const med = (xs) => {
-    const s = [...xs].sort((a, b) => a - b);
-    return s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2;
-  };
   const lines = [
     `Measured on ${machineLine(report)}`
       + (report.argv ? ` (\`npm run bench -- ${report.argv.join(" ")}\`)` : "")
@@ -130,26 +126,26 @@ export function gradeBlock(report) {
 export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock, grade: gradeBlock };
 const SOURCE = { "deep-rl": "bench", startup: "bench", grade: "grade" };
 export const REPORTS = { bench: REPORT, grade: join(ROOT, "bench", "reports", "grade.json") };
-// A block's report: `reports` is one report (for every block) or {bench, grade}.
-const reportFor = (reports, name) => (reports && reports.results ? reports : (reports || {})[SOURCE[name]] || {});
+// A block's report, from {bench, grade} (the committed reports by name).
+const reportFor = (reports, name) => reports[SOURCE[name]] || {};
 
 const blockRe = (name) => new RegExp(`(<!-- bench:${name} -->\\n)([\\s\\S]*?)\\n?(<!-- /bench:${name} -->)`);
 
-/** README text with every generated block present in it rewritten from `report`. */
-export function renderReadme(readme, report) {
+/** README text with every generated block present in it rewritten from `reports` ({bench, grade}). */
+export function renderReadme(readme, reports) {
   let out = readme;
-  for (const [name, fn] of Object.entries(BLOCKS)) out = out.replace(blockRe(name), (_, a, _b, c) => `${a}${fn(reportFor(report, name))}\n${c}`);
+  for (const [name, fn] of Object.entries(BLOCKS)) out = out.replace(blockRe(name), (_, a, _b, c) => `${a}${fn(reportFor(reports, name))}\n${c}`);
   return out;
 }
 
-/** Names of the blocks whose text in `readme` is not what `report` generates (and of missing ones). */
-export function staleBlocks(readme, report, required = ["deep-rl"]) {
+/** Names of the blocks whose text in `readme` is not what `reports` generate (and of missing ones). */
+export function staleBlocks(readme, reports, required = ["deep-rl"]) {
   const bad = [];
   for (const [name, fn] of Object.entries(BLOCKS)) {
     const m = readme.match(blockRe(name));
     if (!m) {
       if (required.includes(name)) bad.push(`${name} (missing)`);
-    } else if (m[2] !== fn(reportFor(report, name))) bad.push(name);
+    } else if (m[2] !== fn(reportFor(reports, name))) bad.push(name);
   }
   return bad;
 }

@@ -37,7 +37,7 @@ describe("README performance figures", () => {
     if (r.seconds_to_475 != null) r.seconds_to_475 += 7;
     else r.seconds += 7; // a failed seed: counted at the seconds it ran
     expect(staleBlocks(readme, { ...reports, bench: changed })).toEqual(["deep-rl"]);
-    expect(staleBlocks("no blocks here", report)).toEqual(["deep-rl (missing)"]);
+    expect(staleBlocks("no blocks here", reports)).toEqual(["deep-rl (missing)"]);
   });
 
   test("the table counts a failure at its budget, names it, leaves tuning seeds out, and the ratio is in-run", () => {
@@ -48,7 +48,7 @@ describe("README performance figures", () => {
     expect(text).not.toContain("1,000"); // the tuning seed's row
     expect(text).toContain("| `cleanrl-dqn` (1 torch thread) | native | 250,000 | 60.0 | none | 250,000 | 60.0 s |");
     expect(text).toContain("`dqn` over CleanRL's `cleanrl-dqn` (1 torch thread) 0.5× in Pyodide");
-    const rendered = renderReadme("a\n<!-- bench:deep-rl -->\nold\n<!-- /bench:deep-rl -->\nb", tiny);
+    const rendered = renderReadme("a\n<!-- bench:deep-rl -->\nold\n<!-- /bench:deep-rl -->\nb", { bench: tiny });
     expect(rendered).toBe(`a\n<!-- bench:deep-rl -->\n${text}\n<!-- /bench:deep-rl -->\nb`);
   });
 

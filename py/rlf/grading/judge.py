@@ -157,7 +157,7 @@ def judge(master: dict, plan: dict, run, *, skip=None, snapshots=None) -> GradeR
         if spec is None:
             continue
         ex = Exercise.from_spec(spec)
-        if not ex.points and ex.RUN_FIELD == "calls":
+        if not _counts(type(ex), ex.points):
             continue  # an ungraded function
         if not plan["ok"]:
             status = "rejected"
@@ -285,6 +285,11 @@ class _Masters:
         return self.cache[lesson]
 
 
+def _counts(kind, points) -> bool:
+    """Whether an exercise of class `kind` is judged at all: all are, but an ungraded function."""
+    return bool(points) or kind.RUN_FIELD != "calls"
+
+
 def needs_run(master: dict, plan: dict) -> bool:
     """Whether grading this plan needs the submission to run at all: some exercise that earns
     points is judged on what the run returns. A rejected plan, or a lesson whose graded
@@ -305,7 +310,7 @@ def needs_run(master: dict, plan: dict) -> bool:
         if spec is None:
             continue
         kind = EXERCISE_KINDS.get(spec.get("kind"))
-        if kind is None or (kind.RUN_FIELD is not None and (spec.get("points", 1.0) or kind.RUN_FIELD != "calls")):
+        if kind is None or (kind.RUN_FIELD is not None and _counts(kind, float(spec.get("points", 1.0)))):
             return True  # (an unknown kind: the judge reports it after a run, as before)
     return False
 
