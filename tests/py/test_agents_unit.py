@@ -20,8 +20,6 @@ from rlf.agents import (
     clipped_surrogate,
     collect_rollout,
     compute_gae,
-    discounted_returns,
-    td_targets,
     train,
     train_a2c,
     train_dqn,
@@ -83,11 +81,12 @@ def test_double_dqn_online_chooses_target_evaluates():
     assert agent.targets(batch).tolist() == [1.0 + 0.5 * 2.0, 1.0]  # chapter bug: max Q = 2
 
 
-def test_td_targets_terminated_vs_truncated():
-    q_next = np.array([[3.0, 4.0], [3.0, 4.0]])
+def test_dqn_targets_terminated_vs_truncated():
+    agent = DQNAgent(DQNConfig(double=False, gamma=0.9), 1, 2, np.random.default_rng(0))
+    agent.q_target = const_linear([3.0, 4.0])
     # row 0: truncated (stored terminated=0) -> bootstrap; row 1: terminated -> no bootstrap
-    y = td_targets(np.ones(2), np.array([0.0, 1.0]), q_next, 0.9)
-    assert y.tolist() == pytest.approx([1.0 + 0.9 * 4.0, 1.0])
+    batch = Batch(np.zeros((2, 1)), np.zeros(2, int), np.ones(2), np.zeros((2, 1)), np.array([0.0, 1.0]), np.arange(2))
+    assert agent.targets(batch).tolist() == pytest.approx([1.0 + 0.9 * 4.0, 1.0])
 
 
 def test_dqn_stores_true_final_obs_and_only_terminations():
@@ -195,11 +194,6 @@ def test_gae_truncation_vs_termination():
     adv0, _ = compute_gae(r, v, nv, term, dones, gamma=0.5, lam=0.0)
     assert adv0[:, 0].tolist() == [1.0, 6.0, 2.0]  # lam = 0: the one-step TD error
     assert np.array_equal(ret, adv + v)
-
-
-def test_discounted_returns_bootstrap():
-    assert discounted_returns(np.array([1.0, 1.0]), 0.5).tolist() == [1.5, 1.0]
-    assert discounted_returns(np.array([1.0, 1.0]), 0.5, bootstrap=4.0).tolist() == [2.5, 3.0]
 
 
 def test_rollout_bootstraps_final_obs_not_reset_obs():

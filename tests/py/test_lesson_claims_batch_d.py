@@ -18,13 +18,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rlf.agents import discounted_returns, td_targets
 from rlf.envs import GridWorld, tabular_model
 from rlf.grading import rng_for
 from rlf.grading.assign import assign_all
 from rlf.grading.autograde import grade_submission
-from rlf.grading.generators import discounted_return_params, q_learning_params, td0_params
-from rlf.grading.solvers import q_learning_updates, td0_update
+from rlf.grading.generators import discounted_return_params, q_learning_params, return_from_params, td0_params
+from rlf.grading.solvers import (
+    double_dqn_targets, q_learning_updates, return_from, rewards_to_go, td0_update,
+)
 from rlf.grading.metadata import NOTEBOOK_RLF_KEYS, exercise_specs
 from rlf.nn import Categorical, numerical_gradient
 from rlf.tabular import (
@@ -117,10 +118,10 @@ def _chain(rewards) -> GridWorld:
 def test_randomised_solvers_agree_with_the_kernels(student: str) -> None:
     spec = _specs("12-exercises")
     # B1: V* of the chain = rewards-to-go = value iteration on the chain as a GridWorld
-    assert spec["s12-b1"]["solver"] == "rlf.agents:discounted_returns"
+    assert spec["s12-b1"]["solver"] == "rlf.grading.solvers:rewards_to_go"
     p = discounted_return_params(rng_for(student, "s12-b1"))
     vi = value_iteration(tabular_model(_chain(p["rewards"])), p["gamma"], theta=1e-13)
-    assert np.allclose(discounted_returns(p["rewards"], p["gamma"]), vi.v[: len(p["rewards"])], atol=1e-9)
+    assert np.allclose(rewards_to_go(p["rewards"], p["gamma"]), vi.v[: len(p["rewards"])], atol=1e-9)
     # B2: the reference solver = three calls of rlf.tabular.q_learning_update
     p = q_learning_params(rng_for(student, "s12-b2"))
     q = np.array(p["Q"], dtype=float)
@@ -128,11 +129,14 @@ def test_randomised_solvers_agree_with_the_kernels(student: str) -> None:
     for s, a, r, s2, done in p["transitions"]:
         q_learning_update(q, s, a, r, s2, done, p["alpha"], p["gamma"])
     assert np.allclose(q_learning_updates(**p), q)
-    # B4: the solver is the kernel itself
-    assert spec["s12-b4"]["solver"] == "rlf.tabular:discounted_return"
-    p = discounted_return_params(rng_for(student, "s12-b4"))
-    assert discounted_return(p["rewards"], p["gamma"]) == pytest.approx(
-        sum(p["gamma"] ** k * r for k, r in enumerate(p["rewards"])))
+    # B4: G_t from r_{t+1} on = the kernel's discounted return of the rewards after step t, and
+    # never G_0 (the kernel called on all the rewards is not the answer)
+    assert spec["s12-b4"]["solver"] == "rlf.grading.solvers:return_from"
+    p = return_from_params(rng_for(student, "s12-b4"))
+    assert 1 <= p["t"] < len(p["rewards"])
+    assert return_from(**p) == pytest.approx(discounted_return(p["rewards"][p["t"]:], p["gamma"]))
+    assert return_from(**p) == pytest.approx(
+        sum(p["gamma"] ** k * r for k, r in enumerate(p["rewards"][p["t"]:])))
     # B6: TD(0) = one gradient step of size alpha/2 on (y - theta_s)^2 with y held fixed
     p = td0_params(rng_for(student, "s12-b6"))
     theta = np.array(p["V"], dtype=float)
@@ -142,17 +146,17 @@ def test_randomised_solvers_agree_with_the_kernels(student: str) -> None:
     assert np.allclose(td0_update(**p), theta - p["alpha"] / 2 * g, atol=1e-6)
 
 
-def test_c2_cases_are_td_targets() -> None:
+def test_c2_cases_are_double_dqn_targets() -> None:
     spec = _specs("12-exercises")["s12-c2"]
-    assert spec["solver"] == "rlf.agents:td_targets"
+    assert spec["solver"] == "rlf.grading.solvers:double_dqn_targets"
     assert len(spec["hidden_cases"]) >= 5
     assert any("next_q_online" not in c["kwargs"] for c in spec["hidden_cases"])
     assert any(1.0 in c["kwargs"]["terminated"] for c in spec["hidden_cases"])
     for case in spec["cases"] + spec["hidden_cases"]:
         kw = {k: (np.array(v, dtype=float) if isinstance(v, list) else v) for k, v in case["kwargs"].items()}
-        y = td_targets(**kw)
+        y = double_dqn_targets(**kw)
         # Double DQN never exceeds the plain max of the target net
-        plain = td_targets(**{k: v for k, v in kw.items() if k != "next_q_online"})
+        plain = double_dqn_targets(**{k: v for k, v in kw.items() if k != "next_q_online"})
         assert np.all(y <= plain + 1e-12)
 
 
@@ -267,7 +271,7 @@ def test_exercises_other_student_gets_other_numbers_and_full_marks(assigned_12) 
     rep = grade_submission(assigned_12.master, nb, "s7654321")
     auto = [r for r in rep.results if r.kind != "rubric"]
     assert all(r.points == r.max_points for r in auto), [(r.grade_id, r.feedback) for r in auto if r.points < r.max_points]
-    assert discounted_return_params(rng_for("s7654321", "s12-b4")) != discounted_return_params(
+    assert return_from_params(rng_for("s7654321", "s12-b4")) != return_from_params(
         rng_for("demo-student", "s12-b4"))
 
 
@@ -287,7 +291,8 @@ def test_exercises_wrong_numbers_and_options_fail(assigned_12) -> None:
     wrong = {
         "s12-b1": 'ans_b1 = [sum(p_b1["rewards"])] * len(p_b1["rewards"])   # no discounting\n',
         "s12-b2": 'ans_b2 = np.array(p_b2["Q"])                              # no update\n',
-        "s12-b4": 'ans_b4 = sum(p_b4["gamma"] * r for r in p_b4["rewards"])  # gamma without the power\n',
+        # G_0 where G_t is asked: the indexing slip, and what the library's one call gives
+        "s12-b4": 'ans_b4 = discounted_return(p_b4["rewards"], p_b4["gamma"])\n',
         "s12-b6": 'ans_b6 = np.array(p_b6["V"]) + 1.0\n',
         "s12-b5": 'ans_b5 = pi_b5 * b_b5\n',
         "s12-b8b": 'ans_b8b = 65\n',

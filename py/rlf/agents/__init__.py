@@ -17,9 +17,9 @@ from __future__ import annotations
 from typing import Any
 
 from .a2c import A2CAgent, A2CConfig, train_a2c
-from .advantages import compute_gae, discounted_returns, td_errors
+from .advantages import compute_gae, td_errors
 from .common import EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
-from .dqn import BUGS, DQNAgent, DQNConfig, DuelingQNet, td_targets, train_dqn
+from .dqn import BUGS, DQNAgent, DQNConfig, DuelingQNet, train_dqn
 from .ppo import PPOAgent, PPOConfig, clipped_surrogate, train_ppo
 from .reinforce import ReinforceAgent, ReinforceConfig, train_reinforce
 from .replay import Batch, PrioritizedReplayBuffer, ReplayBuffer, SumTree
@@ -67,7 +67,6 @@ __all__ = [
     "DQNConfig",
     "DQNAgent",
     "DuelingQNet",
-    "td_targets",
     "train_dqn",
     "BUGS",
     "ReplayBuffer",
@@ -88,6 +87,5 @@ __all__ = [
     "Rollout",
     "collect_rollout",
     "compute_gae",
-    "discounted_returns",
     "td_errors",
 ]

@@ -11,30 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["discounted_returns", "compute_gae", "td_errors"]
-
-
-def discounted_returns(rewards: np.ndarray, gamma: float, bootstrap: float = 0.0) -> np.ndarray:
-    """Reward-to-go ``G_t = r_t + gamma * G_{t+1}`` of one episode, with ``G_T = bootstrap``.
-
-    Args:
-        rewards: ``(T,)`` rewards ``r_0 .. r_{T-1}`` of one episode (``r_t`` follows ``a_t``).
-        gamma: discount.
-        bootstrap: value of the state after the last step: 0 if the episode *terminated*,
-            ``V(s_T)`` if it was *truncated* and a critic is available.
-
-    Example:
-        >>> discounted_returns(np.ones(3), 0.5).tolist()
-        [1.75, 1.5, 1.0]
-        >>> discounted_returns(np.ones(3), 0.5, bootstrap=8.0).tolist()
-        [2.75, 3.5, 5.0]
-    """
-    g = np.empty(len(rewards))
-    acc = bootstrap
-    for t in range(len(rewards) - 1, -1, -1):
-        acc = rewards[t] + gamma * acc
-        g[t] = acc
-    return g
+__all__ = ["compute_gae", "td_errors"]
 
 
 def td_errors(

@@ -26,7 +26,7 @@ from ..nn.layers import ReLU, Sequential
 from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
 from .replay import Batch, PrioritizedReplayBuffer, ReplayBuffer
 
-__all__ = ["DQNConfig", "DQN_CARTPOLE", "DQN_CARTPOLE_TUNING_SEEDS", "DuelingQNet", "DQNAgent", "td_targets", "train_dqn", "BUGS"]
+__all__ = ["DQNConfig", "DQN_CARTPOLE", "DQN_CARTPOLE_TUNING_SEEDS", "DuelingQNet", "DQNAgent", "train_dqn", "BUGS"]
 
 BUGS = {
     "online_target": "next-state values come from the online net instead of the target net",
@@ -211,40 +211,6 @@ class DuelingQNet(Module):
         return self.trunk.backward(gh)
 
 
-def td_targets(
-    rewards: np.ndarray,
-    terminated: np.ndarray,
-    next_q_target: np.ndarray,
-    gamma: float,
-    next_q_online: np.ndarray | None = None,
-) -> np.ndarray:
-    """One-step Q-learning targets ``y = r + gamma * (1 - terminated) * Q^-(s', a*)``.
-
-    Args:
-        rewards: ``(B,)``.
-        terminated: ``(B,)`` 1.0 for true terminal transitions only (never for truncation).
-        next_q_target: ``(B, A)`` target-network values ``Q(s', .; theta^-)``.
-        gamma: discount.
-        next_q_online: ``(B, A)`` online values ``Q(s', .; theta)``; if given, Double DQN:
-            ``a* = argmax_a Q(s', a; theta)``, else ``a* = argmax_a Q(s', a; theta^-)``.
-
-    Example:
-        >>> qt = np.array([[1.0, 5.0]]); qo = np.array([[2.0, 0.0]])
-        >>> td_targets(np.ones(1), np.zeros(1), qt, 0.5).tolist()        # max of target: 5
-        [3.5]
-        >>> td_targets(np.ones(1), np.zeros(1), qt, 0.5, qo).tolist()    # online picks a=0: 1
-        [1.5]
-        >>> td_targets(np.ones(1), np.ones(1), qt, 0.5).tolist()         # terminal: no bootstrap
-        [1.0]
-    """
-    if next_q_online is None:
-        next_v = next_q_target.max(axis=1)
-    else:
-        a_star = next_q_online.argmax(axis=1)
-        next_v = next_q_target[np.arange(len(a_star)), a_star]
-    return rewards + gamma * (1.0 - terminated) * next_v
-
-
 def _modules(module: Module) -> list[Module]:
     out = [module]
     for _, child in module.children():
@@ -348,12 +314,16 @@ class DQNAgent:
     def targets(self, batch: Batch) -> np.ndarray:
         """TD targets for a batch, honouring ``double`` and the ``online_target`` bug."""
         gamma = self.cfg.gamma ** self.cfg.n_step  # stored rewards are n-step discounted sums
-        if "online_target" in self.bugs:
-            q_next = self.q.forward(batch.next_obs)
-            return td_targets(batch.rewards, batch.terminated, q_next, gamma)
-        q_next_target = self.q_target.forward(batch.next_obs)
-        q_next_online = self.q.forward(batch.next_obs) if self.cfg.double else None
-        return td_targets(batch.rewards, batch.terminated, q_next_target, gamma, q_next_online)
+        # y = r + gamma (1 - terminated) Q^-(s', a*): the target net evaluates a*, which the
+        # online net chooses (Double DQN) or the target net does (a* = its own argmax)
+        evaluator = self.q if "online_target" in self.bugs else self.q_target
+        q_next = evaluator.forward(batch.next_obs)
+        if self.cfg.double and "online_target" not in self.bugs:
+            a_star = self.q.forward(batch.next_obs).argmax(axis=1)
+            next_v = q_next[np.arange(len(a_star)), a_star]
+        else:
+            next_v = q_next.max(axis=1)
+        return batch.rewards + gamma * (1.0 - batch.terminated) * next_v
 
     # ALGO LOGIC: one gradient step on the TD error -----------------------------------------
     def update(self, batch: Batch) -> float:

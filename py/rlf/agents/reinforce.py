@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 
 from ..nn import Adam, Categorical, clip_grad_norm, mlp
-from .advantages import discounted_returns
 from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
 
 __all__ = ["ReinforceConfig", "ReinforceAgent", "Episode", "train_reinforce"]
@@ -98,10 +97,14 @@ class ReinforceAgent:
         """Concatenated returns-to-go; truncated episodes bootstrap V(s_T) when a baseline exists."""
         out = []
         for ep in episodes:
-            boot = 0.0
+            acc = 0.0  # G_T: 0 after a real end, V(s_T) after a time-limit cut (with a critic)
             if ep.truncated and self.value is not None and self.cfg.bootstrap_on_truncation:
-                boot = float(self.value.forward(ep.final_obs[None])[0, 0])
-            out.append(discounted_returns(ep.rewards, self.cfg.gamma, boot))
+                acc = float(self.value.forward(ep.final_obs[None])[0, 0])
+            g = np.empty(len(ep.rewards))
+            for t in range(len(ep.rewards) - 1, -1, -1):  # G_t = r_t + gamma G_{t+1}
+                acc = ep.rewards[t] + self.cfg.gamma * acc
+                g[t] = acc
+            out.append(g)
         return np.concatenate(out)
 
     # ALGO LOGIC: the Monte-Carlo policy-gradient step ---------------------------------------

@@ -25,7 +25,7 @@ import numpy as np
 
 __all__ = [
     "uniform", "integer", "choice",
-    "discounted_return_params", "td0_params", "q_learning_params",
+    "discounted_return_params", "return_from_params", "td0_params", "q_learning_params",
     "sarsa_case", "actor_critic_case",
 ]
 
@@ -48,6 +48,12 @@ def choice(rng, seq):
 def discounted_return_params(rng) -> dict:
     n = integer(rng, 3, 6)
     return {"rewards": [integer(rng, -2, 5) for _ in range(n)], "gamma": uniform(rng, 0.5, 0.95)}
+
+
+def return_from_params(rng) -> dict:
+    """Rewards r_1..r_n, a discount, and the step ``t`` (1 <= t < n) whose return G_t is asked."""
+    p = discounted_return_params(rng)
+    return {**p, "t": integer(rng, 1, len(p["rewards"]) - 1)}
 
 
 # ----------------------------------------------------------------- TD(0)

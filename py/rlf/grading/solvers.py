@@ -7,9 +7,11 @@ that): it runs where the grade is judged, in the instructor's build and in
 :mod:`rlf.grading.judge`, never in the student's interpreter.  Parameter generators, which
 students need to see their own numbers, stay in :mod:`rlf.grading.generators`.
 
-Exercises name a solver as ``"rlf.grading.solvers:td0_update"``.  A solver may also be a
-public ``rlf`` function (``"rlf.tabular:discounted_return"``): then a student who knows that
-function can call it, which AUTHORING.md says.
+Exercises name a solver as ``"rlf.grading.solvers:td0_update"``, and only from here: a solver
+that the student wheel ships would hand the answer to anyone who reads the package.  The
+exercises themselves are written so that no single function of the wheel answers them
+(``tests/py/test_grading_no_library_solver.py`` calls every shipped function on every graded
+exercise's inputs to check it).
 
 >>> discounted_return([1, 0, 2], 0.5)
 1.5
@@ -23,8 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["discounted_return", "td0_update", "q_learning_updates", "actor_critic_grads",
-           "gridworld_transitions"]
+__all__ = ["discounted_return", "return_from", "rewards_to_go", "td0_update", "q_learning_updates",
+           "sarsa_update", "double_dqn_targets", "actor_critic_grads", "gridworld_transitions"]
 
 
 def discounted_return(rewards, gamma) -> float:
@@ -33,6 +35,62 @@ def discounted_return(rewards, gamma) -> float:
     for r in reversed(list(rewards)):
         g = float(r) + float(gamma) * g
     return g
+
+
+def return_from(rewards, gamma, t) -> float:
+    """G_t = r_{t+1} + gamma r_{t+2} + ... for rewards listed as r_1, r_2, ... (so it starts at
+    ``rewards[t]``).
+
+    >>> return_from([1, 0, 2], 0.5, 1)
+    1.0
+    """
+    return discounted_return(list(rewards)[int(t):], gamma)
+
+
+def rewards_to_go(rewards, gamma) -> np.ndarray:
+    """G_0, G_1, ..., G_{T-1} of one terminated episode (no bootstrap after the last reward).
+
+    >>> rewards_to_go([1.0, 1.0, 1.0], 0.5).tolist()
+    [1.75, 1.5, 1.0]
+    """
+    rewards = list(rewards)
+    out = np.zeros(len(rewards))
+    acc = 0.0
+    for t in range(len(rewards) - 1, -1, -1):
+        acc = float(rewards[t]) + float(gamma) * acc
+        out[t] = acc
+    return out
+
+
+def sarsa_update(q, s, a, r, s_next, a_next, terminated, alpha, gamma) -> float:
+    """One SARSA update of ``q`` in place (S&B eq. 6.7); returns the TD error before it.
+
+    >>> q = np.array([[0.0, 0.0], [1.0, 3.0]])
+    >>> sarsa_update(q, 0, 1, 0.0, 1, 0, False, 0.5, 1.0), float(q[0, 1])
+    (1.0, 0.5)
+    """
+    target = r if terminated else r + gamma * float(q[s_next, a_next])
+    delta = float(target - q[s, a])
+    q[s, a] += alpha * delta
+    return delta
+
+
+def double_dqn_targets(rewards, terminated, next_q_target, gamma, next_q_online=None) -> np.ndarray:
+    """y = r + gamma (1 - terminated) Q^-(s', a*), a* the online net's argmax when
+    ``next_q_online`` is given (Double DQN), else the target net's own.
+
+    >>> double_dqn_targets([1.0], [0.0], [[1.0, 5.0]], 0.5, [[2.0, 0.0]]).tolist()
+    [1.5]
+    """
+    rewards = np.asarray(rewards, dtype=np.float64)
+    terminated = np.asarray(terminated, dtype=np.float64)
+    q_t = np.asarray(next_q_target, dtype=np.float64)
+    if next_q_online is None:
+        next_v = q_t.max(axis=1)
+    else:
+        a_star = np.asarray(next_q_online).argmax(axis=1)
+        next_v = q_t[np.arange(len(a_star)), a_star]
+    return rewards + gamma * (1.0 - terminated) * next_v
 
 
 def td0_update(V, s, r, s_next, alpha, gamma, done=False) -> np.ndarray:

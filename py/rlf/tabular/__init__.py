@@ -58,7 +58,6 @@ from rlf.tabular.td import (
     q_learning,
     q_learning_update,
     sarsa,
-    sarsa_update,
     td_control,
 )
 
@@ -99,7 +98,6 @@ __all__ = [
     "q_learning",
     "q_learning_update",
     "sarsa",
-    "sarsa_update",
     "softmax_probs",
     "success_probability",
     "td_control",

@@ -63,7 +63,6 @@ __all__ = [
     "q_learning",
     "q_learning_update",
     "sarsa",
-    "sarsa_update",
     "td_control",
 ]
 
@@ -150,30 +149,6 @@ def q_learning_update(
         -0.02
     """
     target = r if terminated else r + gamma * float(np.max(q[s_next]))
-    delta = target - float(q[s, a])
-    q[s, a] += alpha * delta
-    return delta
-
-
-def sarsa_update(
-    q: np.ndarray,
-    s: int,
-    a: int,
-    r: float,
-    s_next: int,
-    a_next: int,
-    terminated: bool,
-    alpha: float,
-    gamma: float,
-) -> float:
-    """Apply one SARSA update in place (S&B eq. 6.7); returns the TD error.
-
-    Example:
-        >>> q = np.array([[0.0, 0.0], [1.0, 3.0]])
-        >>> sarsa_update(q, 0, 1, 0.0, 1, 0, False, alpha=0.5, gamma=1.0), float(q[0, 1])
-        (1.0, 0.5)
-    """
-    target = r if terminated else r + gamma * float(q[s_next, a_next])
     delta = target - float(q[s, a])
     q[s, a] += alpha * delta
     return delta
