@@ -19,6 +19,10 @@ EPOCH = (2020, 1, 1, 0, 0, 0)
 # Judge-side code that must never reach a student's runtime: the solvers compute the expected
 # answers (rlf.grading.judge imports them from py/ on the grading machine).
 JUDGE_ONLY = frozenset({"grading/solvers.py"})
+# Built files the wheel carries besides py/: the widget front end, bundled by vite from
+# site/src/viz/widget.js (vite.widget.config.js), read by rlf.viz.widgets as its _esm.
+WIDGET_BUNDLE = ROOT / "build" / "widget" / "widget.js"
+BUILT_FILES = {"viz/static/widget.js": WIDGET_BUNDLE}
 
 
 def _record_hash(data: bytes) -> str:
@@ -26,7 +30,9 @@ def _record_hash(data: bytes) -> str:
     return "sha256=" + base64.urlsafe_b64encode(digest).rstrip(b"=").decode()
 
 
-def build_wheel(out_dir: Path) -> Path:
+def build_wheel(out_dir: Path, *, require_built: bool = False) -> Path:
+    """The wheel, with the built files of BUILT_FILES that exist (all of them, or an error,
+    with ``require_built``: the course build)."""
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     name, version = project["name"], project["version"]
     init = (ROOT / "py" / name / "__init__.py").read_text()
@@ -42,6 +48,11 @@ def build_wheel(out_dir: Path) -> Path:
         if path.relative_to(src).as_posix() in JUDGE_ONLY:
             continue
         files.append((f"{name}/{path.relative_to(src).as_posix()}", path.read_bytes()))
+    for rel, built in sorted(BUILT_FILES.items()):
+        if built.exists():
+            files.append((f"{name}/{rel}", built.read_bytes()))
+        elif require_built:
+            raise SystemExit(f"{built} is missing: build it first (vite build -c vite.widget.config.js)")
     requires = "".join(f"Requires-Dist: {d}\n" for d in project.get("dependencies", []))
     metadata = (
         f"Metadata-Version: 2.1\nName: {name}\nVersion: {version}\n"

@@ -99,7 +99,7 @@ export function setup() {
 }
 
 // ── build ──────────────────────────────────────────────────────────────────────
-const BUILD_INPUTS = ["py", "lessons", "site", "tools", "pyproject.toml", "package-lock.json", "vite.config.js"];
+const BUILD_INPUTS = ["py", "lessons", "site", "tools", "pyproject.toml", "package-lock.json", "vite.config.js", "vite.widget.config.js"];
 // The build's knobs are inputs too: changing one rebuilds (see README, "How the site is built").
 const BUILD_ENV = ["RLF_PYC_MODE", "RLF_PYTHON312"];
 const buildKey = () => sha(treeHash(BUILD_INPUTS), ...BUILD_ENV.map((k) => `\0${k}=${process.env[k] ?? ""}`));
@@ -151,6 +151,8 @@ export function build({ force = false } = {}) {
     const t0 = Date.now();
     log("building the front page (vite)");
     must(join(ROOT, "node_modules", ".bin", "vite"), ["build", "--logLevel", "warn"], "vite build", { env });
+    log("building the notebook widgets' front end (vite)");
+    must(join(ROOT, "node_modules", ".bin", "vite"), ["build", "-c", join(ROOT, "vite.widget.config.js"), "--logLevel", "warn"], "vite build (widgets)", { env });
     log("building the JupyterLite site");
     must(PY, [join(ROOT, "tools", "build.py")], "the JupyterLite build", { env });
     writeFileSync(join(next, ".build-stamp"), want);

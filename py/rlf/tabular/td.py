@@ -199,6 +199,7 @@ def td_control(
     trace_limit: int = 100_000,
     callback: Callable[[int, TDResult], bool | None] | None = None,
     callback_every: int = 1,
+    rng: np.random.Generator | None = None,
 ) -> TDResult:
     """Tabular TD control on any Gymnasium env with Discrete observations and actions.
 
@@ -222,6 +223,9 @@ def td_control(
         trace_limit: cap on stored trace records.
         callback: ``callback(episode, result_so_far)``; returning True stops the run.
         callback_every: call ``callback`` only every this many episodes.
+        rng: draw the agent's randomness from this Generator instead of a new one made from
+            ``seed`` (``seed`` then only seeds the env's first reset). With ``q0`` set to the
+            last table, a run continues in chunks: :class:`rlf.viz.QLearningWidget` trains so.
 
     Returns:
         A :class:`TDResult`.
@@ -233,7 +237,7 @@ def td_control(
     elif epsilon is not None:
         raise ValueError("pass either explorer or epsilon, not both")
     S, A = int(env.observation_space.n), int(env.action_space.n)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(seed) if rng is None else rng
 
     # ── Q table as a list of lists: fastest for small tables in pure Python ──
     if np.ndim(q0) == 0:

@@ -2,8 +2,9 @@
 
 Each builder returns a JSON-able dict with a versioned ``schema`` field (see ``SCHEMAS``);
 ``site/src/viz`` validates and renders it. ``to_text`` / ``to_matplotlib`` are static
-fallbacks; ``show`` / ``LiveView`` publish payloads in a notebook. Nothing here imports other
-rlf sub-packages, IPython or matplotlib at import time.
+fallbacks; ``show`` / ``LiveView`` publish payloads in a notebook. ``GridWorldWidget`` is the
+two-way widget (:mod:`rlf.viz.widgets`), imported on first use. Nothing here imports other rlf
+sub-packages, IPython, matplotlib or the widget libraries at import time.
 """
 
 from ._common import MIME_TYPE, SCHEMAS, schema_kind, to_json
@@ -20,4 +21,14 @@ __all__ = [
     "q_table_payload", "backup_payload", "value_iteration_sweep_payload", "bandit_payload",
     "learning_curve_payload", "learning_curve_delta", "LearningCurveRecorder", "running_mean",
     "to_text", "to_matplotlib", "to_png", "mime_bundle", "show", "show_q_table", "LiveView",
+    "GridWorldWidget",
 ]
+
+
+def __getattr__(name):
+    # PEP 562: the widget (and anywidget, ipywidgets) load only when a lesson asks for one
+    if name == "GridWorldWidget":
+        from .widgets import GridWorldWidget
+
+        return GridWorldWidget
+    raise AttributeError(f"module 'rlf.viz' has no attribute {name!r}")

@@ -11,7 +11,9 @@ function cellOf(target, root) {
 }
 
 // render(el, payload, options) -> { element, update(payload), setView(view), destroy() }
-// options: { view: "values" | "diff", cellSize, legend }
+// options: { view: "values" | "diff", cellSize, legend, selected, onSelect(state) }
+// With onSelect, a click on a cell, or Enter / Space on the focused one, selects it; the
+// selected cell (options.selected) is marked with aria-selected and a thick outline.
 export function renderQTable(el, payload, options = {}) {
   const doc = docOf(el);
   let opts = { ...options };
@@ -78,8 +80,16 @@ export function renderQTable(el, payload, options = {}) {
     const c = cellOf(e.target, svgEl);
     if (c) showTip(c);
   };
+  const onClick = (e) => {
+    const c = cellOf(e.target, svgEl);
+    if (c && opts.onSelect) opts.onSelect(Number(c.getAttribute("data-state")));
+  };
   const onKey = (e) => {
     if (e.key === "Escape") return hideTip();
+    if ((e.key === "Enter" || e.key === " ") && opts.onSelect) {
+      e.preventDefault?.();
+      return opts.onSelect(active);
+    }
     const next = nextCell(active, e.key, current.shape);
     if (next !== null) {
       e.preventDefault?.();
@@ -88,6 +98,8 @@ export function renderQTable(el, payload, options = {}) {
   };
 
   function draw() {
+    // a redraw replaces the SVG: a keyboard user keeps their place (the active cell keeps focus)
+    const hadFocus = Boolean(svgEl?.contains?.(doc.activeElement));
     spec = buildQTableSpec(current, opts);
     svgEl = toDom(spec.svg, doc);
     // Scales down with its box (the viewBox keeps the aspect); never wider than it.
@@ -97,6 +109,7 @@ export function renderQTable(el, payload, options = {}) {
     svgEl.addEventListener("focusout", hideTip);
     svgEl.addEventListener("mouseleave", hideTip);
     svgEl.addEventListener("keydown", onKey);
+    svgEl.addEventListener("click", onClick);
     figure.replaceChildren(svgEl);
     text.replaceChildren(toDom(spec.text, doc));
     root.setAttribute("data-view", spec.view);
@@ -107,12 +120,26 @@ export function renderQTable(el, payload, options = {}) {
     } else {
       toggle.setAttribute("hidden", "");
     }
+    for (const c of svgEl.querySelectorAll?.("[role=gridcell]") ?? []) {
+      // In a notebook, JupyterLab's command-mode shortcuts (ArrowRight, Enter, ...) match any
+      // focused element; this attribute on the focused cell itself lets the grid keep its keys.
+      c.setAttribute("data-lm-suppress-shortcuts", "true");
+      const on = Number(c.getAttribute("data-state")) === opts.selected;
+      if (opts.onSelect) c.setAttribute("aria-selected", on ? "true" : "false");
+      if (on) {
+        const rect = c.querySelector?.("rect");
+        rect?.setAttribute("stroke", "#000000");
+        rect?.setAttribute("stroke-width", "5");
+        rect?.removeAttribute("stroke-dasharray");
+      }
+    }
     if (active !== 0 && active < spec.cells.length) {
       for (const c of svgEl.querySelectorAll?.("[role=gridcell]") ?? []) {
         c.setAttribute("tabindex", Number(c.getAttribute("data-state")) === active ? "0" : "-1");
       }
     }
     hideTip();
+    if (hadFocus && active < spec.cells.length) focusCell(active);
   }
   toggle.addEventListener("click", () => {
     opts = { ...opts, view: spec.view === "diff" ? "values" : "diff" };

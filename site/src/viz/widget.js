@@ -1,0 +1,214 @@
+// The front end of rlf.viz.GridWorldWidget (an anywidget): the site's own Q-table heatmap and
+// backup diagram, plus the controls that drive the learner in the kernel. Nothing is computed
+// here: every number comes from the model's state (payloads of the rlf.viz schemas) and every
+// control sends a command ({cmd: ...}) that the kernel answers by updating that state.
+// Built into one ES module (rlf/viz/static/widget.js in the wheel) by vite.widget.config.js.
+import { renderBackupDiagram } from "./backup-diagram/backup-diagram.js";
+import { renderQTable } from "./q-table/q-table.js";
+import { FONT } from "./shared/dom.js";
+import { validatePayload } from "./shared/schema.js";
+
+const ACTIONS = ["left", "down", "right", "up"];
+const TOOLS = [
+  { value: "inspect", label: "Inspect the state" },
+  { value: "H", label: "Paint a hole" },
+  { value: "F", label: "Paint ice" },
+  { value: "G", label: "Paint a goal" },
+];
+const SLIDERS = [
+  { name: "alpha", label: "α (step size)", min: 0.01, max: 1, step: 0.01 },
+  { name: "epsilon", label: "ε (exploration)", min: 0, max: 1, step: 0.01 },
+  { name: "gamma", label: "γ (discount)", min: 0.5, max: 1, step: 0.01 },
+];
+let seq = 0;
+
+function make(doc, tag, attrs = {}, text = null) {
+  const n = doc.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) if (v !== null && v !== undefined) n.setAttribute(k, v);
+  if (text !== null) n.textContent = text;
+  return n;
+}
+
+const fmt = (x) => (Number.isFinite(x) ? x.toFixed(3) : "–");
+
+// Coalesces redraws: whatever arrives between two animation frames is drawn once.
+function frameQueue(win) {
+  let pending = null;
+  const raf = win?.requestAnimationFrame?.bind(win) ?? ((f) => setTimeout(f, 16));
+  return (fn) => {
+    const first = pending === null;
+    pending = fn;
+    if (first) {
+      raf(() => {
+        const f = pending;
+        pending = null;
+        f();
+      });
+    }
+  };
+}
+
+export function renderGridWorldWidget({ model, el }) {
+  const doc = el.ownerDocument;
+  const id = `rlf-gw-${++seq}`;
+  const root = make(doc, "div", { class: "rlf-viz rlf-gridworld-widget", "data-testid": "gridworld-widget", role: "region", "aria-label": "Q-learning on a FrozenLake map" });
+  root.setAttribute("style", `font-family:${FONT};font-size:14px;color:#1A1A1A;max-width:100%`);
+  // keys pressed in the widget (arrows and Enter on the grid) are the widget's, not the
+  // notebook's shortcuts (JupyterLab's command registry skips elements under this attribute)
+  root.setAttribute("data-lm-suppress-shortcuts", "true");
+
+  // controls
+  const bar = make(doc, "div", { role: "toolbar", "aria-label": "Training", style: "display:flex;flex-wrap:wrap;gap:6px;margin:0 0 6px" });
+  const buttons = {};
+  for (const [cmd, text] of [["step", "Step 1 episode"], ["train", "Train"], ["play", "Play"], ["reset", "Reset"]]) {
+    const b = make(doc, "button", { type: "button", "data-testid": `gw-${cmd}`, style: "padding:4px 10px;font:inherit" }, text);
+    b.addEventListener("click", () => {
+      if (cmd === "play" && model.get("running")) send({ cmd: "pause" });
+      else send({ cmd });
+    });
+    buttons[cmd] = b;
+    bar.appendChild(b);
+  }
+  const sliders = make(doc, "div", { style: "display:flex;flex-wrap:wrap;gap:4px 16px;margin:0 0 6px" });
+  const inputs = {};
+  for (const s of SLIDERS) {
+    const wrap = make(doc, "div", { style: "display:flex;align-items:center;gap:6px" });
+    const input = make(doc, "input", { type: "range", id: `${id}-${s.name}`, min: s.min, max: s.max, step: s.step, "data-testid": `gw-${s.name}` });
+    const label = make(doc, "label", { for: `${id}-${s.name}` }, s.label);
+    const out = make(doc, "output", { for: `${id}-${s.name}`, "data-testid": `gw-${s.name}-value`, style: "min-width:3em;font-variant-numeric:tabular-nums" });
+    input.addEventListener("input", () => (out.textContent = Number(input.value).toFixed(2)));
+    // "change" fires once the student lets go (or per key press): one retrain per setting
+    input.addEventListener("change", () => send({ cmd: "configure", [s.name]: Number(input.value) }));
+    inputs[s.name] = { input, out };
+    wrap.append(label, input, out);
+    sliders.appendChild(wrap);
+  }
+  const toolWrap = make(doc, "fieldset", { style: "border:0;padding:0;margin:0 0 6px;display:flex;flex-wrap:wrap;gap:4px 12px" });
+  toolWrap.appendChild(make(doc, "legend", { style: "padding:0;margin:0 8px 0 0;float:left" }, "A click on a cell:"));
+  let tool = "inspect";
+  for (const t of TOOLS) {
+    const r = make(doc, "input", { type: "radio", name: `${id}-tool`, id: `${id}-tool-${t.value}`, value: t.value, "data-testid": `gw-tool-${t.value}` });
+    if (t.value === tool) r.checked = true;
+    r.addEventListener("change", () => (tool = r.value));
+    const l = make(doc, "label", { for: `${id}-tool-${t.value}` }, t.label);
+    const w = make(doc, "span");
+    w.append(r, l);
+    toolWrap.appendChild(w);
+  }
+
+  const status = make(doc, "div", { "data-testid": "gw-status", "aria-live": "polite", style: "margin:4px 0" });
+  const error = make(doc, "div", { "data-testid": "gw-error", role: "alert", style: "color:#A0410D;margin:2px 0" });
+  const tableError = make(doc, "div", { "data-testid": "gw-table-error", role: "alert", style: "color:#A0410D;margin:2px 0" });
+  const layout = make(doc, "div", { style: "display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start" });
+  const tableBox = make(doc, "div", { style: "min-width:0;max-width:100%" });
+  const detailBox = make(doc, "div", { "data-testid": "gw-detail", style: "min-width:0;max-width:100%;flex:1 1 280px" });
+  layout.append(tableBox, detailBox);
+  root.append(bar, sliders, toolWrap, status, error, tableError, layout);
+  el.replaceChildren(root);
+
+  let table = null;
+  let backup = null;
+  let sentAt = 0;
+  const latencies = [];
+
+  function send(msg) {
+    sentAt = performance.now();
+    model.send(msg);
+  }
+
+  function onSelect(state) {
+    if (tool === "inspect") send({ cmd: "select", state });
+    else send({ cmd: "paint", state, letter: tool });
+  }
+
+  function drawTable() {
+    const text = model.get("payload");
+    if (!text) return; // the kernel has not sent its first state yet
+    try {
+      const payload = JSON.parse(text);
+      validatePayload(payload);
+      const opts = { onSelect, selected: model.get("selected") };
+      if (table) table.update(payload, opts);
+      else table = renderQTable(tableBox, payload, opts);
+      tableError.textContent = "";
+    } catch (err) {
+      tableError.textContent = `Cannot draw the Q-table: ${err.message}`;
+      console.error(err);
+    }
+  }
+
+  function drawDetail() {
+    const d = JSON.parse(model.get("detail") || "{}");
+    if (!Number.isInteger(d.state)) {
+      detailBox.replaceChildren(make(doc, "p", { "data-testid": "gw-detail-empty" }, "Click a state (or focus it and press Enter) to see its Q-values and its backup."));
+      backup = null;
+      return;
+    }
+    const head = make(doc, "p", { "data-testid": "gw-detail-text", style: "margin:0 0 4px" });
+    const qs = d.q.map((v, a) => `${ACTIONS[a] ?? a} ${fmt(v)}`).join(", ");
+    head.textContent = d.terminal
+      ? `State ${d.state} ends the episode: its Q-values stay 0.`
+      : `State ${d.state}: Q = ${qs}. Greedy: ${ACTIONS[d.action]}. Model backup of Q(s${d.state}, ${ACTIONS[d.action]}) = ${fmt(d.target)}; Bellman error ${fmt(d.error)}.`;
+    head.setAttribute("data-state", String(d.state));
+    head.setAttribute("data-target", String(d.target));
+    head.setAttribute("data-q", d.q.join(","));
+    const box = make(doc, "div");
+    detailBox.replaceChildren(head, box);
+    backup = d.backup ? renderBackupDiagram(box, d.backup) : null;
+  }
+
+  function drawControls() {
+    for (const s of SLIDERS) {
+      const v = model.get(s.name);
+      if (doc.activeElement !== inputs[s.name].input) inputs[s.name].input.value = String(v);
+      inputs[s.name].out.textContent = Number(v).toFixed(2);
+    }
+    const running = model.get("running");
+    buttons.play.textContent = running ? "Pause" : "Play";
+    buttons.play.setAttribute("aria-pressed", running ? "true" : "false");
+    buttons.train.textContent = `Train ${model.get("chunk")} episodes`;
+    const text = model.get("status") || "";
+    status.textContent = text.startsWith("Not done") ? "" : text;
+    error.textContent = text.startsWith("Not done") ? text : "";
+    root.setAttribute("data-episodes", String(model.get("episodes")));
+    root.setAttribute("data-ack", String(model.get("ack")));
+  }
+
+  const queue = frameQueue(doc.defaultView);
+  let dirty = { table: true, detail: true, controls: true };
+  function flush() {
+    if (dirty.table) drawTable();
+    if (dirty.detail) drawDetail();
+    if (dirty.controls) drawControls();
+    dirty = { table: false, detail: false, controls: false };
+    if (sentAt) {
+      latencies.push(performance.now() - sentAt);
+      if (latencies.length > 2000) latencies.shift();
+      sentAt = 0;
+    }
+    root.setAttribute("data-updates", String(Number(root.getAttribute("data-updates") || 0) + 1));
+  }
+  const mark = (part) => () => {
+    dirty[part] = true;
+    queue(flush);
+  };
+  const handlers = [
+    ["change:payload", mark("table")],
+    ["change:selected", mark("table")],
+    ["change:detail", mark("detail")],
+    ["change:ack", mark("controls")],
+  ];
+  for (const k of ["alpha", "epsilon", "gamma", "running", "status", "episodes", "chunk"]) handlers.push([`change:${k}`, mark("controls")]);
+  for (const [ev, fn] of handlers) model.on(ev, fn);
+  flush();
+  // for tests and the benchmark: interaction-to-redraw times in ms
+  root.__rlfLatencies = latencies;
+
+  return () => {
+    for (const [ev, fn] of handlers) model.off(ev, fn);
+    table?.destroy();
+    backup?.destroy();
+  };
+}
+
+export default { render: renderGridWorldWidget };

@@ -1,0 +1,113 @@
+// The front end of rlf.viz.GridWorldWidget against a stand-in anywidget model: it renders the
+// model's payloads with the site's renderers and turns clicks, keys and sliders into commands.
+// The real kernel round trip is tests/e2e/widgets.spec.mjs.
+import { describe, expect, it } from "vitest";
+import { renderGridWorldWidget } from "../../../site/src/viz/widget.js";
+import { createDocument } from "./fake-dom.js";
+import { fixture } from "./fixtures.js";
+
+function fakeModel(state) {
+  const handlers = {};
+  const sent = [];
+  return {
+    sent,
+    get: (k) => state[k],
+    on: (ev, fn) => (handlers[ev] ??= []).push(fn),
+    off: (ev, fn) => (handlers[ev] = (handlers[ev] ?? []).filter((f) => f !== fn)),
+    send: (msg) => sent.push(msg),
+    set(k, v) {
+      state[k] = v;
+      for (const fn of handlers[`change:${k}`] ?? []) fn();
+    },
+    listeners: () => Object.values(handlers).reduce((n, fs) => n + fs.length, 0),
+  };
+}
+
+function setup(extra = {}) {
+  const doc = createDocument();
+  doc.defaultView.requestAnimationFrame = (f) => f(); // draw at once
+  const q = fixture("q-table-frozenlake");
+  const backup = fixture("backup-q-frozenlake");
+  const model = fakeModel({
+    payload: JSON.stringify(q), detail: "{}", episodes: 400, alpha: 0.1, epsilon: 0.1, gamma: 0.99,
+    selected: -1, running: false, status: "400 episodes, 6,277 steps", chunk: 200, ack: 0, ...extra,
+  });
+  const destroy = renderGridWorldWidget({ model, el: doc.body });
+  return { doc, model, q, backup, destroy, root: doc.body.byTestId("gridworld-widget") };
+}
+
+describe("GridWorldWidget view", () => {
+  it("draws the model's Q-table and controls, and sends a command per control", () => {
+    const { root, model, q } = setup();
+    expect(root.byTestId("q-cell-14").getAttribute("data-q")).toBe(q.q[14].join(","));
+    expect(root.byTestId("gw-train").textContent).toBe("Train 200 episodes");
+    expect(root.byTestId("gw-alpha-value").textContent).toBe("0.10");
+    expect(root.getAttribute("data-episodes")).toBe("400");
+    for (const cmd of ["step", "train", "play", "reset"]) root.byTestId(`gw-${cmd}`).click();
+    expect(model.sent).toEqual([{ cmd: "step" }, { cmd: "train" }, { cmd: "play" }, { cmd: "reset" }]);
+    model.set("running", true);
+    expect(root.byTestId("gw-play").textContent).toBe("Pause");
+    root.byTestId("gw-play").click();
+    expect(model.sent.at(-1)).toEqual({ cmd: "pause" });
+  });
+
+  it("a click or Enter on a cell selects it; with a paint tool it paints", () => {
+    const { root, model } = setup();
+    root.byTestId("q-cell-6").click();
+    expect(model.sent.at(-1)).toEqual({ cmd: "select", state: 6 });
+    root.byTestId("q-cell-6").focus();
+    root.byTestId("q-cell-6").key("ArrowRight");
+    root.byTestId("q-cell-7").key("Enter");
+    expect(model.sent.at(-1)).toEqual({ cmd: "select", state: 7 });
+    const hole = root.byTestId("gw-tool-H");
+    hole.checked = true;
+    hole.dispatchEvent({ type: "change", bubbles: true });
+    root.byTestId("q-cell-9").click();
+    expect(model.sent.at(-1)).toEqual({ cmd: "paint", state: 9, letter: "H" });
+    // the selected state is marked, for eyes and screen readers
+    model.set("selected", 7);
+    expect(root.byTestId("q-cell-7").getAttribute("aria-selected")).toBe("true");
+    expect(root.byTestId("q-cell-6").getAttribute("aria-selected")).toBe("false");
+    expect(root.byTestId("q-cell-rect-7").getAttribute("stroke-width")).toBe("5");
+  });
+
+  it("a slider sends one configure on change, and shows the kernel's value after", () => {
+    const { root, model } = setup();
+    const slider = root.byTestId("gw-epsilon");
+    slider.value = "0.35";
+    slider.dispatchEvent({ type: "input", bubbles: true });
+    expect(root.byTestId("gw-epsilon-value").textContent).toBe("0.35");
+    expect(model.sent).toEqual([]);
+    slider.dispatchEvent({ type: "change", bubbles: true });
+    expect(model.sent).toEqual([{ cmd: "configure", epsilon: 0.35 }]);
+    model.set("epsilon", 0.35);
+    expect(root.byTestId("gw-epsilon-value").textContent).toBe("0.35");
+  });
+
+  it("shows the selected state's numbers and its backup diagram", () => {
+    const { root, model, backup } = setup();
+    expect(root.byTestId("gw-detail-empty")).not.toBe(null);
+    model.set("detail", JSON.stringify({ state: 14, q: [0.1, 0.6964, 0.08, 0.13], action: 1, target: 0.6879, error: -0.0085, terminal: false, backup }));
+    const text = root.byTestId("gw-detail-text");
+    expect(text.getAttribute("data-state")).toBe("14");
+    expect(text.textContent).toContain("Greedy: down. Model backup of Q(s14, down) = 0.688; Bellman error -0.009.");
+    expect(root.byTestId("gw-detail").byTestId("backup-diagram")).not.toBe(null);
+  });
+
+  it("a refused command shows as an alert; a bad payload as an error, not a broken grid", () => {
+    const { root, model } = setup();
+    model.set("status", "Not done: the start cell cannot be painted");
+    expect(root.byTestId("gw-error").textContent).toBe("Not done: the start cell cannot be painted");
+    expect(root.byTestId("gw-status").textContent).toBe("");
+    model.set("payload", JSON.stringify({ schema: "rlf.viz.q-table/1" }));
+    expect(root.byTestId("gw-table-error").textContent).toMatch(/^Cannot draw the Q-table: /);
+    expect(root.byTestId("q-cell-14")).not.toBe(null); // the last good table stays
+  });
+
+  it("cleans up its model listeners", () => {
+    const { model, destroy } = setup();
+    expect(model.listeners()).toBeGreaterThan(5);
+    destroy();
+    expect(model.listeners()).toBe(0);
+  });
+});
