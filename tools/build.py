@@ -58,17 +58,24 @@ def write_precache(dist: Path) -> None:
     (dist / "precache.json").write_text(json.dumps({"schema": "rlf.precache/1", "files": files}) + "\n")
 
 
-A11Y_SCRIPT = "rlf-a11y.js"
+# Scripts the notebook page loads, from site/lite/: the accessibility mends of JupyterLab's UI,
+# and the answer to the widget manager's comm_info_request that JupyterLite's kernel never gives.
+PAGE_SCRIPTS = ("rlf-a11y.js", "rlf-comm-info.js")
+A11Y_SCRIPT = PAGE_SCRIPTS[0]
 
 
 def add_a11y_mends(lite: Path) -> None:
-    """Load site/lite/rlf-a11y.js (labels and ARIA mends for JupyterLab's UI) in the notebook page."""
-    shutil.copy2(ROOT / "site" / "lite" / A11Y_SCRIPT, lite / A11Y_SCRIPT)
+    """Load site/lite/rlf-a11y.js (labels and ARIA mends for JupyterLab's UI) and
+    site/lite/rlf-comm-info.js (restoring saved widgets) in the notebook page."""
     html = lite / "notebooks" / "index.html"
     text = html.read_text(encoding="utf-8")
     if "</body>" not in text:
-        raise BuildError(f"{html}: no </body> to put {A11Y_SCRIPT} before")
-    html.write_text(text.replace("</body>", f'<script src="../{A11Y_SCRIPT}"></script>\n</body>', 1), encoding="utf-8")
+        raise BuildError(f"{html}: no </body> to put {', '.join(PAGE_SCRIPTS)} before")
+    tags = ""
+    for name in PAGE_SCRIPTS:
+        shutil.copy2(ROOT / "site" / "lite" / name, lite / name)
+        tags += f'<script src="../{name}"></script>\n'
+    html.write_text(text.replace("</body>", tags + "</body>", 1), encoding="utf-8")
 
 
 def write_favicon(dist: Path) -> None:

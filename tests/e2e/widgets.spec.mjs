@@ -5,7 +5,7 @@
 import { execFileSync } from "node:child_process";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
-import { AXE, ROOT, cellText, manifest, notebookFrame, runNewCell, waitForKernelIdle } from "./shell-helpers.mjs";
+import { AXE, ROOT, cellText, manifest, notebookFrame, runNewCell, waitForKernelIdle, waitForNotebook } from "./shell-helpers.mjs";
 
 const lesson = manifest().lessons[0];
 const PY = join(ROOT, ".venv", "bin", "python");
@@ -141,4 +141,32 @@ test("the widget is labelled and axe finds nothing serious in it", async () => {
     return r.violations.filter((v) => v.impact === "serious" || v.impact === "critical").map((v) => `${v.id}: ${v.nodes.map((n) => n.target.join(" ")).join("; ")}`);
   });
   expect(violations).toEqual([]);
+});
+
+test("the saved notebook keeps the widget's state: reopened, it shows the last table, not a fallback", async () => {
+  await frame.getByTestId("gw-train").click();
+  const shown = await episodes();
+  await expect.poll(episodes).toBeGreaterThan(0);
+  const last = await episodes();
+  const q14 = await widget().locator("[data-testid=q-cell-14]").getAttribute("data-q");
+  const saved = await frame.evaluate(async () => {
+    const panel = window.jupyterapp.shell.currentWidget;
+    await panel.context.save();
+    const state = panel.context.model.getMetadata("widgets")?.["application/vnd.jupyter.widget-state+json"]?.state ?? {};
+    return Object.values(state).filter((m) => m.model_name === "AnyModel").map((m) => m.state.episodes);
+  });
+  expect(saved).toContain(last);
+  await page.reload();
+  await waitForNotebook(page);
+  frame = notebookFrame(page);
+  // no cell has run in this new kernel: the view is drawn from the state saved in the notebook
+  await expect(widget()).toBeVisible({ timeout: 60_000 });
+  await expect.poll(episodes, { timeout: 30_000 }).toBe(last);
+  expect(await widget().locator("[data-testid=q-cell-14]").getAttribute("data-q")).toBe(q14);
+  expect(shown).toBeGreaterThanOrEqual(0);
+  // its Python object is gone with the old kernel: a command says so instead of doing nothing
+  await waitForKernelIdle(page);
+  await frame.getByTestId("gw-train").click();
+  await expect(frame.getByTestId("gw-error")).toContainText("No answer from Python", { timeout: 10_000 });
+  expect(await episodes()).toBe(last);
 });

@@ -165,3 +165,22 @@ def test_the_wheel_carries_the_widget_front_end(tmp_path):
     with zipfile.ZipFile(build_wheel(tmp_path, require_built=True)) as z:
         assert z.read("rlf/viz/static/widget.js") == bundle.read_bytes()
     assert widget_esm() == bundle.read_text(encoding="utf-8")
+
+
+def test_what_lessons_04c_and_06a_say_about_the_widget():
+    # 04c: stepping one episode at a time, Q stays 0 until an episode reaches G, and the first
+    # state to get a value is the one next to the goal (14: the hole at 11 ends episodes too)
+    for seed in range(5):
+        c = GridWorldCore(seed=seed)
+        while not c.q.any():
+            c.train(1)
+            assert c.episodes < 500
+        assert c.returns[-1] == 1.0 and set(np.flatnonzero(c.q.any(axis=1))) == {14}
+    # 06a: 2,000 episodes at epsilon 0.1, then the same episodes at epsilon 0: greedy-only
+    # learning reaches the goal less often (in the last 100 training episodes), on every seed
+    for seed in range(5):
+        c = GridWorldCore(seed=seed)
+        c.train(2000)
+        explored = c.success_rate()
+        c.configure(epsilon=0.0)
+        assert c.success_rate() < explored, seed

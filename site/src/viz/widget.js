@@ -111,8 +111,16 @@ export function renderGridWorldWidget({ model, el }) {
   let sentAt = 0;
   const latencies = [];
 
+  // A view restored from a saved notebook has no Python object behind it until its cell runs
+  // again: a command nobody answers says so, instead of doing nothing.
+  let unanswered = null;
   function send(msg) {
     sentAt = performance.now();
+    const before = model.get("ack");
+    clearTimeout(unanswered);
+    unanswered = setTimeout(() => {
+      if (model.get("ack") === before) error.textContent = "No answer from Python: this is the view saved with the notebook. Run the cell above to train again.";
+    }, 3000);
     model.send(msg);
   }
 
@@ -205,6 +213,7 @@ export function renderGridWorldWidget({ model, el }) {
   root.__rlfLatencies = latencies;
 
   return () => {
+    clearTimeout(unanswered);
     for (const [ev, fn] of handlers) model.off(ev, fn);
     table?.destroy();
     backup?.destroy();

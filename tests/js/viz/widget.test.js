@@ -1,7 +1,7 @@
 // The front end of rlf.viz.GridWorldWidget against a stand-in anywidget model: it renders the
 // model's payloads with the site's renderers and turns clicks, keys and sliders into commands.
 // The real kernel round trip is tests/e2e/widgets.spec.mjs.
-import { describe, expect, it } from "vitest";
+import { describe, expect, it, vi } from "vitest";
 import { renderGridWorldWidget } from "../../../site/src/viz/widget.js";
 import { createDocument } from "./fake-dom.js";
 import { fixture } from "./fixtures.js";
@@ -102,6 +102,24 @@ describe("GridWorldWidget view", () => {
     model.set("payload", JSON.stringify({ schema: "rlf.viz.q-table/1" }));
     expect(root.byTestId("gw-table-error").textContent).toMatch(/^Cannot draw the Q-table: /);
     expect(root.byTestId("q-cell-14")).not.toBe(null); // the last good table stays
+  });
+
+  it("says so when no kernel answers (a view restored from a saved notebook)", () => {
+    vi.useFakeTimers();
+    try {
+      const { root, model } = setup();
+      root.byTestId("gw-train").click();
+      vi.advanceTimersByTime(2900);
+      expect(root.byTestId("gw-error").textContent).toBe("");
+      vi.advanceTimersByTime(200);
+      expect(root.byTestId("gw-error").textContent).toMatch(/^No answer from Python/);
+      root.byTestId("gw-step").click();
+      model.set("ack", 1); // answered: no message
+      vi.advanceTimersByTime(3100);
+      expect(root.byTestId("gw-error").textContent).toBe("");
+    } finally {
+      vi.useRealTimers();
+    }
   });
 
   it("cleans up its model listeners", () => {
