@@ -99,9 +99,11 @@ export function renderGridWorldWidget({ model, el }) {
   const status = make(doc, "div", { "data-testid": "gw-status", "aria-live": "polite", style: "margin:4px 0" });
   const error = make(doc, "div", { "data-testid": "gw-error", role: "alert", style: "color:#A0410D;margin:2px 0" });
   const tableError = make(doc, "div", { "data-testid": "gw-table-error", role: "alert", style: "color:#A0410D;margin:2px 0" });
-  const layout = make(doc, "div", { style: "display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start" });
+  // the table, then the selected state under it: a backup diagram needs the full width (about
+  // 830 px for FrozenLake's three outcomes); narrower, it scrolls sideways inside its own box
+  const layout = make(doc, "div", { style: "display:flex;flex-direction:column;gap:8px;align-items:flex-start" });
   const tableBox = make(doc, "div", { style: "min-width:0;max-width:100%" });
-  const detailBox = make(doc, "div", { "data-testid": "gw-detail", style: "min-width:0;max-width:100%;flex:1 1 280px" });
+  const detailBox = make(doc, "div", { "data-testid": "gw-detail", style: "min-width:0;max-width:100%;width:100%" });
   layout.append(tableBox, detailBox);
   root.append(bar, sliders, toolWrap, status, error, tableError, layout);
   el.replaceChildren(root);
