@@ -342,6 +342,85 @@ async function lessonStartup(browser, baseUrl, log, repeats) {
   return rows;
 }
 
+// rlf.viz.GridWorldWidget in a lesson notebook (issue 15's figures): click-to-redraw latency for
+// a state click (the kernel computes the state's Q-values and backup, the view redraws) and for
+// a slider change (the kernel retrains the same 1,000 episodes), and the view's redraws per
+// second while Play trains in the background. Goals: click median <= 100 ms, >= 10 updates/s.
+async function widgetLatency(browser, baseUrl, log) {
+  const context = await browser.newContext();
+  const external = watchExternal(context, baseUrl);
+  const page = await context.newPage();
+  const pct = (xs, p) => { const v = [...xs].sort((a, b) => a - b); return +v[Math.min(v.length - 1, Math.floor(p * v.length))].toFixed(1); };
+  try {
+    await openLesson(page, baseUrl, builtLessons()[0].name, log);
+    const frame = page.frames().find((f) => f.url().includes("/lite/notebooks/"));
+    const l0 = load();
+    const r = await frame.evaluate(async () => {
+      const app = window.jupyterapp;
+      const nb = app.shell.currentWidget.content;
+      const index = nb.model.cells.length;
+      nb.model.sharedModel.insertCell(index, { cell_type: "code", source: "from rlf.viz import GridWorldWidget\nw = GridWorldWidget(seed=0, chunk=1000)\nw.train()\nw", metadata: {}, outputs: [], execution_count: null });
+      nb.activeCellIndex = index;
+      await app.commands.execute("notebook:run-cell");
+      const sleep = (ms) => new Promise((res) => setTimeout(res, ms));
+      let root = null;
+      for (let t = 0; !(root = document.querySelector("[data-testid=gridworld-widget]")) || !root.querySelector("[data-testid=q-cell-0]"); t++) {
+        if (t > 2000) throw new Error("the widget never rendered");
+        await sleep(10);
+      }
+      // one command, timed from the event to the frame that drew the kernel's answer
+      const timed = async (fire) => {
+        const want = Number(root.getAttribute("data-ack")) + 1;
+        const t0 = performance.now();
+        fire();
+        while (Number(root.getAttribute("data-ack")) < want) await sleep(1);
+        await new Promise((res) => requestAnimationFrame(() => res()));
+        return performance.now() - t0;
+      };
+      const click = [];
+      for (let k = 0; k < 200; k++) {
+        const cell = root.querySelector(`[data-testid=q-cell-${(k * 5) % 16}]`);
+        click.push(await timed(() => cell.dispatchEvent(new MouseEvent("click", { bubbles: true }))));
+      }
+      const slider = [];
+      const input = root.querySelector("[data-testid=gw-alpha]");
+      for (let k = 0; k < 20; k++) {
+        slider.push(await timed(() => {
+          input.value = String(k % 2 ? 0.1 : 0.2);
+          input.dispatchEvent(new Event("change", { bubbles: true }));
+        }));
+      }
+      // Play for 5 s: the rate of redraws that showed new episodes, between the first and the last
+      const play = root.querySelector("[data-testid=gw-play]");
+      const seen = [];
+      let last = Number(root.getAttribute("data-episodes"));
+      play.click();
+      for (const t0 = performance.now(); performance.now() - t0 < 5000;) {
+        await sleep(2);
+        const e = Number(root.getAttribute("data-episodes"));
+        if (e !== last) seen.push([performance.now(), e]);
+        last = e;
+      }
+      play.click();
+      const span = (seen.at(-1)[0] - seen[0][0]) / 1000;
+      return { click, slider, updates_per_s: (seen.length - 1) / span, episodes_per_s: (seen.at(-1)[1] - seen[0][1]) / span };
+    });
+    if (external.length) throw new Error(`requests off the site: ${external.slice(0, 5).join(", ")}`);
+    const rows = [
+      { name: "widget-click", runtime: "jupyterlite", what: "state click -> Q-values + backup redrawn", n: r.click.length,
+        median_ms: pct(r.click, 0.5), p95_ms: pct(r.click, 0.95), goal_median_ms: 100 },
+      { name: "widget-slider", runtime: "jupyterlite", what: "alpha change -> 1,000 episodes retrained, redrawn", n: r.slider.length,
+        median_ms: pct(r.slider, 0.5), p95_ms: pct(r.slider, 0.95) },
+      { name: "widget-play", runtime: "jupyterlite", what: "redraws per second while Play trains", updates_per_s: +r.updates_per_s.toFixed(1),
+        episodes_per_s: Math.round(r.episodes_per_s), goal_updates_per_s: 10 },
+    ].map((row) => ({ ...row, load_start: l0, load_end: load() }));
+    for (const row of rows) console.log(`[bench]   ${row.name}: ${row.median_ms != null ? `median ${row.median_ms} ms, p95 ${row.p95_ms} ms` : `${row.updates_per_s} updates/s, ${row.episodes_per_s} episodes/s`}`);
+    return rows;
+  } finally {
+    await context.close();
+  }
+}
+
 // Grading throughput with isolation on: a batch of submissions of two lessons (the example
 // lesson s3 and 09-gate-corner; honest, blank and partly right), each in a fresh browser context
 // and kernel, judged outside it, `--jobs` at a time (default 2). Reports submissions per minute,
@@ -464,6 +543,10 @@ export async function runBenchCli(argv) {
     if (browser && (!opts.only || opts.only === "lesson-start")) {
       console.log("[bench] lesson start-up in JupyterLite");
       results.push(...(await lessonStartup(browser, url, log, opts.repeats)));
+    }
+    if (browser && (!opts.only || opts.only === "widget")) {
+      console.log("[bench] GridWorldWidget in a lesson notebook");
+      results.push(...(await widgetLatency(browser, url, log)));
     }
     if (opts.pyodide && (!opts.only || opts.only === "grade")) {
       console.log("[bench] grading throughput (fresh browser context and kernel per submission)");

@@ -232,7 +232,7 @@ class _Controls:
 
     # the chunk a Play tick trains, and the least time between two pushed views while playing
     PLAY_CHUNK = 10
-    PUSH_EVERY = 0.1
+    PUSH_EVERY = 0.08
 
     def _setup(self, core: GridWorldCore, chunk: int) -> None:
         self.core = core
@@ -268,9 +268,9 @@ class _Controls:
         self.core.paint(state, letter)
         self._push()
 
-    def play(self, max_episodes: int = 5_000):
-        """Train in chunks in the background (an asyncio task) until paused or ``max_episodes``
-        more; the view is pushed at most every ``PUSH_EVERY`` seconds."""
+    def play(self, max_episodes: int = MAX_EPISODES):
+        """Train in chunks in the background (an asyncio task) until paused, or ``max_episodes``
+        more (at most the widget's cap); the view is pushed at most every ``PUSH_EVERY`` seconds (12.5 a second)."""
         if self._task is not None and not self._task.done():
             return self._task
         try:
