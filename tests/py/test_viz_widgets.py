@@ -184,3 +184,9 @@ def test_what_lessons_04c_and_06a_say_about_the_widget():
         explored = c.success_rate()
         c.configure(epsilon=0.0)
         assert c.success_rate() < explored, seed
+    # 06a: holes that cut the start off from the goal keep every value at 0
+    c = GridWorldCore(seed=0)
+    c.paint(1, "H")
+    c.paint(4, "H")
+    c.train(2000)
+    assert not c.q.any() and c.success_rate() == 0.0
