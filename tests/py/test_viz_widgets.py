@@ -95,10 +95,10 @@ def test_the_view_commands_and_what_the_view_gets():
     assert "51 episodes" in w.status
     # bad input: a message in the status, nothing raised, nothing lost
     for bad in [{"cmd": "nope"}, {"cmd": "paint", "state": 0, "letter": "H"}, {"cmd": "select"}, "junk",
-                {"cmd": "configure", "gamma": 7}]:
+                {"cmd": "configure", "gamma": 7}, {"cmd": "select", "state": 99}]:
         w.handle(bad)
         assert w.status.startswith("Not done"), bad
-    assert w.episodes == 51 and w.interactions == 8
+    assert w.episodes == 51 and w.interactions == 9 and w.selected == 10
     w.handle({"cmd": "configure", "gamma": 0.9})
     assert w.gamma == 0.9 and w.episodes == 51 and not w.status.startswith("Not done")
     w.handle({"cmd": "reset"})

@@ -260,6 +260,7 @@ class _Controls:
             self._push()
 
     def select_state(self, state: int) -> None:
+        self.core.select(int(state))  # refuses a state that is not on the map
         self.selected = int(state)
         self._push()
 
