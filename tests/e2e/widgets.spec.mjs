@@ -51,7 +51,7 @@ print(json.dumps({"q": d["q"], "target": d["target"], "steps": c.steps, "q_all":
   expect(Number(await detail.getAttribute("data-target"))).toBe(ref.target);
   expect(Math.max(...ref.q)).toBeGreaterThan(0.1); // it has learned something to show
   const greedy = ["left", "down", "right", "up"][ref.q.indexOf(Math.max(...ref.q))];
-  await expect(detail).toContainText(`Model backup of Q(s14, ${greedy}) = ${ref.target.toFixed(3)}`);
+  await expect(detail).toContainText(`Optimality backup of Q(s14, ${greedy}) under the true model = ${ref.target.toFixed(3)}`);
   await expect(frame.getByTestId("gw-status")).toContainText(`401 episodes, ${ref.steps.toLocaleString("en-US")} steps`);
   // the heatmap's cells carry the same table
   for (const s of [0, 6, 10, 14]) {
@@ -67,11 +67,16 @@ test("a slider retrains on the same episodes; the keyboard selects states", asyn
   await slider.focus();
   await slider.press("End"); // alpha = 1.0, one change event
   await expect(frame.getByTestId("gw-alpha-value")).toHaveText("1.00");
-  await expect.poll(async () => (await frame.getByTestId("gw-detail-text").getAttribute("data-q"))).not.toBe(null);
   const ref = cpython(`c = GridWorldCore(seed=7); c.replay([200, 200, 1]); c.configure(alpha=1.0); d = c.select(14)
 print(json.dumps({"q": d["q"]}))`);
   await expect.poll(async () => (await frame.getByTestId("gw-detail-text").getAttribute("data-q")).split(",").map(Number)).toEqual(ref.q);
   expect(await episodes()).toBe(401);
+  // and the algorithm: SARSA on the same episodes, with the same alpha
+  await frame.getByTestId("gw-algorithm").selectOption("sarsa");
+  const sarsa = cpython(`c = GridWorldCore(seed=7, alpha=1.0, algorithm="sarsa"); c.replay([200, 200, 1])
+print(json.dumps({"q": c.select(14)["q"]}))`);
+  await expect.poll(async () => (await frame.getByTestId("gw-detail-text").getAttribute("data-q")).split(",").map(Number)).toEqual(sarsa.q);
+  await expect(widget().locator("text=Q-table after 401 episodes (sarsa)")).toBeVisible();
   // keyboard: focus the grid's active cell, move right, select with Enter
   await widget().locator("[data-testid=q-cell-14]").press("ArrowRight");
   await expect(widget().locator("[data-testid=q-cell-15]")).toBeFocused();
@@ -131,7 +136,7 @@ test("1,000 interactions later the kernel still answers at once", async () => {
 });
 
 test("the widget is labelled and axe finds nothing serious in it", async () => {
-  await expect(widget()).toHaveAttribute("aria-label", "Q-learning on a FrozenLake map");
+  await expect(widget()).toHaveAttribute("aria-label", "Tabular learning on a FrozenLake map");
   for (const name of ["alpha", "epsilon", "gamma"]) await expect(frame.getByTestId(`gw-${name}`)).toHaveAccessibleName(/\(/);
   await frame.locator("body").evaluate(() => null);
   await page.frames().find((f) => f === frame).addScriptTag({ path: AXE });
@@ -144,10 +149,10 @@ test("the widget is labelled and axe finds nothing serious in it", async () => {
 });
 
 test("the saved notebook keeps the widget's state: reopened, it shows the last table, not a fallback", async () => {
+  const before = await episodes();
   await frame.getByTestId("gw-train").click();
-  const shown = await episodes();
-  await expect.poll(episodes).toBeGreaterThan(0);
-  const last = await episodes();
+  await expect.poll(episodes).toBe(before + 200);
+  const last = before + 200;
   const q14 = await widget().locator("[data-testid=q-cell-14]").getAttribute("data-q");
   const saved = await frame.evaluate(async () => {
     const panel = window.jupyterapp.shell.currentWidget;
@@ -163,7 +168,6 @@ test("the saved notebook keeps the widget's state: reopened, it shows the last t
   await expect(widget()).toBeVisible({ timeout: 60_000 });
   await expect.poll(episodes, { timeout: 30_000 }).toBe(last);
   expect(await widget().locator("[data-testid=q-cell-14]").getAttribute("data-q")).toBe(q14);
-  expect(shown).toBeGreaterThanOrEqual(0);
   // its Python object is gone with the old kernel: a command says so instead of doing nothing
   await waitForKernelIdle(page);
   await frame.getByTestId("gw-train").click();

@@ -1,4 +1,5 @@
-"""No graded exercise is answered by one call of a function the student wheel ships.
+"""No graded exercise is answered by one call of a function the student wheel ships, on the
+exercise's own inputs (what the scan does not cover is in its docstring).
 
 The scan (``library_solver_scan.py``) runs in a subprocess, in a scratch directory: it calls
 several hundred library functions on made-up inputs, and their side effects (module state,
@@ -29,11 +30,12 @@ def test_no_shipped_function_answers_a_graded_exercise() -> None:
     res = _scan()
     # the scan did look: every randomised or coding exercise of the course, hundreds of functions
     assert {"s12-b1", "s12-b4", "s12-c1", "s12-c2", "s63-c1"} <= set(res["ids"])
-    assert res["functions"] > 200 and res["calls"] == res["functions"] * res["exercises"]
+    assert res["functions"] > 200 and res["calls"] > 100 and res["unimported"] == []
     assert res["hits"] == [], f"exercises a student answers with one library call: {res['hits']}"
 
 
-@pytest.mark.parametrize("planted", ["s12-b4", "s12-c1"])
+@pytest.mark.parametrize("planted", ["s12-b4", "s12-c1", "s12-c2:renamed", "s12-b1:renamed"])
 def test_the_scan_finds_a_planted_solver(planted: str) -> None:
-    res = _scan("--plant", planted)
-    assert [planted, "rlf.tabular:_planted"] in res["hits"]
+    exercise, _, how = planted.partition(":")
+    res = _scan("--plant", exercise, *(["--renamed"] if how else []))
+    assert [exercise, "rlf.tabular:_planted"] in res["hits"]

@@ -49,6 +49,12 @@ def test_a_setting_retrains_the_same_chunks():
     ref.replay([200, 200])
     assert np.array_equal(core.q, ref.q)
     assert core.configure(alpha=0.5) is False  # nothing changed: no retraining
+    assert core.configure(algorithm="sarsa") is True
+    sarsa = GridWorldCore(seed=2, alpha=0.5, algorithm="sarsa")
+    sarsa.replay([200, 200])
+    assert np.array_equal(core.q, sarsa.q) and not np.array_equal(core.q, ref.q)
+    with pytest.raises(ValueError, match="algorithm must be one of"):
+        core.configure(algorithm="td_lambda")
     with pytest.raises(ValueError, match="epsilon must be in"):
         core.configure(epsilon=1.5)
 
@@ -168,19 +174,36 @@ def test_the_wheel_carries_the_widget_front_end(tmp_path):
 
 
 def test_what_lessons_04c_and_06a_say_about_the_widget():
-    # 04c: stepping one episode at a time, Q stays 0 until an episode reaches G, and the first
-    # state to get a value is the one next to the goal (14: the hole at 11 ends episodes too)
+    # 04c: stepping one episode at a time, Q stays 0 until an episode reaches G (the twelfth
+    # with the lesson's seed 0), and the first state to get a value is the one next to the
+    # goal (14: the hole at 11 ends episodes too); then a state gets a value only after a state
+    # it can slip into has one (values spread backwards)
     for seed in range(5):
         c = GridWorldCore(seed=seed)
         while not c.q.any():
             c.train(1)
             assert c.episodes < 500
         assert c.returns[-1] == 1.0 and set(np.flatnonzero(c.q.any(axis=1))) == {14}
-    # 06a: 2,000 episodes at epsilon 0.1, then the same episodes at epsilon 0: greedy-only
-    # learning reaches the goal less often (in the last 100 training episodes), on every seed
+        if seed == 0:
+            assert c.episodes == 12
+        valued = {14}
+        for _ in range(300):
+            c.train(1)
+            now = set(np.flatnonzero(c.q.any(axis=1)).tolist())
+            # within one episode values can hop several states back: accept, in rounds, each
+            # new state that can slip into an accepted one; every new state must be accepted
+            accepted, new = valued | {15}, now - valued
+            while grown := {s for s in new if {s2 for a in range(4) for _p, s2, _r, _d in c.env.P[s][a]} & accepted}:
+                accepted |= grown
+                new -= grown
+            assert not new, (seed, new)
+            valued = now
+    # 06a: 2,000 episodes at epsilon 0.1 (four presses of the lesson's Train 500), then the same
+    # episodes at epsilon 0: greedy-only learning reaches the goal less often in the last 100
+    # training episodes, on every seed
     for seed in range(5):
         c = GridWorldCore(seed=seed)
-        c.train(2000)
+        c.replay([500] * 4)
         explored = c.success_rate()
         c.configure(epsilon=0.0)
         assert c.success_rate() < explored, seed
@@ -190,3 +213,36 @@ def test_what_lessons_04c_and_06a_say_about_the_widget():
     c.paint(4, "H")
     c.train(2000)
     assert not c.q.any() and c.success_rate() == 0.0
+
+
+def test_a_refused_setting_changes_nothing_and_every_message_is_acknowledged():
+    w = GridWorldWidget(seed=4, chunk=100)
+    w.handle({"cmd": "train"})
+    q = w.core.q.copy()
+    w.handle({"cmd": "configure", "algorithm": "sarsa", "alpha": 0.5, "gamma": 7})  # gamma is bad
+    assert w.status.startswith("Not done: gamma must be in")
+    assert (w.core.algorithm, w.core.alpha, w.algorithm, w.alpha) == ("q_learning", 0.1, "q_learning", 0.1)
+    assert np.array_equal(w.core.q, q)
+    # commands that change nothing are answered too (the view waits for ack)
+    for msg in [{"cmd": "pause"}, {"cmd": "configure", "alpha": 0.1}, {"cmd": "ping"}]:
+        before = w.ack
+        w.handle(msg)
+        assert w.ack == before + 1, msg
+    # Play needs a kernel's event loop: outside one it is refused, not left hanging
+    w.handle({"cmd": "play"})
+    assert w.status.startswith("Not done: Play needs a running event loop") and not w.running
+
+
+def test_play_after_a_pause_the_loop_has_not_seen_yet_keeps_playing():
+    w = GridWorldWidget(seed=2)
+
+    async def scenario():
+        task = w.play(max_episodes=2000)
+        await asyncio.sleep(0)
+        w.pause()
+        again = w.play(max_episodes=2000)  # before the loop wakes up and sees the Pause
+        assert again is task and w.running
+        await task
+        return w.core.episodes
+
+    assert asyncio.run(scenario()) == 2000 and not w.running

@@ -225,7 +225,7 @@ def td_control(
         callback_every: call ``callback`` only every this many episodes.
         rng: draw the agent's randomness from this Generator instead of a new one made from
             ``seed`` (``seed`` then only seeds the env's first reset). With ``q0`` set to the
-            last table, a run continues in chunks: :class:`rlf.viz.QLearningWidget` trains so.
+            last table, a run continues in chunks: :class:`rlf.viz.GridWorldWidget` trains so.
 
     Returns:
         A :class:`TDResult`.

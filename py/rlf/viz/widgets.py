@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -54,6 +55,7 @@ _MISSING_ESM = """export default { render({ el }) {
 PAINTABLE = ("F", "H", "G")
 MAX_EPISODES = 100_000
 ACTION_NAMES = ("left", "down", "right", "up")
+ALGORITHMS = ("q_learning", "sarsa", "expected_sarsa")
 
 
 def widget_esm() -> str:
@@ -89,6 +91,8 @@ class GridWorldCore:
                  alpha: float = 0.1, epsilon: float = 0.1, gamma: float = 0.99, seed: int = 0) -> None:
         from rlf.envs import FastFrozenLake
 
+        if algorithm not in ALGORITHMS:
+            raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
         self.slippery = bool(slippery)
         self.algorithm = algorithm
         self.alpha, self.epsilon, self.gamma = float(alpha), float(epsilon), float(gamma)
@@ -136,21 +140,29 @@ class GridWorldCore:
         for n in chunks:
             self.train(n)
 
-    def configure(self, **settings: float) -> bool:
-        """Change alpha / epsilon / gamma and retrain the same chunks; True if anything changed."""
-        changed = False
+    def configure(self, **settings) -> bool:
+        """Change alpha / epsilon / gamma / algorithm and retrain the same chunks; True if
+        anything changed. Every setting is checked before any is applied: a bad one changes
+        nothing."""
+        new = {}
+        algorithm = settings.get("algorithm")
+        if algorithm is not None:
+            if algorithm not in ALGORITHMS:
+                raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
+            new["algorithm"] = algorithm
         for name in ("alpha", "epsilon", "gamma"):
-            if name in settings and settings[name] is not None:
+            if settings.get(name) is not None:
                 value = float(settings[name])
                 lo, hi = (1e-4, 1.0) if name == "alpha" else (0.0, 1.0)
                 if not lo <= value <= hi:
                     raise ValueError(f"{name} must be in [{lo}, {hi}], got {value}")
-                if value != getattr(self, name):
-                    setattr(self, name, value)
-                    changed = True
+                new[name] = value
+        changed = {k: v for k, v in new.items() if getattr(self, k) != v}
+        for k, v in changed.items():
+            setattr(self, k, v)
         if changed:
             self.replay(list(self.chunks))
-        return changed
+        return bool(changed)
 
     def paint(self, state: int, letter: str) -> None:
         """Make cell ``state`` ice (F), a hole (H) or a goal (G); the env is rebuilt and the
@@ -273,10 +285,14 @@ class _Controls:
         """Train in chunks in the background (an asyncio task) until paused, or ``max_episodes``
         more (at most the widget's cap); the view is pushed at most every ``PUSH_EVERY`` seconds (12.5 a second)."""
         if self._task is not None and not self._task.done():
+            self.running = True  # a Pause the loop has not seen yet is taken back
             return self._task
         try:
             loop = asyncio.get_running_loop()
-        except RuntimeError:  # a comm handler in Pyodide runs outside a task: its WebLoop
+        except RuntimeError:
+            if sys.platform != "emscripten":
+                raise ValueError("Play needs a running event loop (a notebook kernel); call train(n) instead")
+            # a comm handler in Pyodide runs outside a task, on its WebLoop (always running)
             loop = asyncio.get_event_loop_policy().get_event_loop()
         self.running = True
         self._task = loop.create_task(self._play(int(max_episodes)))
@@ -320,15 +336,17 @@ class _Controls:
             elif cmd == "paint":
                 self.paint(int(msg["state"]), str(msg["letter"]))
             elif cmd == "configure":
-                self.configure(**{k: msg.get(k) for k in ("alpha", "epsilon", "gamma")})
+                self.configure(**{k: msg.get(k) for k in ("alpha", "epsilon", "gamma", "algorithm")})
             elif cmd == "ping":
                 self._push()
             else:
                 raise ValueError(f"unknown command {cmd!r}")
-        except (ValueError, TypeError, KeyError) as e:
+        except (ValueError, TypeError, KeyError, RuntimeError) as e:
+            self._push()  # the whole state again: nothing of the refused command is kept
             self.status = f"Not done: {e}"
+        finally:
+            # every message is answered, also those that change nothing (a Pause with no Play)
             self.ack = self.interactions
-            return
 
     def _state(self) -> dict:
         core = self.core
@@ -340,7 +358,7 @@ class _Controls:
         # payloads travel as their JSON text: the widget transport drops keys whose value is
         # None, and the schemas require them (e.g. the q-table's "reference": null)
         return dict(payload=_compact(core.payload()), detail=_compact(detail),
-                    episodes=core.episodes, alpha=core.alpha,
+                    episodes=core.episodes, alpha=core.alpha, algorithm=core.algorithm,
                     epsilon=core.epsilon, gamma=core.gamma, desc=list(core.desc), status=status,
                     success=-1.0 if rate is None else rate, ack=self.interactions)
 
@@ -374,6 +392,7 @@ if HAVE_ANYWIDGET:
         alpha = traitlets.Float(0.1).tag(sync=True)
         epsilon = traitlets.Float(0.1).tag(sync=True)
         gamma = traitlets.Float(0.99).tag(sync=True)
+        algorithm = traitlets.Unicode("q_learning").tag(sync=True)
         selected = traitlets.Int(-1).tag(sync=True)
         running = traitlets.Bool(False).tag(sync=True)
         status = traitlets.Unicode("").tag(sync=True)

@@ -9,6 +9,7 @@ import { FONT } from "./shared/dom.js";
 import { validatePayload } from "./shared/schema.js";
 
 const ACTIONS = ["left", "down", "right", "up"];
+const ALGORITHMS = [["q_learning", "Q-learning"], ["sarsa", "SARSA"], ["expected_sarsa", "Expected SARSA"]];
 const TOOLS = [
   { value: "inspect", label: "Inspect the state" },
   { value: "H", label: "Paint a hole" },
@@ -51,7 +52,7 @@ function frameQueue(win) {
 export function renderGridWorldWidget({ model, el }) {
   const doc = el.ownerDocument;
   const id = `rlf-gw-${++seq}`;
-  const root = make(doc, "div", { class: "rlf-viz rlf-gridworld-widget", "data-testid": "gridworld-widget", role: "region", "aria-label": "Q-learning on a FrozenLake map" });
+  const root = make(doc, "div", { class: "rlf-viz rlf-gridworld-widget", "data-testid": "gridworld-widget", role: "region", "aria-label": "Tabular learning on a FrozenLake map" });
   root.setAttribute("style", `font-family:${FONT};font-size:14px;color:#1A1A1A;max-width:100%`);
   // keys pressed in the widget (arrows and Enter on the grid) are the widget's, not the
   // notebook's shortcuts (JupyterLab's command registry skips elements under this attribute)
@@ -83,6 +84,12 @@ export function renderGridWorldWidget({ model, el }) {
     wrap.append(label, input, out);
     sliders.appendChild(wrap);
   }
+  const algoWrap = make(doc, "div", { style: "display:flex;align-items:center;gap:6px" });
+  const algo = make(doc, "select", { id: `${id}-algorithm`, "data-testid": "gw-algorithm" });
+  for (const [value, text] of ALGORITHMS) algo.appendChild(make(doc, "option", { value }, text));
+  algo.addEventListener("change", () => send({ cmd: "configure", algorithm: algo.value }));
+  algoWrap.append(make(doc, "label", { for: `${id}-algorithm` }, "Algorithm"), algo);
+  sliders.appendChild(algoWrap);
   const toolWrap = make(doc, "fieldset", { style: "border:0;padding:0;margin:0 0 6px;display:flex;flex-wrap:wrap;gap:4px 12px" });
   toolWrap.appendChild(make(doc, "legend", { style: "padding:0;margin:0 8px 0 0;float:left" }, "A click on a cell:"));
   let tool = "inspect";
@@ -158,7 +165,7 @@ export function renderGridWorldWidget({ model, el }) {
     const qs = d.q.map((v, a) => `${ACTIONS[a] ?? a} ${fmt(v)}`).join(", ");
     head.textContent = d.terminal
       ? `State ${d.state} ends the episode: its Q-values stay 0.`
-      : `State ${d.state}: Q = ${qs}. Greedy: ${ACTIONS[d.action]}. Model backup of Q(s${d.state}, ${ACTIONS[d.action]}) = ${fmt(d.target)}; Bellman error ${fmt(d.error)}.`;
+      : `State ${d.state}: Q = ${qs}. Greedy: ${ACTIONS[d.action]}. Optimality backup of Q(s${d.state}, ${ACTIONS[d.action]}) under the true model = ${fmt(d.target)}; Bellman optimality error ${fmt(d.error)}.`;
     head.setAttribute("data-state", String(d.state));
     head.setAttribute("data-target", String(d.target));
     head.setAttribute("data-q", d.q.join(","));
@@ -173,10 +180,12 @@ export function renderGridWorldWidget({ model, el }) {
       if (doc.activeElement !== inputs[s.name].input) inputs[s.name].input.value = String(v);
       inputs[s.name].out.textContent = Number(v).toFixed(2);
     }
+    if (doc.activeElement !== algo && model.get("algorithm")) algo.value = model.get("algorithm");
     const running = model.get("running");
     buttons.play.textContent = running ? "Pause" : "Play";
-    buttons.play.setAttribute("aria-pressed", running ? "true" : "false");
     buttons.train.textContent = `Train ${model.get("chunk")} episodes`;
+    // 12 updates a second would flood a screen reader: the status is announced when Play stops
+    status.setAttribute("aria-live", running ? "off" : "polite");
     const text = model.get("status") || "";
     status.textContent = text.startsWith("Not done") ? "" : text;
     error.textContent = text.startsWith("Not done") ? text : "";
@@ -208,7 +217,7 @@ export function renderGridWorldWidget({ model, el }) {
     ["change:detail", mark("detail")],
     ["change:ack", mark("controls")],
   ];
-  for (const k of ["alpha", "epsilon", "gamma", "running", "status", "episodes", "chunk"]) handlers.push([`change:${k}`, mark("controls")]);
+  for (const k of ["alpha", "epsilon", "gamma", "algorithm", "running", "status", "episodes", "chunk"]) handlers.push([`change:${k}`, mark("controls")]);
   for (const [ev, fn] of handlers) model.on(ev, fn);
   flush();
   // for tests and the benchmark: interaction-to-redraw times in ms

@@ -69,6 +69,8 @@ describe("GridWorldWidget view", () => {
     expect(root.byTestId("q-cell-7").getAttribute("aria-selected")).toBe("true");
     expect(root.byTestId("q-cell-6").getAttribute("aria-selected")).toBe("false");
     expect(root.byTestId("q-cell-rect-7").getAttribute("stroke-width")).toBe("5");
+    expect(root.byTestId("q-cell-ring-7").getAttribute("stroke")).toBe("#FFFFFF"); // two-tone ring
+    expect(root.byTestId("q-cell-ring-6")).toBe(null);
   });
 
   it("a slider sends one configure on change, and shows the kernel's value after", () => {
@@ -80,8 +82,16 @@ describe("GridWorldWidget view", () => {
     expect(model.sent).toEqual([]);
     slider.dispatchEvent({ type: "change", bubbles: true });
     expect(model.sent).toEqual([{ cmd: "configure", epsilon: 0.35 }]);
-    model.set("epsilon", 0.35);
-    expect(root.byTestId("gw-epsilon-value").textContent).toBe("0.35");
+    model.set("epsilon", 0.3); // the kernel's value wins
+    expect(root.byTestId("gw-epsilon-value").textContent).toBe("0.30");
+    expect(slider.value).toBe("0.3");
+    const algo = root.byTestId("gw-algorithm");
+    expect(algo.querySelectorAll("option").map((o) => o.textContent)).toEqual(["Q-learning", "SARSA", "Expected SARSA"]);
+    algo.value = "sarsa";
+    algo.dispatchEvent({ type: "change", bubbles: true });
+    expect(model.sent.at(-1)).toEqual({ cmd: "configure", algorithm: "sarsa" });
+    model.set("algorithm", "expected_sarsa");
+    expect(algo.value).toBe("expected_sarsa");
   });
 
   it("shows the selected state's numbers and its backup diagram", () => {
@@ -90,7 +100,7 @@ describe("GridWorldWidget view", () => {
     model.set("detail", JSON.stringify({ state: 14, q: [0.1, 0.6964, 0.08, 0.13], action: 1, target: 0.6879, error: -0.0085, terminal: false, backup }));
     const text = root.byTestId("gw-detail-text");
     expect(text.getAttribute("data-state")).toBe("14");
-    expect(text.textContent).toContain("Greedy: down. Model backup of Q(s14, down) = 0.688; Bellman error -0.009.");
+    expect(text.textContent).toContain("Greedy: down. Optimality backup of Q(s14, down) under the true model = 0.688; Bellman optimality error -0.009.");
     expect(root.byTestId("gw-detail").byTestId("backup-diagram")).not.toBe(null);
   });
 

@@ -66,7 +66,8 @@ export function renderQTable(el, payload, options = {}) {
     for (const c of cellsEls) c.setAttribute("tabindex", Number(c.getAttribute("data-state")) === s ? "0" : "-1");
     active = s;
     const target = [...cellsEls].find((c) => Number(c.getAttribute("data-state")) === s);
-    if (target && target.focus) target.focus();
+    // a redraw gives the focus back without scrolling the page to the grid
+    if (target && target.focus) target.focus({ preventScroll: true });
   }
 
   const onFocus = (e) => {
@@ -127,10 +128,18 @@ export function renderQTable(el, payload, options = {}) {
       const on = Number(c.getAttribute("data-state")) === opts.selected;
       if (opts.onSelect) c.setAttribute("aria-selected", on ? "true" : "false");
       if (on) {
+        // a two-tone ring (black outside, white inside): visible on every colour of the scale
         const rect = c.querySelector?.("rect");
         rect?.setAttribute("stroke", "#000000");
         rect?.setAttribute("stroke-width", "5");
         rect?.removeAttribute("stroke-dasharray");
+        if (rect) {
+          const x = Number(rect.getAttribute("x")), y = Number(rect.getAttribute("y"));
+          const w = Number(rect.getAttribute("width")), h = Number(rect.getAttribute("height"));
+          const ring = doc.createElementNS("http://www.w3.org/2000/svg", "rect");
+          for (const [k, v] of Object.entries({ x: x + 4, y: y + 4, width: w - 8, height: h - 8, fill: "none", stroke: "#FFFFFF", "stroke-width": 2, "data-testid": `q-cell-ring-${c.getAttribute("data-state")}` })) ring.setAttribute(k, String(v));
+          rect.after ? rect.after(ring) : c.appendChild(ring);
+        }
       }
     }
     if (active !== 0 && active < spec.cells.length) {
