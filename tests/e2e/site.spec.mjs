@@ -33,6 +33,9 @@ const AUDITED = [
   // same default, and the PyPI fallback that disablePyPIFallback (asserted below) turns off.
   { file: /^lite\/extensions\/@jupyterlite\/pyodide-kernel-extension\/static\/\d+\.[0-9a-f]+\.js$/, text: /a\.pyodideUrl\|\|"https:\/\/cdn\.jsdelivr\.net\/pyodide\/v0\.27\.6\/full\/pyodide\.js"/g },
   { file: /^lite\/extensions\/@jupyterlite\/pyodide-kernel-extension\/static\/schema\/kernel\.v0\.schema\.json$/, text: /"default": "https:\/\/cdn\.jsdelivr\.net\/pyodide\/v0\.27\.6\/full\/pyodide\.js"|falling back to https:\/\/pypi\.org\/pypi\//g },
+  // A comment in webpack's runtime (anywidget's lab extension): it explains why the public path
+  // is taken only from a real <script> element, with an attacker's <img> as the example.
+  { file: /^lite\/extensions\/anywidget\/static\/remoteEntry\.[0-9a-f]+\.js$/, text: /\/\/ and use `<img name="currentScript" src="https:\/\/attacker\.controlled\.server\/"><\/img>`/g },
   // plotly.js's default topojson location, read only by geo traces, which the basic bundle
   // we ship does not contain.
   { file: /^assets\/plotly-basic\.min-[\w-]+\.js$/, text: /topojsonURL:\{valType:`string`,noBlank:!0,dflt:`https:\/\/cdn\.plot\.ly\/un\/`\}/g },

@@ -76,7 +76,7 @@ print(json.dumps({"q": d["q"]}))`);
   const sarsa = cpython(`c = GridWorldCore(seed=7, alpha=1.0, algorithm="sarsa"); c.replay([200, 200, 1])
 print(json.dumps({"q": c.select(14)["q"]}))`);
   await expect.poll(async () => (await frame.getByTestId("gw-detail-text").getAttribute("data-q")).split(",").map(Number)).toEqual(sarsa.q);
-  await expect(widget().locator("text=Q-table after 401 episodes (sarsa)")).toBeVisible();
+  await expect(widget().getByTestId("q-table-title")).toHaveText("Q-table after 401 episodes (sarsa)");
   // keyboard: focus the grid's active cell, move right, select with Enter
   await widget().locator("[data-testid=q-cell-14]").press("ArrowRight");
   await expect(widget().locator("[data-testid=q-cell-15]")).toBeFocused();

@@ -30,7 +30,8 @@ function make(doc, tag, attrs = {}, text = null) {
   return n;
 }
 
-const fmt = (x) => (Number.isFinite(x) ? x.toFixed(3) : "–");
+// three decimals; what rounds to zero prints as 0.000, never -0.000
+const fmt = (x) => (Number.isFinite(x) ? (Math.abs(x) < 5e-4 ? 0 : x).toFixed(3) : "–");
 
 // Coalesces redraws: whatever arrives between two animation frames is drawn once.
 function frameQueue(win) {

@@ -101,6 +101,8 @@ describe("GridWorldWidget view", () => {
     const text = root.byTestId("gw-detail-text");
     expect(text.getAttribute("data-state")).toBe("14");
     expect(text.textContent).toContain("Greedy: down. Optimality backup of Q(s14, down) under the true model = 0.688; Bellman optimality error -0.009.");
+    model.set("detail", JSON.stringify({ state: 0, q: [0.207, 0.17, 0.16, 0.15], action: 0, target: 0.20699, error: -0.00001, terminal: false, backup }));
+    expect(root.byTestId("gw-detail-text").textContent).toContain("Bellman optimality error 0.000.");
     expect(root.byTestId("gw-detail").byTestId("backup-diagram")).not.toBe(null);
   });
 
