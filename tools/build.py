@@ -61,10 +61,9 @@ def write_precache(dist: Path) -> None:
 # Scripts the notebook page loads, from site/lite/: the accessibility mends of JupyterLab's UI,
 # and the answer to the widget manager's comm_info_request that JupyterLite's kernel never gives.
 PAGE_SCRIPTS = ("rlf-a11y.js", "rlf-comm-info.js")
-A11Y_SCRIPT = PAGE_SCRIPTS[0]
 
 
-def add_a11y_mends(lite: Path) -> None:
+def add_page_scripts(lite: Path) -> None:
     """Load site/lite/rlf-a11y.js (labels and ARIA mends for JupyterLab's UI) and
     site/lite/rlf-comm-info.js (restoring saved widgets) in the notebook page."""
     html = lite / "notebooks" / "index.html"
@@ -155,7 +154,7 @@ def main() -> int:
         step("kernel: boot Pyodide while the notebook app loads (tools/kernel_prewarm.py)")
         patched = kernel_prewarm.apply(out, ROOT / "site" / "lite" / kernel_prewarm.SCRIPT)
         print(f"[build]   {patched['page_chunk']} adopts an early {patched['worker_chunk']}", flush=True)
-        add_a11y_mends(out)
+        add_page_scripts(out)
         write_favicon(DIST)
         search = manifest.pop("search")
         (DIST / "lessons.json").write_text(json.dumps(manifest, indent=1) + "\n")

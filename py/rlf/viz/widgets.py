@@ -33,6 +33,7 @@ True
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import sys
 import time
@@ -70,10 +71,6 @@ def _compact(obj) -> str:
     return json.dumps(obj, separators=(",", ":"), allow_nan=False)
 
 
-def _letters(desc) -> list[str]:
-    return [c.decode() if isinstance(c, bytes) else str(c) for row in desc for c in row]
-
-
 class GridWorldCore:
     """The learner behind :class:`GridWorldWidget`: Q-learning (or SARSA, Expected SARSA) with
     constant alpha and epsilon-greedy exploration (ties broken at random) on a FrozenLake map,
@@ -98,7 +95,7 @@ class GridWorldCore:
         self.alpha, self.epsilon, self.gamma = float(alpha), float(epsilon), float(gamma)
         self.seed = int(seed)
         self.env = FastFrozenLake(desc=desc, is_slippery=self.slippery)
-        self.desc = ["".join(r) for r in np.array(_letters(self.env.desc)).reshape(self.env.nrow, self.env.ncol)]
+        self.desc = ["".join(c.decode() for c in row) for row in self.env.desc.tolist()]
         self.reset()
 
     # -- the run ------------------------------------------------------------------------
@@ -362,13 +359,13 @@ class _Controls:
                     epsilon=core.epsilon, gamma=core.gamma, desc=list(core.desc), status=status,
                     success=-1.0 if rate is None else rate, ack=self.interactions)
 
+    def _hold(self):
+        """Batches the trait changes of one push (the widget: one sync message)."""
+        return contextlib.nullcontext()
+
     def _push(self) -> None:
         state = self._state()
-        if HAVE_ANYWIDGET and isinstance(self, anywidget.AnyWidget):
-            with self.hold_sync():
-                for k, v in state.items():
-                    setattr(self, k, v)
-        else:
+        with self._hold():
             for k, v in state.items():
                 setattr(self, k, v)
 
@@ -404,6 +401,9 @@ if HAVE_ANYWIDGET:
             super().__init__()
             self._setup(GridWorldCore(desc, **settings), chunk)
             self.on_msg(lambda _w, content, _buffers: self.handle(content))
+
+        def _hold(self):
+            return self.hold_sync()
 
         def _repr_mimebundle_(self, **kwargs):
             data = self._repr_fallback()

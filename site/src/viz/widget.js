@@ -6,6 +6,7 @@
 import { renderBackupDiagram } from "./backup-diagram/backup-diagram.js";
 import { renderQTable } from "./q-table/q-table.js";
 import { FONT } from "./shared/dom.js";
+import { formatNumber } from "./shared/format.js";
 import { validatePayload } from "./shared/schema.js";
 
 const ACTIONS = ["left", "down", "right", "up"];
@@ -30,8 +31,7 @@ function make(doc, tag, attrs = {}, text = null) {
   return n;
 }
 
-// three decimals; what rounds to zero prints as 0.000, never -0.000
-const fmt = (x) => (Number.isFinite(x) ? (Math.abs(x) < 5e-4 ? 0 : x).toFixed(3) : "–");
+const fmt = (x) => formatNumber(x, 3); // never "-0.000"
 
 // Coalesces redraws: whatever arrives between two animation frames is drawn once.
 function frameQueue(win) {
@@ -78,7 +78,7 @@ export function renderGridWorldWidget({ model, el }) {
     const input = make(doc, "input", { type: "range", id: `${id}-${s.name}`, min: s.min, max: s.max, step: s.step, "data-testid": `gw-${s.name}` });
     const label = make(doc, "label", { for: `${id}-${s.name}` }, s.label);
     const out = make(doc, "output", { for: `${id}-${s.name}`, "data-testid": `gw-${s.name}-value`, style: "min-width:3em;font-variant-numeric:tabular-nums" });
-    input.addEventListener("input", () => (out.textContent = Number(input.value).toFixed(2)));
+    input.addEventListener("input", () => (out.textContent = formatNumber(Number(input.value), 2)));
     // "change" fires once the student lets go (or per key press): one retrain per setting
     input.addEventListener("change", () => send({ cmd: "configure", [s.name]: Number(input.value) }));
     inputs[s.name] = { input, out };
@@ -179,7 +179,7 @@ export function renderGridWorldWidget({ model, el }) {
     for (const s of SLIDERS) {
       const v = model.get(s.name);
       if (doc.activeElement !== inputs[s.name].input) inputs[s.name].input.value = String(v);
-      inputs[s.name].out.textContent = Number(v).toFixed(2);
+      inputs[s.name].out.textContent = formatNumber(Number(v), 2);
     }
     if (doc.activeElement !== algo && model.get("algorithm")) algo.value = model.get("algorithm");
     const running = model.get("running");

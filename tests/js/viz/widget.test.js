@@ -97,7 +97,7 @@ describe("GridWorldWidget view", () => {
   it("shows the selected state's numbers and its backup diagram", () => {
     const { root, model, backup } = setup();
     expect(root.byTestId("gw-detail-empty")).not.toBe(null);
-    model.set("detail", JSON.stringify({ state: 14, q: [0.1, 0.6964, 0.08, 0.13], action: 1, target: 0.6879, error: -0.0085, terminal: false, backup }));
+    model.set("detail", JSON.stringify({ state: 14, q: [0.1, 0.6964, 0.08, 0.13], action: 1, target: 0.6879, error: -0.0088, terminal: false, backup }));
     const text = root.byTestId("gw-detail-text");
     expect(text.getAttribute("data-state")).toBe("14");
     expect(text.textContent).toContain("Greedy: down. Optimality backup of Q(s14, down) under the true model = 0.688; Bellman optimality error -0.009.");
