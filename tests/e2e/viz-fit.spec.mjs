@@ -103,3 +103,20 @@ for (const width of WIDTHS) {
     await page.close();
   });
 }
+
+test("a Q-table tooltip stays on a 390 px screen, also for the right-hand column", async ({ browser }) => {
+  const page = await browser.newPage({ viewport: { width: 390, height: 900 } });
+  await page.goto("src/viz/gallery.html");
+  await page.locator('body[data-gallery-ready="true"]').waitFor({ timeout: 60_000 });
+  const table = page.getByTestId("q-table").first();
+  for (const s of [3, 7, 0]) { // right-hand column, and the left one for comparison
+    await table.getByTestId(`q-cell-${s}`).hover();
+    const tip = table.getByTestId("q-table-tooltip");
+    await expect(tip).toBeVisible();
+    const box = await tip.boundingBox();
+    const frame = await table.boundingBox();
+    expect(box.x).toBeGreaterThanOrEqual(0);
+    expect(box.x + box.width).toBeLessThanOrEqual(Math.max(390, frame.x + frame.width) + 0.5);
+  }
+  await page.close();
+});

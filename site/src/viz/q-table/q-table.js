@@ -56,6 +56,14 @@ export function renderQTable(el, payload, options = {}) {
     const top = (toolbar.offsetHeight || 0) + 28 * k + cell.row * size + size / 2;
     tooltip.setAttribute("style", `${tipStyle};left:${(cell.col + 1) * size - 8}px;top:${top}px`);
     tooltip.removeAttribute("hidden");
+    // right of the cell if it fits in the box, else left of it: never past the box's right edge
+    // (on a 390 px phone the tip of a right-hand cell ran off the screen)
+    const tipWidth = tooltip.offsetWidth || 0;
+    const boxWidth = root.clientWidth || 0;
+    if (tipWidth && boxWidth && (cell.col + 1) * size - 8 + tipWidth > boxWidth) {
+      const left = Math.max(0, Math.min(boxWidth - tipWidth, cell.col * size + 8 - tipWidth));
+      tooltip.setAttribute("style", `${tipStyle};left:${left}px;top:${top}px`);
+    }
     cellEl.setAttribute("aria-describedby", tooltip.getAttribute("id"));
   }
   function hideTip() {
