@@ -66,7 +66,14 @@ test("an id saved on the front page fills every lesson's set_student cell, and t
   }
 });
 
-test("a notebook that names another id is asked about at download, and the answer goes everywhere", async ({ page }) => {
+// KNOWN BUG (open, 2026-12-18): once in three fresh-clone runs JupyterLab showed its "File
+// Changed ... has changed on disk" dialog during this download, with Python still starting, so
+// the save and the download never came (reruns: 0 of 2 in the same clone). Until the race
+// between the course's writes to the drive and the notebook's save is found, a failure here is
+// retried once; a second failure fails the suite. Every assertion stays.
+test.describe(() => {
+  test.describe.configure({ retries: 1 });
+  test("a notebook that names another id is asked about at download, and the answer goes everywhere", async ({ page }) => {
   await page.goto("index.html");
   await page.getByLabel("Student id").fill("s1112223");
   await page.getByRole("button", { name: "Save id" }).click();
@@ -90,6 +97,7 @@ test("a notebook that names another id is asked about at download, and the answe
   await page.goto(`lesson.html?id=${second.id}`);
   await waitForNotebook(page);
   await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s9998887"\)/);
+  });
 });
 
 test("with no course id, the id typed in the notebook becomes the course's: no question, one id in the file", async ({ page }) => {
