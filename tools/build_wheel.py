@@ -20,7 +20,7 @@ EPOCH = (2020, 1, 1, 0, 0, 0)
 # answers (rlf.grading.judge imports them from py/ on the grading machine).
 JUDGE_ONLY = frozenset({"grading/solvers.py"})
 # Built files the wheel carries besides py/: the widget front end, bundled by vite from
-# site/src/viz/widget.js (vite.widget.config.js), read by rlf.viz.widgets as its _esm.
+# site/src/widgets/index.js (vite.widget.config.js), read by rlf.viz.widgets as its _esm.
 WIDGET_BUNDLE = ROOT / "build" / "widget" / "widget.js"
 BUILT_FILES = {"viz/static/widget.js": WIDGET_BUNDLE}
 

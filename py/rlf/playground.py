@@ -30,46 +30,34 @@ True
 from __future__ import annotations
 
 import json
-import math
 from typing import Any
 
 import numpy as np
 
-from rlf.bandits import (
-    UCB1,
-    BoltzmannBandit,
-    EpsilonGreedyBandit,
-    ThompsonBernoulli,
-    ThompsonGaussian,
-    run_testbed,
-)
 from rlf.envs import (
-    BanditTestbed,
     GridWorld,
     b2_path,
     corridor,
     five_by_five,
     tabular_model,
-    three_state_chain,
-    two_by_two,
 )
 from rlf.tabular import (
-    greedy_policy,
     policy_evaluation,
-    policy_matrix,
     q_from_v,
     q_learning,
     value_iteration,
 )
 from rlf.viz import (
     LearningCurveRecorder,
-    backup_payload,
-    bandit_payload,
-    learning_curve_payload,
     q_table_payload,
-    value_iteration_sweep_payload,
 )
-from rlf.viz._common import nums
+from rlf.viz.sessions import (
+    BACKUP_MODELS,
+    BANDIT_STRATEGIES,
+    BackupSession,
+    BanditComparison,
+    BanditSession,
+)
 
 __all__ = [
     "backup_models",
@@ -321,12 +309,7 @@ def grid_learn(episodes: int = 1, alpha: float = 0.1, epsilon: float = 0.1, seed
 
 
 # ── Bandits ──────────────────────────────────────────────────────────────────
-_STRATEGIES = {
-    "eps": ("\u03b5-greedy", "epsilon", 0.1),
-    "ucb": ("UCB1", "c", math.sqrt(2.0)),
-    "boltzmann": ("Boltzmann", "tau", 0.1),
-    "thompson": ("Thompson sampling", None, None),
-}
+_STRATEGIES = BANDIT_STRATEGIES
 
 
 def bandit_strategies() -> list[dict]:
@@ -338,39 +321,16 @@ def bandit_strategies() -> list[dict]:
     return [{"id": k, "title": t, "param": p, "default": d} for k, (t, p, d) in _STRATEGIES.items()]
 
 
-def _agent(strategy: str, param: float | None, kind: str):
-    if strategy == "eps":
-        return EpsilonGreedyBandit(0.1 if param is None else float(param))
-    if strategy == "ucb":
-        return UCB1(math.sqrt(2.0) if param is None else float(param))
-    if strategy == "boltzmann":
-        return BoltzmannBandit(0.1 if param is None else float(param))
-    if strategy == "thompson":
-        return ThompsonBernoulli() if kind == "bernoulli" else ThompsonGaussian()
-    raise ValueError(f"unknown strategy {strategy!r}")
-
-
-def _testbed(kind: str, k: int, n_runs: int, seed: int) -> BanditTestbed:
-    if kind == "gaussian":
-        return BanditTestbed.gaussian_testbed(k=int(k), n_runs=int(n_runs), seed=int(seed))
-    if kind == "bernoulli":
-        return BanditTestbed.bernoulli_testbed(k=int(k), n_runs=int(n_runs), seed=int(seed))
-    raise ValueError("kind must be 'gaussian' or 'bernoulli'")
-
-
 def bandit_compare_new(kind: str = "gaussian", k: int = 10, n_runs: int = 200,
                        n_steps: int = 1000, seed: int = 0) -> dict:
-    """Start a comparison: every strategy then plays the same ``n_runs`` problems.
+    """Start a comparison (:class:`rlf.viz.sessions.BanditComparison`): every strategy then
+    plays the same ``n_runs`` problems.
 
     >>> bandit_compare_new(k=5, n_runs=10, n_steps=50)["n_steps"]
     50
     """
-    if not (2 <= int(k) <= 20 and 1 <= int(n_runs) <= 5000 and 1 <= int(n_steps) <= 20000):
-        raise ValueError("need 2 <= k <= 20, 1 <= runs <= 5000, 1 <= steps <= 20000")
-    _SESSION["compare"] = {"kind": kind, "k": int(k), "n_runs": int(n_runs),
-                           "n_steps": int(n_steps), "seed": int(seed), "results": {}}
-    return {"kind": kind, "k": int(k), "n_runs": int(n_runs), "n_steps": int(n_steps),
-            "done": []}
+    _SESSION["compare"] = BanditComparison(kind, int(k), int(n_runs), int(n_steps), int(seed))
+    return _SESSION["compare"].info()
 
 
 def bandit_compare_run(strategy: str, param: float | None = None) -> dict:
@@ -388,82 +348,27 @@ def bandit_compare_run(strategy: str, param: float | None = None) -> dict:
     c = _SESSION.get("compare")
     if c is None:
         raise ValueError("call bandit_compare_new first")
-    order = list(_STRATEGIES)
-    agent = _agent(strategy, param, c["kind"])
-    agent_seed = int(np.random.SeedSequence([c["seed"], order.index(strategy)]).generate_state(1)[0])
-    res = run_testbed(agent, _testbed(c["kind"], c["k"], c["n_runs"], c["seed"]), c["n_steps"],
-                      seed=agent_seed)
-    c["results"][strategy] = res
-    streams, labels = {}, {}
-    for sid in order:
-        if sid not in c["results"]:
-            continue
-        r = c["results"][sid]
-        streams[f"regret-{sid}"] = r.regret
-        streams[f"optimal-{sid}"] = 100.0 * r.optimal_action
-        labels[f"regret-{sid}"] = labels[f"optimal-{sid}"] = r.name
-    payload = learning_curve_payload(streams, smooth=(), x_label="step",
-                                     title=f"{c['k']}-armed {c['kind']} testbed, "
-                                           f"{c['n_runs']} runs")
-    # Group the streams into two panels (regret, % optimal); labels name the agents.
-    payload["panels"] = [{"id": "regret", "title": "Cumulative regret"},
-                         {"id": "optimal", "title": "% optimal action"}]
-    for s in payload["streams"]:
-        s["panel"] = s["name"].split("-")[0]
-        s["label"] = labels[s["name"]] + (" regret" if s["panel"] == "regret" else " % optimal")
-    tail = max(1, c["n_steps"] // 10)
-    summary = [{"id": sid, "name": r.name, "final_regret": round(float(r.regret[-1]), 3),
-                "pct_optimal_last": round(100.0 * float(r.optimal_action[-tail:].mean()), 1)}
-               for sid, r in ((s, c["results"][s]) for s in order if s in c["results"])]
-    return {"payload": payload, "summary": summary, "done": list(c["results"])}
+    return c.run(strategy, param)
 
 
 def bandit_hand_new(strategy: str = "ucb", kind: str = "bernoulli", k: int = 4, seed: int = 0,
                     param: float | None = None, reveal: bool = False) -> dict:
-    """Start a by-hand session: one bandit problem, one agent whose statistics you watch.
+    """Start a by-hand session (:class:`rlf.viz.sessions.BanditSession`): one bandit problem,
+    one agent whose statistics you watch.
 
     >>> out = bandit_hand_new("thompson", "bernoulli", k=3, seed=1)
     >>> out["payload"]["counts"], out["payload"]["posterior"]["alpha"]
     ([0, 0, 0], [1.0, 1.0, 1.0])
     """
-    agent = _agent(strategy, param, kind)
-    tb = _testbed(kind, int(k), 1, int(seed))
-    agent.reset(tb.k, 1, np.random.default_rng(int(seed) + 1))
-    _SESSION["hand"] = {"strategy": strategy, "kind": kind, "agent": agent, "tb": tb,
-                        "regret": [], "optimal": [], "reveal": bool(reveal), "last": None,
-                        "rewards": []}
-    return _hand_view()
+    _SESSION["hand"] = BanditSession(strategy, kind, k=int(k), seed=int(seed), param=param,
+                                     reveal=bool(reveal))
+    return _SESSION["hand"].view()
 
 
-def _hand_view(reward: float | None = None) -> dict:
-    h = _SESSION["hand"]
-    agent, tb = h["agent"], h["tb"]
-    counts = agent.n[0].astype(int)
-    bonus = posterior = None
-    ucb_c = None
-    if isinstance(agent, UCB1):
-        # the bonus UCB1.select adds to Q at the next pull: c * sqrt(ln t / N(a)); untried = 0
-        t = agent.t + 1
-        with np.errstate(divide="ignore", invalid="ignore"):
-            b = agent.c * np.sqrt(math.log(t) / agent.n[0])
-        bonus = np.where(agent.n[0] > 0, b, 0.0)
-        ucb_c = agent.c
-    elif isinstance(agent, ThompsonBernoulli):
-        posterior = {"alpha": agent.a0 + agent.successes[0],
-                     "beta": agent.b0 + agent.n[0] - agent.successes[0]}
-    elif isinstance(agent, ThompsonGaussian):
-        mean, std = agent.posterior()
-        posterior = {"mean": mean[0], "std": std[0]}
-    optimal = np.cumsum(h["optimal"]) / np.arange(1, len(h["optimal"]) + 1) * 100.0
-    payload = bandit_payload(
-        counts, agent.q[0], ucb_bonus=bonus, posterior=posterior, ucb_c=ucb_c,
-        regret=np.cumsum(h["regret"]) if h["regret"] else None,
-        pct_optimal=optimal if h["regret"] else None,
-        true_means=tb.means[0] if h["reveal"] else None,
-        interactive=True, last_arm=h["last"], n_grid=81,
-        title=f"{agent.name} on a {tb.k}-armed {h['kind']} bandit")
-    return {"payload": payload, "reward": reward, "arm": h["last"], "t": int(agent.t),
-            "true_means": nums(tb.means[0]) if h["reveal"] else None}
+def _hand() -> BanditSession:
+    if "hand" not in _SESSION:
+        raise ValueError("call bandit_hand_new first")
+    return _SESSION["hand"]
 
 
 def bandit_hand_view(reveal: bool | None = None) -> dict:
@@ -473,12 +378,10 @@ def bandit_hand_view(reveal: bool | None = None) -> dict:
     >>> bandit_hand_view(reveal=True)["true_means"] is not None
     True
     """
-    h = _SESSION.get("hand")
-    if h is None:
-        raise ValueError("call bandit_hand_new first")
+    h = _hand()
     if reveal is not None:
-        h["reveal"] = bool(reveal)
-    return _hand_view()
+        h.reveal(reveal)
+    return h.view()
 
 
 def bandit_hand_pull(arm: int | None = None, reveal: bool | None = None) -> dict:
@@ -488,40 +391,14 @@ def bandit_hand_pull(arm: int | None = None, reveal: bool | None = None) -> dict
     >>> out = bandit_hand_pull(1); out["payload"]["counts"], out["arm"]
     ([0, 1], 1)
     """
-    h = _SESSION.get("hand")
-    if h is None:
-        raise ValueError("call bandit_hand_new first")
+    h = _hand()
     if reveal is not None:
-        h["reveal"] = bool(reveal)
-    agent, tb = h["agent"], h["tb"]
-    if arm is None:
-        a = agent.select()
-    else:
-        if not 0 <= int(arm) < tb.k:
-            raise ValueError(f"arm {arm} out of range 0..{tb.k - 1}")
-        a = np.array([int(arm)])
-    gap = float(tb.regret(a)[0])
-    reward = tb.pull(a)
-    agent.update(a, reward)
-    h["regret"].append(gap)
-    h["optimal"].append(1.0 if gap <= 0 else 0.0)
-    h["last"] = int(a[0])
-    return _hand_view(reward=float(reward[0]))
+        h.reveal(reveal)
+    return h.pull(arm)
 
 
 # ── Backup explorer ──────────────────────────────────────────────────────────
-def _frozen_lake():
-    import gymnasium as gym
-
-    return gym.make("FrozenLake-v1", is_slippery=True).unwrapped
-
-
-_BACKUP_MODELS = {
-    "frozen_lake": ("FrozenLake 4x4 (slippery, gymnasium)", _frozen_lake, 0.9),
-    "two_by_two": ("2x2 grid (worked example 1)", two_by_two, 0.9),
-    "five_by_five": ("5x5 robot grid", five_by_five, 0.9),
-    "three_state_chain": ("3-state chain (exercise B1)", three_state_chain, 0.5),
-}
+_BACKUP_MODELS = BACKUP_MODELS
 
 
 def backup_models() -> list[dict]:
@@ -534,43 +411,25 @@ def backup_models() -> list[dict]:
 
 
 def backup_new(model: str = "frozen_lake", gamma: float | None = None) -> dict:
-    """Load an MDP, V = 0.
+    """Load an MDP (:class:`rlf.viz.sessions.BackupSession`), V = 0.
 
     >>> info = backup_new("frozen_lake")
     >>> info["shape"], info["labels"][:4], info["actions"]
     ([4, 4], ['S', 'F', 'F', 'F'], ['left', 'down', 'right', 'up'])
     """
-    if model not in _BACKUP_MODELS:
-        raise ValueError(f"unknown model {model!r}")
-    title, make, default_gamma = _BACKUP_MODELS[model]
-    env = make()
-    m = tabular_model(env)
-    if model == "frozen_lake":
-        labels = [c.decode() for c in env.desc.ravel()]
-        shape, actions = (env.nrow, env.ncol), list(GRID_ACTIONS)
-    else:
-        labels = [ch for ch in "".join(env.layout)]
-        shape, actions = (env.nrow, env.ncol), list(env.action_names)
-    g = float(default_gamma if gamma is None else gamma)
-    _SESSION["backup"] = {"P": env.P, "model": m, "gamma": g, "shape": shape, "labels": labels,
-                          "actions": actions, "title": title}
-    backup_reset()
-    return {"model": model, "title": title, "shape": list(shape), "labels": labels,
-            "actions": actions, "terminal": [bool(t) for t in m.terminal], "gamma": g,
-            "n_states": m.n_states}
+    _SESSION["backup"] = BackupSession(model=model, gamma=gamma)
+    return _SESSION["backup"].info()
+
+
+def _backup() -> BackupSession:
+    if "backup" not in _SESSION:
+        raise ValueError("call backup_new first")
+    return _SESSION["backup"]
 
 
 def backup_reset() -> dict:
     """V back to zeros."""
-    b = _SESSION["backup"]
-    b["v"] = np.zeros(b["model"].n_states)
-    b["sweeps"] = 0
-    return {"sweeps": 0, "v": nums(b["v"])}
-
-
-def _names():
-    b = _SESSION["backup"]
-    return [f"s{s}" for s in range(b["model"].n_states)], b["actions"]
+    return _backup().reset()
 
 
 def backup_view(state: int = 0, kind: str = "v", action: int = 0, mode: str = "expectation",
@@ -583,21 +442,7 @@ def backup_view(state: int = 0, kind: str = "v", action: int = 0, mode: str = "e
     >>> p["variants"]["expectation"]["result"], p["variants"]["optimality"]["result"]
     (0.25, 0.333333)
     """
-    b = _SESSION["backup"]
-    m, v, gamma = b["model"], b["v"], b["gamma"]
-    q = q_from_v(m, v, gamma)
-    if policy == "uniform":
-        pi = None
-    elif policy == "greedy":
-        pi = policy_matrix(greedy_policy(q), m.n_actions)
-    else:
-        raise ValueError("policy must be 'uniform' or 'greedy'")
-    snames, anames = _names()
-    payload = backup_payload(b["P"], int(state), v=v if kind == "v" else None,
-                             q=q if kind == "q" else None, pi=pi, gamma=gamma, kind=kind,
-                             action=int(action) if kind == "q" else None, mode=mode,
-                             state_names=snames, action_names=anames)
-    return {"payload": payload, "sweeps": b["sweeps"], "v": nums(v)}
+    return _backup().view(state, kind, action, mode, policy)
 
 
 def backup_sweep(sweeps: int = 1) -> dict:
@@ -607,13 +452,7 @@ def backup_sweep(sweeps: int = 1) -> dict:
     >>> backup_sweep(1)["v"], backup_sweep(1)["v"]
     ([5.0, 10.0, 0.0], [10.0, 10.0, 0.0])
     """
-    b = _SESSION["backup"]
-    res = value_iteration(b["model"], b["gamma"], theta=THETA, max_sweeps=max(1, int(sweeps)),
-                          v0=b["v"])
-    b["v"] = res.v
-    b["sweeps"] += res.sweeps
-    return {"sweeps": b["sweeps"], "v": nums(res.v), "converged": bool(res.converged),
-            "delta": float(res.deltas[-1])}
+    return _backup().sweep(sweeps)
 
 
 def backup_sweep_payload(in_place: bool = False) -> dict:
@@ -624,10 +463,4 @@ def backup_sweep_payload(in_place: bool = False) -> dict:
     >>> [s["new"] for s in p["steps"]], p["v_after"]
     ([5.0, 10.0], [5.0, 10.0, 0.0])
     """
-    b = _SESSION["backup"]
-    snames, anames = _names()
-    payload = value_iteration_sweep_payload(
-        b["P"], b["v"], gamma=b["gamma"], terminal=b["model"].terminal, in_place=bool(in_place),
-        shape=b["shape"], state_names=snames, action_names=anames,
-        title=f"Value-iteration sweep {b['sweeps'] + 1} ({'in place' if in_place else 'synchronous'})")
-    return {"payload": payload, "sweeps": b["sweeps"]}
+    return _backup().sweep_payload(in_place)

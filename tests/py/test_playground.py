@@ -144,7 +144,7 @@ def test_backup_two_by_two_and_sweeps():
     assert p["variants"]["optimality"]["result"] == -0.04
     for _ in range(50):
         out = pg.backup_sweep(1)
-    m = pg._SESSION["backup"]["model"]
+    m = pg._SESSION["backup"].model
     assert out["v"] == [round(x, 6) + 0.0 for x in value_iteration(m, 0.9).v]
     greedy = pg.backup_view(0, policy="greedy")["payload"]
     assert greedy["policy"] == "given"
@@ -155,7 +155,7 @@ def test_backup_sweep_payload_matches_value_iteration():
     pg.backup_new("frozen_lake")
     pg.backup_sweep(3)
     sync = pg.backup_sweep_payload(False)["payload"]
-    m = pg._SESSION["backup"]["model"]
+    m = pg._SESSION["backup"].model
     v3 = value_iteration(m, 0.9, max_sweeps=3).v
     v4 = q_from_v(m, v3, 0.9).max(axis=1)
     assert sync["v_after"] == [round(x, 6) + 0.0 for x in v4]

@@ -2,8 +2,9 @@
 
 Each builder returns a JSON-able dict with a versioned ``schema`` field (see ``SCHEMAS``);
 ``site/src/viz`` validates and renders it. ``to_text`` / ``to_matplotlib`` are static
-fallbacks; ``show`` / ``LiveView`` publish payloads in a notebook. ``GridWorldWidget`` is the
-two-way widget (:mod:`rlf.viz.widgets`), imported on first use. Nothing here imports other rlf
+fallbacks; ``show`` / ``LiveView`` publish payloads in a notebook. ``GridWorldWidget``,
+``BackupWidget`` and ``BanditWidget`` are the two-way widgets (:mod:`rlf.viz.widgets`),
+imported on first use. Nothing here imports other rlf
 sub-packages, IPython, matplotlib or the widget libraries at import time.
 """
 
@@ -21,14 +22,16 @@ __all__ = [
     "q_table_payload", "backup_payload", "value_iteration_sweep_payload", "bandit_payload",
     "learning_curve_payload", "learning_curve_delta", "LearningCurveRecorder", "running_mean",
     "to_text", "to_matplotlib", "to_png", "mime_bundle", "show", "show_q_table", "LiveView",
-    "GridWorldWidget",
+    "GridWorldWidget", "BackupWidget", "BanditWidget",
 ]
+
+_WIDGETS = ("GridWorldWidget", "BackupWidget", "BanditWidget")
 
 
 def __getattr__(name):
     # PEP 562: the widget (and anywidget, ipywidgets) load only when a lesson asks for one
-    if name == "GridWorldWidget":
-        from .widgets import GridWorldWidget
+    if name in _WIDGETS:
+        from . import widgets
 
-        return GridWorldWidget
+        return getattr(widgets, name)
     raise AttributeError(f"module 'rlf.viz' has no attribute {name!r}")

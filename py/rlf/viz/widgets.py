@@ -8,10 +8,23 @@ Bellman backup under the true model, and paints holes, ice and the goal (the ker
 is rebuilt from the new map). Every number the view shows is computed here, with
 :func:`rlf.tabular.td_control` and :func:`rlf.viz.backup_payload`; the page only renders.
 
-The widget is an `anywidget <https://anywidget.dev>`_ (the Jupyter widget protocol with
+:class:`BackupWidget` is the backup explorer of the playground page in a notebook: any state
+of a small MDP, V(s) or Q(s, a), the policy of the expectation backup, expectation or
+optimality, and value-iteration sweeps on the V it reads. :class:`BanditWidget` is a k-armed
+bandit to pull by hand or by a strategy (once, ten times, or Play), with the true means
+revealed on demand and every strategy compared on the same problems. Both drive the sessions
+of :mod:`rlf.viz.sessions`, which the playground pages drive too.
+
+>>> b = BackupWidget(model="three_state_chain"); b.handle({"cmd": "sweep", "n": 2}); b.v
+[10.0, 10.0, 0.0]
+>>> h = BanditWidget("eps", "bernoulli", means=[0.2, 0.8], seed=0); h.handle({"cmd": "pull", "arm": 1})
+>>> h.t, h.ack, json.loads(h.payload)["counts"]
+(1, 1, [0, 1])
+
+Each widget is an `anywidget <https://anywidget.dev>`_ (the Jupyter widget protocol with
 traitlets), so it works wherever Jupyter widgets do. Its model state is the payloads the
 static visualisers take (``rlf.viz.q-table/1``, ``rlf.viz.backup/1``) plus the controls; the
-front end is the site's own renderer, bundled from ``site/src/viz/widget.js`` into
+front end is the site's own renderer, bundled from ``site/src/widgets/`` into
 ``rlf/viz/static/widget.js`` by the build. Without anywidget (plain CPython, nbconvert) the
 same class still trains and answers, and displays as the static visual (text or PNG).
 
@@ -46,7 +59,7 @@ from .backup import backup_payload
 from .display import mime_bundle
 from .q_table import q_table_payload
 
-__all__ = ["GridWorldCore", "GridWorldWidget", "widget_esm", "HAVE_ANYWIDGET"]
+__all__ = ["GridWorldCore", "GridWorldWidget", "BackupWidget", "BanditWidget", "widget_esm", "HAVE_ANYWIDGET"]
 
 _STATIC = Path(__file__).with_name("static") / "widget.js"  # in the wheel (tools/build_wheel.py)
 _BUILT = Path(__file__).resolve().parents[3] / "build" / "widget" / "widget.js"  # running from py/
@@ -235,22 +248,112 @@ except ImportError:  # plain CPython without widgets, nbconvert
     HAVE_ANYWIDGET = False
 
 
-class _Controls:
-    """What GridWorldWidget does, with or without a front end (the traits are plain attributes
-    without anywidget)."""
+class _Base:
+    """What every widget does, with or without a front end (the traits are plain attributes
+    without anywidget): one command per message from the view, answered by a push of the whole
+    state; ``ack`` counts the messages handled, ``status`` says what was refused and why.
 
-    # the chunk a Play tick trains, and the least time between two pushed views while playing
-    PLAY_CHUNK = 10
+    A subclass names its commands in ``COMMANDS`` (``{"cmd": method name}``; the method takes
+    the message) and builds its state in ``_state()``.
+    """
+
+    COMMANDS: dict[str, str] = {}
+
+    def _start(self) -> None:
+        self.interactions = 0
+        self.status = ""
+        self._push()
+
+    def handle(self, msg: dict) -> None:
+        """One message from the view. Bad input is reported in ``status``, never raised."""
+        self.interactions += 1
+        try:
+            cmd = msg.get("cmd") if isinstance(msg, dict) else None
+            if cmd == "ping":
+                self._push()
+            elif cmd in self.COMMANDS:
+                getattr(self, self.COMMANDS[cmd])(msg)
+            else:
+                raise ValueError(f"unknown command {cmd!r}")
+        except (ValueError, TypeError, KeyError, RuntimeError) as e:
+            self._push()  # the whole state again: nothing of the refused command is kept
+            self.status = f"Not done: {e}"
+        finally:
+            # every message is answered, also those that change nothing (a Pause with no Play)
+            self.ack = self.interactions
+
+    def _state(self) -> dict:
+        raise NotImplementedError
+
+    def _hold(self):
+        """Batches the trait changes of one push (the widget: one sync message)."""
+        return contextlib.nullcontext()
+
+    def _push(self) -> None:
+        state = self._state()
+        state["ack"] = self.interactions
+        with self._hold():
+            for k, v in state.items():
+                setattr(self, k, v)
+
+
+class _Player:
+    """Play / Pause: run ``_tick()`` in an asyncio task until paused or ``_tick`` returns
+    False; the view is pushed at most every ``PUSH_EVERY`` seconds (12.5 a second)."""
+
     PUSH_EVERY = 0.08
+    NO_LOOP = "call train(n) instead"
+    _task = None
+    running = False
+
+    def play(self, _msg=None):
+        if self._task is not None and not self._task.done():
+            self.running = True  # a Pause the loop has not seen yet is taken back
+            return self._task
+        try:
+            loop = asyncio.get_running_loop()
+        except RuntimeError:
+            if sys.platform != "emscripten":
+                raise ValueError(f"Play needs a running event loop (a notebook kernel); {self.NO_LOOP}")
+            # a comm handler in Pyodide runs outside a task, on its WebLoop (always running)
+            loop = asyncio.get_event_loop_policy().get_event_loop()
+        self.running = True
+        self._task = loop.create_task(self._play())
+        return self._task
+
+    def pause(self, _msg=None) -> None:
+        self.running = False
+
+    async def _play(self) -> None:
+        last = 0.0
+        try:
+            while self.running and self._tick():
+                now = time.monotonic()
+                if now - last >= self.PUSH_EVERY:
+                    self._push()
+                    last = now
+                await asyncio.sleep(0.001)  # lets the kernel read the next message (Pause)
+        finally:
+            self.running = False
+            self._push()
+
+
+class _GridWorldControls(_Player, _Base):
+    """What GridWorldWidget does."""
+
+    # the chunk a Play tick trains
+    PLAY_CHUNK = 10
+    COMMANDS = {"step": "_cmd_step", "train": "_cmd_train", "play": "play", "pause": "pause",
+                "reset": "_cmd_reset", "select": "_cmd_select", "paint": "_cmd_paint",
+                "configure": "_cmd_configure"}
 
     def _setup(self, core: GridWorldCore, chunk: int) -> None:
         self.core = core
         self.chunk = int(chunk)
-        self._task = None
-        self.interactions = 0
-        self._push()
+        self._goal = MAX_EPISODES
+        self._start()
 
-    # commands (the view sends {"cmd": ...}; Python callers use the methods)
+    # Python callers use the methods; the view's messages go through the _cmd_ wrappers
     def step_episode(self) -> None:
         self.core.train(1)
         self._push()
@@ -278,72 +381,37 @@ class _Controls:
         self.core.paint(state, letter)
         self._push()
 
-    def play(self, max_episodes: int = MAX_EPISODES):
+    def play(self, max_episodes: int | dict | None = None):
         """Train in chunks in the background (an asyncio task) until paused, or ``max_episodes``
-        more (at most the widget's cap); the view is pushed at most every ``PUSH_EVERY`` seconds (12.5 a second)."""
-        if self._task is not None and not self._task.done():
-            self.running = True  # a Pause the loop has not seen yet is taken back
-            return self._task
-        try:
-            loop = asyncio.get_running_loop()
-        except RuntimeError:
-            if sys.platform != "emscripten":
-                raise ValueError("Play needs a running event loop (a notebook kernel); call train(n) instead")
-            # a comm handler in Pyodide runs outside a task, on its WebLoop (always running)
-            loop = asyncio.get_event_loop_policy().get_event_loop()
-        self.running = True
-        self._task = loop.create_task(self._play(int(max_episodes)))
-        return self._task
+        more (at most the widget's cap); the view is pushed at most every ``PUSH_EVERY`` seconds."""
+        n = MAX_EPISODES if max_episodes is None or isinstance(max_episodes, dict) else int(max_episodes)
+        if self._task is None or self._task.done():
+            self._goal = min(self.core.episodes + n, MAX_EPISODES)
+        return super().play()
 
-    def pause(self) -> None:
-        self.running = False
+    def _tick(self) -> bool:
+        if self.core.episodes >= self._goal:
+            return False
+        self.core.train(min(self.PLAY_CHUNK, self._goal - self.core.episodes))
+        return True
 
-    async def _play(self, max_episodes: int) -> None:
-        goal = min(self.core.episodes + max_episodes, MAX_EPISODES)
-        last = 0.0
-        try:
-            while self.running and self.core.episodes < goal:
-                self.core.train(min(self.PLAY_CHUNK, goal - self.core.episodes))
-                now = time.monotonic()
-                if now - last >= self.PUSH_EVERY:
-                    self._push()
-                    last = now
-                await asyncio.sleep(0.001)  # lets the kernel read the next message (Pause)
-        finally:
-            self.running = False
-            self._push()
+    def _cmd_step(self, _msg):
+        self.step_episode()
 
-    def handle(self, msg: dict) -> None:
-        """One message from the view. Bad input is reported in ``status``, never raised."""
-        self.interactions += 1
-        try:
-            cmd = msg.get("cmd") if isinstance(msg, dict) else None
-            if cmd == "step":
-                self.step_episode()
-            elif cmd == "train":
-                self.train()
-            elif cmd == "play":
-                self.play()
-            elif cmd == "pause":
-                self.pause()
-            elif cmd == "reset":
-                self.reset()
-            elif cmd == "select":
-                self.select_state(int(msg["state"]))
-            elif cmd == "paint":
-                self.paint(int(msg["state"]), str(msg["letter"]))
-            elif cmd == "configure":
-                self.configure(**{k: msg.get(k) for k in ("alpha", "epsilon", "gamma", "algorithm")})
-            elif cmd == "ping":
-                self._push()
-            else:
-                raise ValueError(f"unknown command {cmd!r}")
-        except (ValueError, TypeError, KeyError, RuntimeError) as e:
-            self._push()  # the whole state again: nothing of the refused command is kept
-            self.status = f"Not done: {e}"
-        finally:
-            # every message is answered, also those that change nothing (a Pause with no Play)
-            self.ack = self.interactions
+    def _cmd_train(self, _msg):
+        self.train()
+
+    def _cmd_reset(self, _msg):
+        self.reset()
+
+    def _cmd_select(self, msg):
+        self.select_state(int(msg["state"]))
+
+    def _cmd_paint(self, msg):
+        self.paint(int(msg["state"]), str(msg["letter"]))
+
+    def _cmd_configure(self, msg):
+        self.configure(**{k: msg.get(k) for k in ("alpha", "epsilon", "gamma", "algorithm")})
 
     def _state(self) -> dict:
         core = self.core
@@ -357,49 +425,217 @@ class _Controls:
         return dict(payload=_compact(core.payload()), detail=_compact(detail),
                     episodes=core.episodes, alpha=core.alpha, algorithm=core.algorithm,
                     epsilon=core.epsilon, gamma=core.gamma, desc=list(core.desc), status=status,
-                    success=-1.0 if rate is None else rate, ack=self.interactions)
-
-    def _hold(self):
-        """Batches the trait changes of one push (the widget: one sync message)."""
-        return contextlib.nullcontext()
-
-    def _push(self) -> None:
-        state = self._state()
-        with self._hold():
-            for k, v in state.items():
-                setattr(self, k, v)
+                    success=-1.0 if rate is None else rate)
 
     def _repr_fallback(self) -> dict:
         return mime_bundle(self.core.payload())
 
 
+class _BackupControls(_Base):
+    """What BackupWidget does: pick a state, V or Q(s, a), the policy of the expectation backup
+    and expectation vs optimality; apply value-iteration sweeps to the V the backup reads."""
+
+    COMMANDS = {"select": "_cmd_select", "configure": "_cmd_configure", "sweep": "_cmd_sweep",
+                "reset": "_cmd_reset"}
+    MAX_SWEEPS = 10_000
+
+    def _setup(self, session, state: int, kind: str, action: int, mode: str, policy: str) -> None:
+        self.session = session
+        self.state, self.kind, self.action, self.mode, self.policy = session.check(
+            state, kind, action, mode, policy)
+        self.converged, self.delta = False, -1.0
+        self._start()
+
+    def select_state(self, state: int) -> None:
+        self.session.check(state, self.kind, self.action, self.mode, self.policy)
+        self.state = int(state)
+        self._push()
+
+    def configure(self, kind=None, action=None, mode=None, policy=None) -> None:
+        """Change what the backup shows; every choice is checked before any is applied."""
+        new = self.session.check(self.state, self.kind if kind is None else kind,
+                                 self.action if action is None else action,
+                                 self.mode if mode is None else mode,
+                                 self.policy if policy is None else policy)
+        _, self.kind, self.action, self.mode, self.policy = new
+        self._push()
+
+    def sweep(self, n: int = 1) -> None:
+        """``n`` more value-iteration sweeps on V (stops early once converged)."""
+        n = int(n)
+        if not 1 <= n <= self.MAX_SWEEPS:
+            raise ValueError(f"sweep 1 to {self.MAX_SWEEPS:,} times, got {n}")
+        out = self.session.sweep(n)
+        self.converged, self.delta = out["converged"], out["delta"]
+        self._push()
+
+    def reset(self) -> None:
+        self.session.reset()
+        self.converged, self.delta = False, -1.0
+        self._push()
+
+    def _cmd_select(self, msg):
+        self.select_state(int(msg["state"]))
+
+    def _cmd_configure(self, msg):
+        self.configure(**{k: msg.get(k) for k in ("kind", "action", "mode", "policy")})
+
+    def _cmd_sweep(self, msg):
+        self.sweep(int(msg.get("n", 1)))
+
+    def _cmd_reset(self, _msg):
+        self.reset()
+
+    def view(self) -> dict:
+        """The backup now shown: ``rlf.viz.backup/1`` (both variants) plus V and the sweeps."""
+        return self.session.view(self.state, self.kind, self.action, self.mode, self.policy)
+
+    def _state(self) -> dict:
+        out = self.view()
+        s = self.session
+        status = (f"V after {s.sweeps} value-iteration sweep{'' if s.sweeps == 1 else 's'}"
+                  + (" (converged)" if self.converged else "")
+                  + (f"; last max |ΔV| = {self.delta:.2e}" if s.sweeps else "") if s.sweeps
+                  else "V = 0 (no sweeps yet)")
+        return dict(info=_compact(s.info()), payload=_compact(out["payload"]), v=list(out["v"]),
+                    sweeps=s.sweeps, state=self.state, kind=self.kind, action=self.action,
+                    mode=self.mode, policy=self.policy, status=status)
+
+    def _repr_fallback(self) -> dict:
+        return mime_bundle(self.view()["payload"])
+
+
+class _BanditControls(_Player, _Base):
+    """What BanditWidget does: pull an arm by hand or let the strategy pull (one, ten, or
+    Play), reveal the true means, switch strategy (the same problem, pulled again from the
+    start), and compare every strategy on a testbed of many problems."""
+
+    COMMANDS = {"pull": "_cmd_pull", "agent": "_cmd_agent", "play": "play", "pause": "pause",
+                "reveal": "_cmd_reveal", "reset": "_cmd_reset", "configure": "_cmd_configure",
+                "compare": "_cmd_compare"}
+    MAX_PULLS = 100_000
+    PLAY_CHUNK = 5
+    NO_LOOP = "call agent_pulls(n) instead"
+
+    def _setup(self, session, compare_runs: int, compare_steps: int) -> None:
+        self.session = session
+        self.compare_runs, self.compare_steps = int(compare_runs), int(compare_steps)
+        self.comparison = None
+        self._reward = None
+        self._start()
+
+    def _check_room(self, n: int) -> None:
+        if self.session.t + n > self.MAX_PULLS:
+            raise ValueError(f"this widget pulls at most {self.MAX_PULLS:,} times; press Reset")
+
+    def pull(self, arm: int | None = None) -> None:
+        """Pull ``arm`` by hand (``None``: the strategy picks)."""
+        self._check_room(1)
+        self._reward = self.session.pull(None if arm is None else int(arm))["reward"]
+        self._push()
+
+    def agent_pulls(self, n: int = 1) -> None:
+        n = int(n)
+        if n < 1:
+            raise ValueError(f"pull at least once, got {n}")
+        self._check_room(n)
+        for _ in range(n):
+            self._reward = self.session.pull(None)["reward"]
+        self._push()
+
+    def reveal(self, on: bool = True) -> None:
+        self.session.reveal(bool(on))
+        self._push()
+
+    def reset(self, strategy: str | None = None, param: float | None | str = "keep") -> None:
+        """The same problem (same seed), a fresh agent: pulls start again from t = 0."""
+        from .sessions import BanditSession, make_bandit_agent
+
+        self.pause()
+        s = self.session
+        strategy = s.strategy if strategy is None else str(strategy)
+        param = s.param if param == "keep" else param
+        make_bandit_agent(strategy, param, s.kind)  # refuses a bad choice before anything changes
+        self.session = BanditSession(strategy, s.kind, k=s.k, seed=s.seed, param=param,
+                                     reveal=s.revealed, means=s.means)
+        self._reward = None
+        self._push()
+
+    def compare(self, n_runs: int | None = None, n_steps: int | None = None) -> dict:
+        """Every strategy on ``n_runs`` problems like this one, ``n_steps`` pulls each
+        (:class:`rlf.viz.sessions.BanditComparison`); returns its summary."""
+        from .sessions import BANDIT_STRATEGIES, BanditComparison
+
+        s = self.session
+        cmp = BanditComparison(s.kind, s.k, self.compare_runs if n_runs is None else int(n_runs),
+                               self.compare_steps if n_steps is None else int(n_steps), seed=s.seed,
+                               means=s.means)
+        for sid in BANDIT_STRATEGIES:
+            out = cmp.run(sid)
+        self.comparison = out
+        self._push()
+        return out["summary"]
+
+    def _tick(self) -> bool:
+        if self.session.t >= self.MAX_PULLS:
+            return False
+        for _ in range(min(self.PLAY_CHUNK, self.MAX_PULLS - self.session.t)):
+            self._reward = self.session.pull(None)["reward"]
+        return True
+
+    def _cmd_pull(self, msg):
+        self.pull(int(msg["arm"]))
+
+    def _cmd_agent(self, msg):
+        self.agent_pulls(int(msg.get("n", 1)))
+
+    def _cmd_reveal(self, msg):
+        self.reveal(bool(msg.get("on", True)))
+
+    def _cmd_reset(self, _msg):
+        self.reset()
+
+    def _cmd_configure(self, msg):
+        param = msg.get("param")
+        self.reset(strategy=msg.get("strategy"), param=None if param is None else float(param))
+
+    def _cmd_compare(self, msg):
+        self.compare(msg.get("runs"), msg.get("steps"))
+
+    def view(self) -> dict:
+        return self.session.view(self._reward)
+
+    def _state(self) -> dict:
+        from .sessions import BANDIT_STRATEGIES
+
+        s = self.session
+        out = self.view()
+        regret = float(np.sum(s.regret)) if s.regret else 0.0
+        status = (f"t = {s.t}: " + ("no pulls yet" if not s.t else
+                                    f"last arm {s.last}, reward {self._reward:.3g}; "
+                                    f"total reward {sum(s.rewards):.3g}")
+                  + (f"; regret so far {regret:.3g}" if s.revealed and s.t else ""))
+        cmp = self.comparison
+        return dict(payload=_compact(out["payload"]), strategy=s.strategy,
+                    param=-1.0 if s.param is None else float(s.param),
+                    strategies=_compact([{"id": k, "title": t, "param": p, "default": d}
+                                         for k, (t, p, d) in BANDIT_STRATEGIES.items()]),
+                    kind=s.kind, revealed=s.revealed, t=s.t, status=status,
+                    curves=_compact(cmp["payload"]) if cmp else "",
+                    summary=_compact(cmp["summary"]) if cmp else "[]")
+
+    def _repr_fallback(self) -> dict:
+        return mime_bundle(self.view()["payload"])
+
+
 if HAVE_ANYWIDGET:
 
-    class GridWorldWidget(_Controls, anywidget.AnyWidget):
-        """Q-learning on FrozenLake with a live, clickable Q-table (see the module docstring).
-
-        Args are :class:`GridWorldCore`'s, plus ``chunk``: the episodes one *Train* press runs.
-        """
-
+    class _Widget(anywidget.AnyWidget):
         _esm = traitlets.Unicode(widget_esm()).tag(sync=True)
-        payload = traitlets.Unicode("").tag(sync=True)  # rlf.viz.q-table/1, as JSON text
-        detail = traitlets.Unicode("{}").tag(sync=True)  # the selected state (with rlf.viz.backup/1)
-        desc = traitlets.List(traitlets.Unicode()).tag(sync=True)
-        episodes = traitlets.Int(0).tag(sync=True)
-        alpha = traitlets.Float(0.1).tag(sync=True)
-        epsilon = traitlets.Float(0.1).tag(sync=True)
-        gamma = traitlets.Float(0.99).tag(sync=True)
-        algorithm = traitlets.Unicode("q_learning").tag(sync=True)
-        selected = traitlets.Int(-1).tag(sync=True)
-        running = traitlets.Bool(False).tag(sync=True)
         status = traitlets.Unicode("").tag(sync=True)
-        success = traitlets.Float(-1.0).tag(sync=True)
-        chunk = traitlets.Int(100).tag(sync=True)
         ack = traitlets.Int(0).tag(sync=True)
 
-        def __init__(self, desc=None, *, chunk: int = 100, **settings: Any) -> None:
-            super().__init__()
-            self._setup(GridWorldCore(desc, **settings), chunk)
+        def _listen(self) -> None:
             self.on_msg(lambda _w, content, _buffers: self.handle(content))
 
         def _hold(self):
@@ -413,14 +649,110 @@ if HAVE_ANYWIDGET:
             data.update(widget or {})
             return data
 
+    class GridWorldWidget(_GridWorldControls, _Widget):
+        """Q-learning on FrozenLake with a live, clickable Q-table (see the module docstring).
+
+        Args are :class:`GridWorldCore`'s, plus ``chunk``: the episodes one *Train* press runs.
+        """
+
+        _rlf_view = traitlets.Unicode("gridworld").tag(sync=True)
+        payload = traitlets.Unicode("").tag(sync=True)  # rlf.viz.q-table/1, as JSON text
+        detail = traitlets.Unicode("{}").tag(sync=True)  # the selected state (with rlf.viz.backup/1)
+        desc = traitlets.List(traitlets.Unicode()).tag(sync=True)
+        episodes = traitlets.Int(0).tag(sync=True)
+        alpha = traitlets.Float(0.1).tag(sync=True)
+        epsilon = traitlets.Float(0.1).tag(sync=True)
+        gamma = traitlets.Float(0.99).tag(sync=True)
+        algorithm = traitlets.Unicode("q_learning").tag(sync=True)
+        selected = traitlets.Int(-1).tag(sync=True)
+        running = traitlets.Bool(False).tag(sync=True)
+        success = traitlets.Float(-1.0).tag(sync=True)
+        chunk = traitlets.Int(100).tag(sync=True)
+
+        def __init__(self, desc=None, *, chunk: int = 100, **settings: Any) -> None:
+            super().__init__()
+            self._setup(GridWorldCore(desc, **settings), chunk)
+            self._listen()
+
+    class BackupWidget(_BackupControls, _Widget):
+        """One Bellman backup, term by term, on a small MDP (see :class:`rlf.viz.sessions.BackupSession`)."""
+
+        _rlf_view = traitlets.Unicode("backup").tag(sync=True)
+        info = traitlets.Unicode("{}").tag(sync=True)  # the MDP: shape, labels, actions, terminal
+        payload = traitlets.Unicode("").tag(sync=True)  # rlf.viz.backup/1, as JSON text
+        v = traitlets.List(traitlets.Float()).tag(sync=True)
+        sweeps = traitlets.Int(0).tag(sync=True)
+        state = traitlets.Int(0).tag(sync=True)
+        kind = traitlets.Unicode("v").tag(sync=True)
+        action = traitlets.Int(0).tag(sync=True)
+        mode = traitlets.Unicode("expectation").tag(sync=True)
+        policy = traitlets.Unicode("uniform").tag(sync=True)
+
+        def __init__(self, env=None, *, model: str | None = None, gamma: float | None = None,
+                     state: int = 0, kind: str = "v", action: int = 0, mode: str = "expectation",
+                     policy: str = "uniform") -> None:
+            from .sessions import BackupSession
+
+            super().__init__()
+            self._setup(BackupSession(env, model=model, gamma=gamma), state, kind, action, mode, policy)
+            self._listen()
+
+    class BanditWidget(_BanditControls, _Widget):
+        """A k-armed bandit to pull by hand or by a strategy (see :class:`rlf.viz.sessions.BanditSession`)."""
+
+        _rlf_view = traitlets.Unicode("bandit").tag(sync=True)
+        payload = traitlets.Unicode("").tag(sync=True)  # rlf.viz.bandit/1, as JSON text
+        curves = traitlets.Unicode("").tag(sync=True)  # rlf.viz.learning-curve/1 of every strategy
+        summary = traitlets.Unicode("[]").tag(sync=True)
+        strategies = traitlets.Unicode("[]").tag(sync=True)
+        strategy = traitlets.Unicode("ucb").tag(sync=True)
+        param = traitlets.Float(-1.0).tag(sync=True)
+        kind = traitlets.Unicode("bernoulli").tag(sync=True)
+        revealed = traitlets.Bool(False).tag(sync=True)
+        t = traitlets.Int(0).tag(sync=True)
+        running = traitlets.Bool(False).tag(sync=True)
+
+        def __init__(self, strategy: str = "ucb", kind: str = "bernoulli", *, k: int = 4, seed: int = 0,
+                     param: float | None = None, reveal: bool = False, means=None,
+                     compare_runs: int = 200, compare_steps: int = 500) -> None:
+            from .sessions import BanditSession
+
+            super().__init__()
+            self._setup(BanditSession(strategy, kind, k=k, seed=seed, param=param, reveal=reveal, means=means),
+                        compare_runs, compare_steps)
+            self._listen()
+
 else:
 
-    class GridWorldWidget(_Controls):  # type: ignore[no-redef]
+    class _Plain:
+        def _repr_mimebundle_(self, **kwargs):
+            return self._repr_fallback()
+
+    class GridWorldWidget(_GridWorldControls, _Plain):  # type: ignore[no-redef]
         """Without anywidget: the same learner and commands; displays as the static Q-table."""
 
         def __init__(self, desc=None, *, chunk: int = 100, **settings: Any) -> None:
-            self.selected, self.running, self.status = -1, False, ""
+            self.selected, self.running = -1, False
             self._setup(GridWorldCore(desc, **settings), chunk)
 
-        def _repr_mimebundle_(self, **kwargs):
-            return self._repr_fallback()
+    class BackupWidget(_BackupControls, _Plain):  # type: ignore[no-redef]
+        """Without anywidget: the same session and commands; displays as the static backup."""
+
+        def __init__(self, env=None, *, model: str | None = None, gamma: float | None = None,
+                     state: int = 0, kind: str = "v", action: int = 0, mode: str = "expectation",
+                     policy: str = "uniform") -> None:
+            from .sessions import BackupSession
+
+            self._setup(BackupSession(env, model=model, gamma=gamma), state, kind, action, mode, policy)
+
+    class BanditWidget(_BanditControls, _Plain):  # type: ignore[no-redef]
+        """Without anywidget: the same session and commands; displays as the static arms."""
+
+        def __init__(self, strategy: str = "ucb", kind: str = "bernoulli", *, k: int = 4, seed: int = 0,
+                     param: float | None = None, reveal: bool = False, means=None,
+                     compare_runs: int = 200, compare_steps: int = 500) -> None:
+            from .sessions import BanditSession
+
+            self.running = False
+            self._setup(BanditSession(strategy, kind, k=k, seed=seed, param=param, reveal=reveal, means=means),
+                        compare_runs, compare_steps)

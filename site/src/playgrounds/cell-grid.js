@@ -2,10 +2,31 @@
 // GridWorld editor and the backup explorer's state picker. Arrow keys / Home / End move,
 // Enter or Space (native button activation) activates the focused cell.
 import { moveFocus } from "./grid-edit.js";
+import { SR_ONLY_STYLE } from "../viz/shared/dom.js";
 import { textColorOn } from "../viz/shared/palette.js";
+
+// The grid's look, added once per document: the playground pages and the notebook widgets
+// (rlf.viz.BackupWidget, where no page stylesheet exists) draw it the same.
+export const CELL_GRID_CSS = `
+.cell-grid { display: inline-grid; gap: 2px; background: #777; padding: 2px; border-radius: 4px; }
+.cell-grid button { width: 52px; height: 52px; margin: 0; padding: 0; border-radius: 2px; border: 1px solid #fff; font: inherit; font-weight: 700; font-size: 1rem; line-height: 1.05; cursor: pointer; }
+.cell-grid button small { display: block; font-weight: 400; font-size: 0.72rem; }
+.cell-grid button[aria-pressed="true"] { outline: 4px solid #1a1a1a; outline-offset: -6px; box-shadow: inset 0 0 0 7px #fff; }
+.cell-grid button:focus-visible { outline: 3px solid #e69f00; outline-offset: -3px; }
+`;
+
+function addStyle(doc) {
+  if (doc.getElementById("rlf-cell-grid-css")) return;
+  const style = doc.createElement("style");
+  style.id = "rlf-cell-grid-css";
+  style.textContent = CELL_GRID_CSS;
+  doc.head.appendChild(style);
+}
 
 // cell(r, c) -> { text, sub, label | sr, fill, selected, data }
 export function createCellGrid(container, { label, testid = "cell", onActivate }) {
+  const document = container.ownerDocument;
+  addStyle(document);
   const grid = document.createElement("div");
   grid.setAttribute("role", "grid");
   grid.setAttribute("aria-label", label);
@@ -54,6 +75,9 @@ export function createCellGrid(container, { label, testid = "cell", onActivate }
         const b = document.createElement("button");
         b.type = "button";
         b.setAttribute("tabindex", r === focus[0] && c === focus[1] ? "0" : "-1");
+        // in a notebook (rlf.viz.BackupWidget) the grid keeps its arrows and Enter: JupyterLab's
+        // command-mode shortcuts skip a focused element with this attribute
+        b.setAttribute("data-lm-suppress-shortcuts", "true");
         // Either a full aria-label, or the visible text plus screen-reader-only words (so the
         // accessible name always contains what is visible: WCAG 2.5.3 label in name).
         if (spec.label) b.setAttribute("aria-label", spec.label);
@@ -74,7 +98,7 @@ export function createCellGrid(container, { label, testid = "cell", onActivate }
         }
         if (spec.sr) {
           const sr = document.createElement("span");
-          sr.className = "sr-only";
+          sr.setAttribute("style", SR_ONLY_STYLE);
           sr.textContent = spec.sr;
           b.appendChild(sr);
         }

@@ -3,6 +3,7 @@
 // output's DOM; mount() moves the live chart into the new output and streams the update into it,
 // so a learning curve grows without a redraw.
 import { render, renderError } from "./index.js";
+import { loadPlotly } from "./shared/dom.js";
 import { validatePayload } from "./shared/schema.js";
 
 const live = new Map(); // display_id -> { node, handle }
@@ -37,3 +38,9 @@ export async function mount(el, payload, { displayId = null } = {}) {
 }
 
 export { render };
+
+// The site's own Plotly, for the notebook widgets (rlf.viz.BanditWidget) whose module does not
+// carry it: site/src/widgets/common.js findPlotly.
+export function plotly() {
+  return loadPlotly();
+}

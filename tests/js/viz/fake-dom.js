@@ -31,6 +31,24 @@ class FakeElement extends FakeNode {
     this.listeners = {};
     this.value = "";
     this.offsetHeight = 0;
+    this.style = {};
+    this.dataset = {};
+  }
+  get id() {
+    return this.getAttribute("id") ?? "";
+  }
+  set id(v) {
+    this.setAttribute("id", v);
+  }
+  set className(v) {
+    this.setAttribute("class", v);
+  }
+  get className() {
+    return this.getAttribute("class") ?? "";
+  }
+  contains(n) {
+    for (let x = n; x; x = x.parentNode) if (x === this) return true;
+    return false;
   }
   get children() {
     return this.childNodes.filter((c) => c.nodeType === 1);
@@ -138,7 +156,9 @@ export function createDocument() {
       return n;
     },
   };
+  doc.head = doc.createElement("head");
   doc.body = doc.createElement("body");
+  doc.getElementById = (id) => [doc.head, doc.body].flatMap((r) => [...r.walk()]).find((el) => el.getAttribute("id") === id) ?? null;
   return doc;
 }
 

@@ -2,9 +2,9 @@
 // model's payloads with the site's renderers and turns clicks, keys and sliders into commands.
 // The real kernel round trip is tests/e2e/widgets.spec.mjs.
 import { describe, expect, it, vi } from "vitest";
-import { renderGridWorldWidget } from "../../../site/src/viz/widget.js";
-import { createDocument } from "./fake-dom.js";
-import { fixture } from "./fixtures.js";
+import { renderGridWorldWidget } from "../../site/src/widgets/gridworld.js";
+import { createDocument } from "./viz/fake-dom.js";
+import { fixture } from "./viz/fixtures.js";
 
 function fakeModel(state) {
   const handlers = {};

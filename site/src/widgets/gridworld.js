@@ -3,11 +3,11 @@
 // here: every number comes from the model's state (payloads of the rlf.viz schemas) and every
 // control sends a command ({cmd: ...}) that the kernel answers by updating that state.
 // Built into one ES module (rlf/viz/static/widget.js in the wheel) by vite.widget.config.js.
-import { renderBackupDiagram } from "./backup-diagram/backup-diagram.js";
-import { renderQTable } from "./q-table/q-table.js";
-import { FONT } from "./shared/dom.js";
-import { formatNumber } from "./shared/format.js";
-import { validatePayload } from "./shared/schema.js";
+import { renderBackupDiagram } from "../viz/backup-diagram/backup-diagram.js";
+import { renderQTable } from "../viz/q-table/q-table.js";
+import { formatNumber } from "../viz/shared/format.js";
+import { validatePayload } from "../viz/shared/schema.js";
+import { button, channel, make, redraws, showStatus, widgetRoot } from "./common.js";
 
 const ACTIONS = ["left", "down", "right", "up"];
 const ALGORITHMS = [["q_learning", "Q-learning"], ["sarsa", "SARSA"], ["expected_sarsa", "Expected SARSA"]];
@@ -22,48 +22,17 @@ const SLIDERS = [
   { name: "epsilon", label: "ε (exploration)", min: 0, max: 1, step: 0.01 },
   { name: "gamma", label: "γ (discount)", min: 0.5, max: 1, step: 0.01 },
 ];
-let seq = 0;
-
-function make(doc, tag, attrs = {}, text = null) {
-  const n = doc.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) if (v !== null && v !== undefined) n.setAttribute(k, v);
-  if (text !== null) n.textContent = text;
-  return n;
-}
-
 const fmt = (x) => formatNumber(x, 3); // never "-0.000"
-
-// Coalesces redraws: whatever arrives between two animation frames is drawn once.
-function frameQueue(win) {
-  let pending = null;
-  const raf = win?.requestAnimationFrame?.bind(win) ?? ((f) => setTimeout(f, 16));
-  return (fn) => {
-    const first = pending === null;
-    pending = fn;
-    if (first) {
-      raf(() => {
-        const f = pending;
-        pending = null;
-        f();
-      });
-    }
-  };
-}
 
 export function renderGridWorldWidget({ model, el }) {
   const doc = el.ownerDocument;
-  const id = `rlf-gw-${++seq}`;
-  const root = make(doc, "div", { class: "rlf-viz rlf-gridworld-widget", "data-testid": "gridworld-widget", role: "region", "aria-label": "Tabular learning on a FrozenLake map" });
-  root.setAttribute("style", `font-family:${FONT};font-size:14px;color:#1A1A1A;max-width:100%`);
-  // keys pressed in the widget (arrows and Enter on the grid) are the widget's, not the
-  // notebook's shortcuts (JupyterLab's command registry skips elements under this attribute)
-  root.setAttribute("data-lm-suppress-shortcuts", "true");
+  const { root, id } = widgetRoot(doc, { kind: "gridworld", testid: "gridworld-widget", label: "Tabular learning on a FrozenLake map" });
 
   // controls
   const bar = make(doc, "div", { role: "toolbar", "aria-label": "Training", style: "display:flex;flex-wrap:wrap;gap:6px;margin:0 0 6px" });
   const buttons = {};
   for (const [cmd, text] of [["step", "Step 1 episode"], ["train", "Train"], ["play", "Play"], ["reset", "Reset"]]) {
-    const b = make(doc, "button", { type: "button", "data-testid": `gw-${cmd}`, style: "padding:4px 10px;font:inherit" }, text);
+    const b = button(doc, text, `gw-${cmd}`);
     b.addEventListener("click", () => {
       if (cmd === "play" && model.get("running")) send({ cmd: "pause" });
       else send({ cmd });
@@ -118,21 +87,8 @@ export function renderGridWorldWidget({ model, el }) {
 
   let table = null;
   let backup = null;
-  let sentAt = 0;
-  const latencies = [];
-
-  // A view restored from a saved notebook has no Python object behind it until its cell runs
-  // again: a command nobody answers says so, instead of doing nothing.
-  let unanswered = null;
-  function send(msg) {
-    sentAt = performance.now();
-    const before = model.get("ack");
-    clearTimeout(unanswered);
-    unanswered = setTimeout(() => {
-      if (model.get("ack") === before) error.textContent = "No answer from Python: this is the view saved with the notebook. Run the cell above to train again.";
-    }, 3000);
-    model.send(msg);
-  }
+  const link = channel(model, error);
+  const send = link.send;
 
   function onSelect(state) {
     if (tool === "inspect") send({ cmd: "select", state });
@@ -187,49 +143,27 @@ export function renderGridWorldWidget({ model, el }) {
     buttons.train.textContent = `Train ${model.get("chunk")} episodes`;
     // 12 updates a second would flood a screen reader: the status is announced when Play stops
     status.setAttribute("aria-live", running ? "off" : "polite");
-    const text = model.get("status") || "";
-    status.textContent = text.startsWith("Not done") ? "" : text;
-    error.textContent = text.startsWith("Not done") ? text : "";
+    showStatus(model.get("status"), status, error);
     root.setAttribute("data-episodes", String(model.get("episodes")));
     root.setAttribute("data-ack", String(model.get("ack")));
   }
 
-  const queue = frameQueue(doc.defaultView);
-  let dirty = { table: true, detail: true, controls: true };
-  function flush() {
-    if (dirty.table) drawTable();
-    if (dirty.detail) drawDetail();
-    if (dirty.controls) drawControls();
-    dirty = { table: false, detail: false, controls: false };
-    if (sentAt) {
-      latencies.push(performance.now() - sentAt);
-      if (latencies.length > 2000) latencies.shift();
-      sentAt = 0;
-    }
+  const view = redraws(model, doc, {
+    table: ["payload", "selected"],
+    detail: ["detail"],
+    controls: ["ack", "alpha", "epsilon", "gamma", "algorithm", "running", "status", "episodes", "chunk"],
+  }, (part) => ({ table: drawTable, detail: drawDetail, controls: drawControls })[part](), () => {
+    link.drawn();
     root.setAttribute("data-updates", String(Number(root.getAttribute("data-updates") || 0) + 1));
-  }
-  const mark = (part) => () => {
-    dirty[part] = true;
-    queue(flush);
-  };
-  const handlers = [
-    ["change:payload", mark("table")],
-    ["change:selected", mark("table")],
-    ["change:detail", mark("detail")],
-    ["change:ack", mark("controls")],
-  ];
-  for (const k of ["alpha", "epsilon", "gamma", "algorithm", "running", "status", "episodes", "chunk"]) handlers.push([`change:${k}`, mark("controls")]);
-  for (const [ev, fn] of handlers) model.on(ev, fn);
-  flush();
+  });
+  view.flush();
   // for tests and the benchmark: interaction-to-redraw times in ms
-  root.__rlfLatencies = latencies;
+  root.__rlfLatencies = link.latencies;
 
   return () => {
-    clearTimeout(unanswered);
-    for (const [ev, fn] of handlers) model.off(ev, fn);
+    link.close();
+    view.dispose();
     table?.destroy();
     backup?.destroy();
   };
 }
-
-export default { render: renderGridWorldWidget };

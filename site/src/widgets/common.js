@@ -1,0 +1,131 @@
+// What every notebook widget view shares: element creation, redraws coalesced to one per
+// animation frame, and the command channel to the kernel (one message per control; `ack`
+// counts the messages the kernel has handled, so a view knows when nobody answers).
+import { FONT } from "../viz/shared/dom.js";
+
+// JupyterLab's command-mode shortcuts (arrows, Enter, A, B, ...) match the focused element
+// unless it carries data-lm-suppress-shortcuts: every control of a widget keeps its own keys.
+const CONTROLS = new Set(["button", "input", "select"]);
+
+export function make(doc, tag, attrs = {}, text = null) {
+  const n = doc.createElement(tag);
+  if (CONTROLS.has(tag)) n.setAttribute("data-lm-suppress-shortcuts", "true");
+  for (const [k, v] of Object.entries(attrs)) if (v !== null && v !== undefined) n.setAttribute(k, v);
+  if (text !== null) n.textContent = text;
+  return n;
+}
+
+// Coalesces redraws: whatever arrives between two animation frames is drawn once.
+export function frameQueue(win) {
+  let pending = null;
+  const raf = win?.requestAnimationFrame?.bind(win) ?? ((f) => setTimeout(f, 16));
+  return (fn) => {
+    const first = pending === null;
+    pending = fn;
+    if (first) {
+      raf(() => {
+        const f = pending;
+        pending = null;
+        f();
+      });
+    }
+  };
+}
+
+let seq = 0;
+
+// The widget's outer box: labelled, its own keys (JupyterLab's command registry skips elements
+// under data-lm-suppress-shortcuts, so arrows and Enter in the widget stay the widget's).
+export function widgetRoot(doc, { kind, testid, label }) {
+  const root = make(doc, "div", { class: `rlf-viz rlf-${kind}-widget`, "data-testid": testid, role: "region", "aria-label": label });
+  root.setAttribute("style", `font-family:${FONT};font-size:14px;color:#1A1A1A;max-width:100%`);
+  root.setAttribute("data-lm-suppress-shortcuts", "true");
+  return { root, id: `rlf-${kind}-${++seq}` };
+}
+
+export function button(doc, text, testid) {
+  return make(doc, "button", { type: "button", "data-testid": testid, style: "padding:4px 10px;font:inherit" }, text);
+}
+
+// Messages to the kernel. A view restored from a saved notebook has no Python object behind
+// it until its cell runs again: a command nobody answers says so, instead of doing nothing.
+export function channel(model, errorEl) {
+  let sentAt = 0;
+  let unanswered = null;
+  const latencies = [];
+  return {
+    latencies,
+    send(msg) {
+      sentAt = performance.now();
+      const before = model.get("ack");
+      clearTimeout(unanswered);
+      unanswered = setTimeout(() => {
+        if (model.get("ack") === before) errorEl.textContent = "No answer from Python: this is the view saved with the notebook. Run the cell above to use it again.";
+      }, 3000);
+      model.send(msg);
+    },
+    // called after a redraw: the time from the last command to the view that answers it
+    drawn() {
+      if (!sentAt) return;
+      latencies.push(performance.now() - sentAt);
+      if (latencies.length > 2000) latencies.shift();
+      sentAt = 0;
+    },
+    close() {
+      clearTimeout(unanswered);
+    },
+  };
+}
+
+// A redraw scheduler over the model's change events: mark(part) on each listed trait, one
+// flush per frame. Returns { flush, dispose }.
+export function redraws(model, doc, parts, flushPart, after) {
+  const queue = frameQueue(doc.defaultView);
+  const dirty = new Set(Object.keys(parts));
+  function flush() {
+    for (const part of Object.keys(parts)) if (dirty.has(part)) flushPart(part);
+    dirty.clear();
+    after();
+  }
+  const handlers = [];
+  for (const [part, traits] of Object.entries(parts)) {
+    for (const t of traits) {
+      const fn = () => {
+        dirty.add(part);
+        queue(flush);
+      };
+      handlers.push([`change:${t}`, fn]);
+      model.on(`change:${t}`, fn);
+    }
+  }
+  return { flush, dispose: () => handlers.forEach(([ev, fn]) => model.off(ev, fn)) };
+}
+
+// The "Not done: ..." status the kernel sets for a refused command goes to the alert line.
+export function showStatus(text, statusEl, errorEl) {
+  const refused = (text || "").startsWith("Not done");
+  statusEl.textContent = refused ? "" : text || "";
+  errorEl.textContent = refused ? text : "";
+}
+
+export function parseJSON(text, fallback) {
+  if (!text) return fallback;
+  return JSON.parse(text);
+}
+
+// Plotly for the chart widgets. The wheel's widget module does not carry Plotly (1.2 MB, and
+// the module is saved inside every notebook that shows a widget): on the course site it is the
+// site's own copy (<site>/viz/rlf-viz.js, self-hosted like everything else); a page that has
+// window.Plotly lends that. Elsewhere: null, and the view shows its numbers as a table.
+export async function findPlotly(win) {
+  if (win?.Plotly?.newPlot) return win.Plotly;
+  const href = String(win?.location?.href ?? "");
+  if (!href.includes("/lite/")) return null;
+  try {
+    const viz = await import(/* @vite-ignore */ `${href.split("/lite/")[0]}/viz/rlf-viz.js`);
+    return viz.plotly ? await viz.plotly() : null;
+  } catch (err) {
+    console.warn("rlf widgets: the site's Plotly did not load", err);
+    return null;
+  }
+}

@@ -1,0 +1,21 @@
+// The notebook widgets' front end: one ES module for every rlf.viz widget (an anywidget loads
+// it from the widget's _esm trait; the widget's _rlf_view trait names its view). Built by
+// vite.widget.config.js into rlf/viz/static/widget.js in the wheel: no CDN and no site needed.
+import { renderBackupWidget } from "./backup.js";
+import { renderBanditWidget } from "./bandit.js";
+import { renderGridWorldWidget } from "./gridworld.js";
+
+export const VIEWS = { gridworld: renderGridWorldWidget, backup: renderBackupWidget, bandit: renderBanditWidget };
+
+export function render({ model, el }) {
+  const name = model.get("_rlf_view") || "gridworld";
+  const view = VIEWS[name];
+  if (!view) {
+    el.textContent = `This widget needs a newer course package: no view named ${JSON.stringify(name)}.`;
+    return undefined;
+  }
+  return view({ model, el });
+}
+
+export { renderBackupWidget, renderBanditWidget, renderGridWorldWidget };
+export default { render };
