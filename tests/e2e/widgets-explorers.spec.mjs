@@ -138,9 +138,73 @@ print(json.dumps({"counts": out["payload"]["counts"]}))`);
   expect(Number(await arms.getAttribute("data-t"))).toBe(t);
 });
 
-test("both widgets are labelled and axe finds nothing serious in them", async () => {
+const CORRIDOR = `import numpy as np
+def walk(seed=0, p=0.3):
+    rng = np.random.default_rng(seed)
+    while True:
+        s, t = 0, 0
+        while s < 3 and t < 500:
+            s = s + 1 if rng.random() < p else max(s - 1, 0); t += 1
+        yield {"return": -t, "p": p}
+        p = min(0.9, p + 0.001)`;
+
+test("learning curve: Play grows the curve live, the smoothing window is the kernel's running mean, Pause stops", async () => {
+  await runNewCell(page, `${CORRIDOR}\nfrom rlf.viz import LearningCurveWidget\nc = LearningCurveWidget(lambda: walk(0), window=20, chunk=50, smooth=("return",), title="walk")\nc`);
+  const widget = frame.locator("[data-testid=curve-widget]").last();
+  await expect(widget).toBeVisible({ timeout: 60_000 });
+  const chart = widget.getByTestId("lc-chart");
+  const episodes = async () => Number(await widget.getAttribute("data-episodes"));
+  await widget.getByTestId("lc-step").click();
+  await expect.poll(episodes).toBe(50);
+  await expect(chart.locator(".main-svg").first()).toBeVisible({ timeout: 30_000 }); // the site's Plotly
+  const before = Number(await widget.getAttribute("data-updates"));
+  await widget.getByTestId("lc-play").click();
+  await expect(widget.getByTestId("lc-play")).toHaveText("Pause");
+  await expect.poll(episodes, { timeout: 30_000 }).toBeGreaterThan(400);
+  await widget.getByTestId("lc-play").click();
+  await expect(widget.getByTestId("lc-play")).toHaveText("Play");
+  expect(Number(await widget.getAttribute("data-updates")) - before).toBeGreaterThan(3); // redrawn while it ran
+  await page.waitForTimeout(400);
+  const n = await episodes();
+  await page.waitForTimeout(400);
+  expect(await episodes()).toBe(n);
+  // the smoothing slider: the kernel recomputes the running mean with the new window
+  const slider = widget.getByTestId("lc-window");
+  await slider.focus();
+  await slider.press("Home"); // window 1: the running mean is the last return itself
+  await expect(chart).toHaveAttribute("data-window", "1");
+  const ref = cpython(`import itertools\nfrom rlf.viz import running_mean\n${CORRIDOR}
+r = [e["return"] for e in itertools.islice(walk(0), ${n})]
+print(json.dumps({"w1": running_mean(r, 1)[-1], "w20": running_mean(r, 20)[-1]}))`);
+  expect(Number(await chart.getAttribute("data-running-mean"))).toBe(ref.w1);
+  await slider.press("ArrowRight"); // window 2, then back to 20 by the kernel's own API
+  await expect(chart).toHaveAttribute("data-window", "2");
+  const i = await runNewCell(page, "c.configure(window=20); print(c.n_episodes, c.recorder.window)");
+  expect(await cellText(page, i)).toBe(`${n} 20\n`);
+  await expect(chart).toHaveAttribute("data-window", "20");
+  expect(Number(await chart.getAttribute("data-running-mean"))).toBeCloseTo(ref.w20, 6);
+});
+
+test("learning curve: a training loop in a cell streams its episodes into the view while the cell runs", async () => {
+  await runNewCell(page, `from rlf.viz import LearningCurveWidget\nloop = LearningCurveWidget(title="a loop", smooth=("return",))\nloop`);
+  const widget = frame.locator("[data-testid=curve-widget]").last();
+  await expect(widget).toBeVisible({ timeout: 60_000 });
+  // a cell that records 60 episodes, 0.05 s apart: the view must see some before it ends
+  const run = runNewCell(page, "import time\nfor k in range(60):\n    loop.append(**{'return': float(k)})\n    t0 = time.time()\n    while time.time() - t0 < 0.05: pass\nloop.append(push=True, **{'return': 60.0})\nprint(loop.n_episodes)");
+  const seen = [];
+  for (let k = 0; k < 40 && seen.at(-1) !== 61; k++) {
+    seen.push(Number(await widget.getAttribute("data-episodes")));
+    await page.waitForTimeout(100);
+  }
+  const i = await run;
+  expect(await cellText(page, i)).toBe("61\n");
+  await expect(widget).toHaveAttribute("data-episodes", "61");
+  expect(seen.some((v) => v > 0 && v < 61), `episodes seen while the cell ran: ${seen}`).toBe(true);
+});
+
+test("every widget is labelled and axe finds nothing serious in it", async () => {
   await page.frames().find((f) => f === frame).addScriptTag({ path: AXE });
-  for (const testid of ["backup-widget", "bandit-widget"]) {
+  for (const testid of ["backup-widget", "bandit-widget", "curve-widget"]) {
     const violations = await frame.evaluate(async (id) => {
       const el = [...document.querySelectorAll(`[data-testid=${id}]`)].pop();
       const r = await window.axe.run(el, { resultTypes: ["violations"] });

@@ -176,11 +176,71 @@ describe("BanditWidget view", () => {
 
 describe("the widgets' module", () => {
   it("picks the view the model names, and says so when it does not know it", () => {
-    expect(Object.keys(VIEWS).sort()).toEqual(["backup", "bandit", "gridworld"]);
+    expect(Object.keys(VIEWS).sort()).toEqual(["backup", "bandit", "curve", "gridworld"]);
     expect(VIEWS.backup).toBe(renderBackupWidget);
     expect(VIEWS.bandit).toBe(renderBanditWidget);
     const d = doc();
     render({ model: fakeModel({ _rlf_view: "maze" }), el: d.body });
     expect(d.body.textContent).toBe('This widget needs a newer course package: no view named "maze".');
+  });
+});
+
+describe("LearningCurveWidget view", () => {
+  const payload = fixture("learning-curve");
+  function setup(extra = {}, plotly = null) {
+    const d = doc();
+    if (plotly) d.defaultView.Plotly = plotly;
+    const model = fakeModel({
+      _rlf_view: "curve", payload: JSON.stringify(payload), last: "{}", episodes: payload.streams[0].y.length, window: payload.window,
+      chunk: 100, running: false, finished: false, can_reset: true, status: "40 episodes", ack: 0, ...extra,
+    });
+    const destroy = render({ model, el: d.body });
+    return { d, model, destroy, root: d.body.byTestId("curve-widget") };
+  }
+
+  it("draws the kernel's curve with the site's renderer and sends one command per control", async () => {
+    const plotly = createFakePlotly();
+    const { model, root } = setup({}, plotly);
+    await flush();
+    await flush();
+    expect(plotly.calls.filter((c) => c.fn === "newPlot")).toHaveLength(1);
+    const chart = root.byTestId("lc-chart");
+    expect(chart.getAttribute("data-window")).toBe(String(payload.window));
+    expect(chart.getAttribute("data-points")).toBe(payload.streams.map((s) => s.y.length).join(","));
+    root.byTestId("lc-play").click();
+    root.byTestId("lc-step").click();
+    root.byTestId("lc-reset").click();
+    const slider = root.byTestId("lc-window");
+    slider.value = "7";
+    slider.dispatchEvent({ type: "change" });
+    expect(model.sent).toEqual([{ cmd: "play" }, { cmd: "step" }, { cmd: "reset" }, { cmd: "configure", window: 7 }]);
+    expect(root.byTestId("lc-step").textContent).toBe("100 more episodes");
+    model.set("running", true);
+    expect(root.byTestId("lc-play").textContent).toBe("Pause");
+    root.byTestId("lc-play").click();
+    expect(model.sent.at(-1)).toEqual({ cmd: "pause" });
+  });
+
+  it("coalesces pushes that arrive during a redraw into one more redraw", async () => {
+    const plotly = createFakePlotly();
+    const { model } = setup({}, plotly);
+    await flush();
+    await flush();
+    for (let k = 0; k < 5; k++) model.set("payload", JSON.stringify({ ...payload, window: 3 + k }));
+    for (let k = 0; k < 6; k++) await flush();
+    const reacts = plotly.calls.filter((c) => c.fn === "react");
+    expect(reacts.length).toBeGreaterThanOrEqual(1);
+    expect(reacts.length).toBeLessThan(5);
+  });
+
+  it("off the course site: the curve's summary as text; a finished run disables Play; no Reset without a run function", async () => {
+    const { model, root } = setup({ finished: true, can_reset: false });
+    await flush();
+    await flush();
+    expect(root.byTestId("learning-curve-text").textContent).toMatch(/The chart needs the course site/);
+    expect(root.byTestId("lc-play").disabled).toBe(true);
+    expect(root.byTestId("lc-reset").disabled).toBe(true);
+    model.set("status", "Not done: the smoothing window must be 1 to 1000 episodes, got 0");
+    expect(root.byTestId("lc-error").textContent).toMatch(/^Not done/);
   });
 });

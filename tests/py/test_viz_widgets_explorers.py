@@ -231,3 +231,129 @@ def test_a_session_replays_the_same_numbers():
     assert a.view()["payload"] == b.view()["payload"]
     s = BackupSession(model="two_by_two")
     assert s.sweep(100)["converged"] and s.view(0, mode="optimality")["payload"]["variants"]["optimality"]["result"] == pytest.approx(0.86)
+
+
+def _walk(seed=0):
+    rng = np.random.default_rng(seed)
+    k = 0
+    while True:
+        k += 1
+        yield {"return": float(rng.normal(k / 10, 1.0)), "length": int(rng.integers(5, 50))}
+
+
+def test_the_curve_widget_plays_a_run_and_smooths_with_the_kernels_running_mean():
+    from rlf.viz import LearningCurveWidget, running_mean
+
+    c = LearningCurveWidget(lambda: _walk(3), window=10, chunk=40, title="walk")
+    assert c.n_episodes == 0 and c.status == "0 episodes" and c.can_reset
+    c.handle({"cmd": "step"})
+    c.handle({"cmd": "step", "n": 60})
+    assert c.n_episodes == c.episodes == 100
+    ref = [e["return"] for _, e in zip(range(100), _walk(3))]
+    p = json.loads(c.payload)
+    ret = next(s for s in p["streams"] if s["name"] == "return")
+    assert ret["y"] == pytest.approx(ref, abs=1e-6) and p["window"] == 10
+    assert ret["running_mean"] == pytest.approx(running_mean(ref, 10).tolist(), abs=1e-6)
+    assert f"mean return of the last 10: {np.mean(ref[-10:]):.3g}" in c.status
+    c.handle({"cmd": "configure", "window": 1})
+    ret = next(s for s in json.loads(c.payload)["streams"] if s["name"] == "return")
+    assert ret["running_mean"] == pytest.approx(ret["y"]) and c.window == 1
+    for bad, msg in [({"cmd": "configure", "window": 0}, "smoothing window must be 1 to 1000"),
+                     ({"cmd": "configure", "window": 5000}, "smoothing window must be 1 to 1000"),
+                     ({"cmd": "step", "n": 0}, "step at least one episode")]:
+        c.handle(bad)
+        assert c.status.startswith("Not done") and msg in c.status and c.n_episodes == 100
+    c.handle({"cmd": "reset"})
+    assert c.n_episodes == 0
+    c.step(5)
+    again = [e["return"] for _, e in zip(range(5), _walk(3))]
+    assert c.recorder.streams["return"] == pytest.approx(again)  # the run starts again from its function
+
+
+def test_the_curve_widget_thins_what_it_sends_but_smooths_on_every_point():
+    from rlf.viz import LearningCurveWidget, running_mean
+
+    c = LearningCurveWidget(lambda: _walk(1), window=50)
+    c.step(4000)
+    ret = next(s for s in json.loads(c.payload)["streams"] if s["name"] == "return")
+    assert len(ret["x"]) == c.MAX_POINTS and ret["x"][0] == 1 and ret["x"][-1] == 4000
+    full = running_mean(c.recorder.streams["return"], 50)
+    assert ret["running_mean"][-1] == pytest.approx(full[-1], abs=1e-6)
+
+
+def test_the_curve_widget_records_a_loop_and_refuses_what_it_cannot_draw():
+    from rlf.viz import LearningCurveWidget
+
+    loop = LearningCurveWidget(smooth=("return",))
+    pushes = []
+    real = loop._push
+    loop._push = lambda: (pushes.append(loop.n_episodes), real())
+    for k in range(500):
+        loop.append(**{"return": float(k)})
+    loop.append(push=True, **{"return": 500.0})
+    assert loop.n_episodes == 501 and pushes[-1] == 501
+    assert len(pushes) < 50  # throttled: a fast loop does not push every episode
+    with pytest.raises(ValueError, match="finite numbers"):
+        loop.append(**{"return": float("nan")})
+    assert loop.n_episodes == 501
+    loop.handle({"cmd": "play"})
+    assert loop.status == "Not done: this curve has no run to play: pass run= (a function that returns an iterator)"
+    loop.handle({"cmd": "reset"})
+    assert loop.status.startswith("Not done: this run cannot start again")
+    once = LearningCurveWidget(iter([{"return": 1.0}, {"return": 2.0}]))
+    assert once.step(10) == 2 and once.finished and "the run has ended" in once.status
+    bad = LearningCurveWidget(lambda: iter([1, 2]))
+    bad.handle({"cmd": "step"})
+    assert bad.status.startswith("Not done: a run yields one dict of values per episode")
+    # the same run played in the background stops with the same message, not a lost task error
+    asyncio.run(_played(bad))
+    assert bad.status.startswith("Not done: a run yields one dict") and not bad.running
+
+
+async def _played(widget):
+    await widget.play()
+
+
+def test_the_curve_widget_plays_in_the_background_until_paused_or_the_run_ends():
+    from rlf.viz import LearningCurveWidget
+
+    c = LearningCurveWidget(lambda: _walk(0))
+
+    async def scenario():
+        task = c.play()
+        await asyncio.sleep(0)
+        assert c.running
+        while c.n_episodes < 300:
+            await asyncio.sleep(0.001)
+        c.pause()
+        await task
+        return c.n_episodes
+
+    stopped = asyncio.run(scenario())
+    assert stopped >= 300 and stopped % 5 == 0 and not c.running and c.episodes == stopped
+    short = LearningCurveWidget(lambda: iter([{"return": float(k)} for k in range(12)]))
+
+    async def to_the_end():
+        await short.play()
+        return short.n_episodes
+
+    assert asyncio.run(to_the_end()) == 12 and short.finished and not short.running
+
+
+def test_lesson_07s_reinforce_claim_holds_on_other_seeds():
+    """Lesson 07 says REINFORCE on the short corridor settles near p(right) = 2 - sqrt 2 with a
+    return near -12, on 10 seeds. Per seed, the mean p over the last 200 of 1,000 episodes has
+    sd ~0.047 (20 seeds measured), so a mean over 10 seeds has sd ~0.015 and sits ~0.01 below
+    0.586: the bound 0.07 is 4 sd away, a false failure about 1 in 30,000. The check here uses
+    seeds 10-19, not the lesson's 0-9."""
+    import itertools
+
+    src = (ROOT / "lessons" / "07-visual-diagrams.md").read_text(encoding="utf-8")
+    code = src.split("def corridor_reinforce", 1)[1].split("corridor_live =", 1)[0]
+    ns = {"np": np}
+    exec("def corridor_reinforce" + code, ns)
+    tails = [list(itertools.islice(ns["corridor_reinforce"](seed=s), 1000))[-200:] for s in range(10, 20)]
+    p_last = np.array([np.mean([e["p_right"] for e in t]) for t in tails])
+    r_last = np.array([np.mean([e["return"] for e in t]) for t in tails])
+    assert abs(p_last.mean() - (2 - np.sqrt(2))) < 0.07
+    assert np.all(r_last > -16) and -14 < r_last.mean() < -10

@@ -3,7 +3,7 @@
 Each builder returns a JSON-able dict with a versioned ``schema`` field (see ``SCHEMAS``);
 ``site/src/viz`` validates and renders it. ``to_text`` / ``to_matplotlib`` are static
 fallbacks; ``show`` / ``LiveView`` publish payloads in a notebook. ``GridWorldWidget``,
-``BackupWidget`` and ``BanditWidget`` are the two-way widgets (:mod:`rlf.viz.widgets`),
+``BackupWidget``, ``BanditWidget`` and ``LearningCurveWidget`` are the two-way widgets (:mod:`rlf.viz.widgets`),
 imported on first use. Nothing here imports other rlf
 sub-packages, IPython, matplotlib or the widget libraries at import time.
 """
@@ -22,10 +22,10 @@ __all__ = [
     "q_table_payload", "backup_payload", "value_iteration_sweep_payload", "bandit_payload",
     "learning_curve_payload", "learning_curve_delta", "LearningCurveRecorder", "running_mean",
     "to_text", "to_matplotlib", "to_png", "mime_bundle", "show", "show_q_table", "LiveView",
-    "GridWorldWidget", "BackupWidget", "BanditWidget",
+    "GridWorldWidget", "BackupWidget", "BanditWidget", "LearningCurveWidget",
 ]
 
-_WIDGETS = ("GridWorldWidget", "BackupWidget", "BanditWidget")
+_WIDGETS = ("GridWorldWidget", "BackupWidget", "BanditWidget", "LearningCurveWidget")
 
 
 def __getattr__(name):

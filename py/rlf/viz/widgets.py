@@ -59,7 +59,8 @@ from .backup import backup_payload
 from .display import mime_bundle
 from .q_table import q_table_payload
 
-__all__ = ["GridWorldCore", "GridWorldWidget", "BackupWidget", "BanditWidget", "widget_esm", "HAVE_ANYWIDGET"]
+__all__ = ["GridWorldCore", "GridWorldWidget", "BackupWidget", "BanditWidget", "LearningCurveWidget",
+           "widget_esm", "HAVE_ANYWIDGET"]
 
 _STATIC = Path(__file__).with_name("static") / "widget.js"  # in the wheel (tools/build_wheel.py)
 _BUILT = Path(__file__).resolve().parents[3] / "build" / "widget" / "widget.js"  # running from py/
@@ -326,6 +327,7 @@ class _Player:
 
     async def _play(self) -> None:
         last = 0.0
+        failed = None
         try:
             while self.running and self._tick():
                 now = time.monotonic()
@@ -333,9 +335,13 @@ class _Player:
                     self._push()
                     last = now
                 await asyncio.sleep(0.001)  # lets the kernel read the next message (Pause)
+        except (ValueError, TypeError, KeyError, RuntimeError) as e:
+            failed = e  # e.g. a run that yields something a curve cannot take: say so, stop
         finally:
             self.running = False
             self._push()
+            if failed is not None:
+                self.status = f"Not done: {failed}"
 
 
 class _GridWorldControls(_Player, _Base):
@@ -628,6 +634,168 @@ class _BanditControls(_Player, _Base):
         return mime_bundle(self.view()["payload"])
 
 
+
+class _CurveControls(_Player, _Base):
+    """What LearningCurveWidget does: record one point per episode (from a training loop in
+    a cell, or by playing a run in the background), redraw at most every ``PUSH_EVERY``
+    seconds, and re-smooth with another running-mean window."""
+
+    COMMANDS = {"play": "play", "pause": "pause", "step": "_cmd_step", "reset": "_cmd_reset",
+                "configure": "_cmd_configure"}
+    NO_LOOP = "call step(n) instead"
+    MAX_WINDOW = 1000
+    #: points per stream the view gets (the running mean is computed on all of them first)
+    MAX_POINTS = 1500
+
+    def _setup(self, run, window: int, smooth, title: str, x_label: str, chunk: int) -> None:
+        from .learning_curve import LearningCurveRecorder
+
+        if callable(run) or run is None:
+            self._factory, self._iter = run, None
+        else:
+            self._factory, self._iter = None, iter(run)
+        self.chunk = int(chunk)
+        if self.chunk < 1:
+            raise ValueError(f"chunk must be at least 1, got {chunk}")
+        self._check_window(window)
+        self.recorder = LearningCurveRecorder(window=int(window), smooth=tuple(smooth), title=title,
+                                              x_label=x_label)
+        self.finished = False
+        self._last_push = 0.0
+        self._start()
+
+    def play(self, _msg=None):
+        if self._factory is None and self._iter is None:
+            raise ValueError("this curve has no run to play: pass run= (a function that returns an iterator)")
+        return super().play()
+
+    def _check_window(self, window) -> int:
+        w = int(window)
+        if not 1 <= w <= self.MAX_WINDOW:
+            raise ValueError(f"the smoothing window must be 1 to {self.MAX_WINDOW} episodes, got {window}")
+        return w
+
+    @property
+    def n_episodes(self) -> int:
+        """Episodes recorded (the longest stream)."""
+        return max((len(v) for v in self.recorder.streams.values()), default=0)
+
+    def append(self, push: bool | None = None, **values: float) -> None:
+        """Record one episode's values (e.g. ``append(**{"return": G, "length": T})``). The view
+        is pushed at most every ``PUSH_EVERY`` seconds; ``push=True`` pushes now."""
+        for name, v in values.items():
+            v = float(v)
+            if not np.isfinite(v):
+                raise ValueError(f"{name} = {v}: a learning curve takes finite numbers")
+        self.recorder.append(**values)
+        now = time.monotonic()
+        if push or (push is None and now - self._last_push >= self.PUSH_EVERY):
+            self._push()
+
+    def _next(self) -> dict | None:
+        if self._iter is None:
+            if self._factory is None:
+                raise ValueError("this curve has no run to play: pass run= (a function that returns an iterator)")
+            self._iter = iter(self._factory())
+        try:
+            item = next(self._iter)
+        except StopIteration:
+            self.finished = True
+            return None
+        if not isinstance(item, dict):
+            raise TypeError(f"a run yields one dict of values per episode, got {type(item).__name__}")
+        return item
+
+    def step(self, n: int | None = None) -> int:
+        """Take ``n`` (default ``chunk``) more episodes from the run; returns how many came."""
+        n = self.chunk if n is None else int(n)
+        if n < 1:
+            raise ValueError(f"step at least one episode, got {n}")
+        got = 0
+        for _ in range(n):
+            item = self._next()
+            if item is None:
+                break
+            self.append(push=False, **item)
+            got += 1
+        self._push()
+        return got
+
+    def _tick(self) -> bool:
+        for _ in range(self.PLAY_CHUNK):
+            item = self._next()
+            if item is None:
+                return False
+            self.append(push=False, **item)
+        return True
+
+    PLAY_CHUNK = 5
+
+    def reset(self) -> None:
+        """Forget the curve and start the run again (needs ``run`` to be a function)."""
+        if self._factory is None:
+            raise ValueError("this run cannot start again: pass run= a function that returns an iterator")
+        self.pause()
+        from .learning_curve import LearningCurveRecorder
+
+        r = self.recorder
+        self.recorder = LearningCurveRecorder(window=r.window, smooth=r.smooth, title=r.title, x_label=r.x_label)
+        self._iter, self.finished = None, False
+        self._push()
+
+    def configure(self, window=None) -> None:
+        if window is not None:
+            self.recorder.window = self._check_window(window)
+        self._push()
+
+    def _cmd_step(self, msg):
+        self.step(msg.get("n"))
+
+    def _cmd_reset(self, _msg):
+        self.reset()
+
+    def _cmd_configure(self, msg):
+        self.configure(window=msg.get("window"))
+
+    def curve(self) -> dict:
+        """The ``rlf.viz.learning-curve/1`` payload the view shows: every stream's running mean
+        over all its points, then at most ``MAX_POINTS`` points per stream (first and last kept)."""
+        from .bandit import downsample_index
+        from .learning_curve import learning_curve_payload
+
+        r = self.recorder
+        if not r.streams:
+            return learning_curve_payload({"return": []}, window=r.window, smooth=r.smooth,
+                                          title=r.title, x_label=r.x_label)
+        payload = learning_curve_payload(r.streams, window=r.window, x=r.xs, smooth=r.smooth,
+                                         title=r.title, x_label=r.x_label)
+        for st in payload["streams"]:
+            idx = downsample_index(len(st["x"]), self.MAX_POINTS)
+            if len(idx) < len(st["x"]):
+                for key in ("x", "y", "running_mean"):
+                    if st[key] is not None:
+                        st[key] = [st[key][i] for i in idx]
+        return payload
+
+    def _state(self) -> dict:
+        self._last_push = time.monotonic()
+        r = self.recorder
+        n = self.n_episodes
+        last = {k: v[-1] for k, v in r.streams.items() if v}
+        parts = [f"{n:,} episodes"]
+        for name in r.smooth:
+            if name in r.streams and r.streams[name]:
+                tail = r.streams[name][-r.window:]
+                parts.append(f"mean {name} of the last {len(tail)}: {np.mean(tail):.3g}")
+        if self.finished:
+            parts.append("the run has ended")
+        return dict(payload=_compact(self.curve()), episodes=n, window=r.window,
+                    status="; ".join(parts), last=_compact(last), can_reset=self._factory is not None,
+                    finished=self.finished)
+
+    def _repr_fallback(self) -> dict:
+        return mime_bundle(self.curve())
+
 if HAVE_ANYWIDGET:
 
     class _Widget(anywidget.AnyWidget):
@@ -722,6 +890,26 @@ if HAVE_ANYWIDGET:
                         compare_runs, compare_steps)
             self._listen()
 
+    class LearningCurveWidget(_CurveControls, _Widget):
+        """A live learning curve with a smoothing control; plays a run or records a loop's
+        episodes (see :class:`_CurveControls`)."""
+
+        _rlf_view = traitlets.Unicode("curve").tag(sync=True)
+        payload = traitlets.Unicode("").tag(sync=True)  # rlf.viz.learning-curve/1, as JSON text
+        last = traitlets.Unicode("{}").tag(sync=True)
+        episodes = traitlets.Int(0).tag(sync=True)
+        window = traitlets.Int(20).tag(sync=True)
+        chunk = traitlets.Int(10).tag(sync=True)
+        running = traitlets.Bool(False).tag(sync=True)
+        finished = traitlets.Bool(False).tag(sync=True)
+        can_reset = traitlets.Bool(False).tag(sync=True)
+
+        def __init__(self, run=None, *, window: int = 20, smooth=("return", "length"),
+                     title: str = "Learning curve", x_label: str = "episode", chunk: int = 10) -> None:
+            super().__init__()
+            self._setup(run, window, smooth, title, x_label, chunk)
+            self._listen()
+
 else:
 
     class _Plain:
@@ -756,3 +944,11 @@ else:
             self.running = False
             self._setup(BanditSession(strategy, kind, k=k, seed=seed, param=param, reveal=reveal, means=means),
                         compare_runs, compare_steps)
+
+    class LearningCurveWidget(_CurveControls, _Plain):  # type: ignore[no-redef]
+        """Without anywidget: the same recorder and commands; displays as the static curve."""
+
+        def __init__(self, run=None, *, window: int = 20, smooth=("return", "length"),
+                     title: str = "Learning curve", x_label: str = "episode", chunk: int = 10) -> None:
+            self.running = False
+            self._setup(run, window, smooth, title, x_label, chunk)

@@ -3,9 +3,10 @@
 // vite.widget.config.js into rlf/viz/static/widget.js in the wheel: no CDN and no site needed.
 import { renderBackupWidget } from "./backup.js";
 import { renderBanditWidget } from "./bandit.js";
+import { renderCurveWidget } from "./curve.js";
 import { renderGridWorldWidget } from "./gridworld.js";
 
-export const VIEWS = { gridworld: renderGridWorldWidget, backup: renderBackupWidget, bandit: renderBanditWidget };
+export const VIEWS = { gridworld: renderGridWorldWidget, backup: renderBackupWidget, bandit: renderBanditWidget, curve: renderCurveWidget };
 
 export function render({ model, el }) {
   const name = model.get("_rlf_view") || "gridworld";
@@ -17,5 +18,5 @@ export function render({ model, el }) {
   return view({ model, el });
 }
 
-export { renderBackupWidget, renderBanditWidget, renderGridWorldWidget };
+export { renderBackupWidget, renderBanditWidget, renderCurveWidget, renderGridWorldWidget };
 export default { render };
