@@ -6,7 +6,8 @@
 //
 // A block is everything between `<!-- bench:NAME -->` and `<!-- /bench:NAME -->`; NAME is one of
 // BLOCKS. The deep-RL block states the machine, date and load of the one run it comes from, and
-// every ratio in it is made inside that run (tools/bench-summary.mjs).
+// every ratio in it is made inside that run (tools/bench-summary.mjs). The widgets block comes from
+// a run of `--only widget` (bench/reports/widgets.json).
 import { copyFileSync, existsSync, mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -122,10 +123,34 @@ export function gradeBlock(report) {
   return lines.join("\n");
 }
 
+/** The widgets block: each widget's interaction-to-redraw latency and its redraw rate while playing. */
+export function widgetsBlock(report) {
+  const rows = (report.results || []).filter((r) => String(r.name || "").startsWith("widget-"));
+  if (!rows.length) return "No widget rows in the committed report.";
+  const lines = [
+    `Measured on ${machineLine(report)}`
+      + (report.argv ? ` (\`npm run bench -- ${report.argv.join(" ")}\`)` : "")
+      + ", in one lesson notebook in headless Chromium: the time from the event to the frame that drew the kernel's answer,"
+      + " and the redraws a second that showed new data while *Play* ran.",
+    "",
+    "| widget row | what is timed | n | median | p95 | goal | met |",
+    "|---|---|---|---|---|---|---|",
+  ];
+  for (const r of rows) {
+    const latency = r.median_ms != null;
+    const median = latency ? `${r.median_ms.toFixed(1)} ms` : `${r.updates_per_s.toFixed(1)} redraws/s (${int(r.episodes_per_s)} episodes/s)`;
+    const goal = latency ? (r.goal_median_ms != null ? `median ≤ ${r.goal_median_ms} ms` : "–") : (r.goal_updates_per_s != null ? `≥ ${r.goal_updates_per_s} redraws/s` : "–");
+    const met = latency ? (r.goal_median_ms == null ? "–" : r.median_ms <= r.goal_median_ms ? "yes" : "**no**")
+      : (r.goal_updates_per_s == null ? "–" : r.updates_per_s >= r.goal_updates_per_s ? "yes" : "**no**");
+    lines.push(`| \`${r.name}\` | ${r.what} | ${r.n ?? "5 s"} | ${median} | ${latency ? `${r.p95_ms.toFixed(1)} ms` : "–"} | ${goal} | ${met} |`);
+  }
+  return lines.join("\n");
+}
+
 // Which committed report each block is generated from (bench/reports/NAME.json).
-export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock, grade: gradeBlock };
-const SOURCE = { "deep-rl": "bench", startup: "bench", grade: "grade" };
-export const REPORTS = { bench: REPORT, grade: join(ROOT, "bench", "reports", "grade.json") };
+export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock, grade: gradeBlock, widgets: widgetsBlock };
+const SOURCE = { "deep-rl": "bench", startup: "bench", grade: "grade", widgets: "widgets" };
+export const REPORTS = { bench: REPORT, grade: join(ROOT, "bench", "reports", "grade.json"), widgets: join(ROOT, "bench", "reports", "widgets.json") };
 // A block's report, from {bench, grade} (the committed reports by name).
 const reportFor = (reports, name) => reports[SOURCE[name]] || {};
 
@@ -139,7 +164,7 @@ export function renderReadme(readme, reports) {
 }
 
 /** Names of the blocks whose text in `readme` is not what `reports` generate (and of missing ones). */
-export function staleBlocks(readme, reports, required = ["deep-rl"]) {
+export function staleBlocks(readme, reports, required = ["deep-rl", "widgets"]) {
   const bad = [];
   for (const [name, fn] of Object.entries(BLOCKS)) {
     const m = readme.match(blockRe(name));
@@ -154,9 +179,11 @@ export function runReadmeCli(argv) {
   const from = argv.includes("--from") ? resolve(argv[argv.indexOf("--from") + 1]) : null;
   if (from) {
     const fresh = JSON.parse(readFileSync(from, "utf8")); // a broken report is refused before it replaces a committed one
-    // a run of the grading bench alone becomes the grading block's report; any other, the rest's
+    // a run of the grading bench alone becomes the grading block's report, of the widget bench
+    // alone the widgets block's; any other, the rest's
     const results = fresh.results || [];
-    const kind = results.length && results.every((r) => r.bench === "grade-throughput") ? "grade" : "bench";
+    const kind = !results.length ? "bench" : results.every((r) => r.bench === "grade-throughput") ? "grade"
+      : results.every((r) => String(r.name || "").startsWith("widget-")) ? "widgets" : "bench";
     mkdirSync(dirname(REPORTS[kind]), { recursive: true });
     copyFileSync(from, REPORTS[kind]);
     console.log(`[bench] ${from} -> ${REPORTS[kind]}`);

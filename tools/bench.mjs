@@ -405,6 +405,65 @@ async function widgetLatency(browser, baseUrl, log) {
       const span = (seen.at(-1)[0] - seen[0][0]) / 1000;
       return { click, slider, updates_per_s: (seen.length - 1) / span, episodes_per_s: (seen.at(-1)[1] - seen[0][1]) / span };
     });
+    // the other widgets, in the same notebook: a backup state click, a bandit arm pull (its
+    // Plotly charts redrawn), and the learning curve's redraws while Play runs a run
+    const more = await frame.evaluate(async () => {
+      const app = window.jupyterapp;
+      const nb = app.shell.currentWidget.content;
+      const sleep = (ms) => new Promise((res) => setTimeout(res, ms));
+      const run = async (source, testid) => {
+        const index = nb.model.cells.length;
+        nb.model.sharedModel.insertCell(index, { cell_type: "code", source, metadata: {}, outputs: [], execution_count: null });
+        nb.activeCellIndex = index;
+        await app.commands.execute("notebook:run-cell");
+        let root = null;
+        for (let t = 0; !(root = document.querySelector(`[data-testid=${testid}]`)) || root.getAttribute("data-ack") === null; t++) {
+          if (t > 3000) throw new Error(`${testid} never rendered`);
+          await sleep(10);
+        }
+        return root;
+      };
+      const timed = async (root, fire, drawn = () => true) => {
+        const want = Number(root.getAttribute("data-ack")) + 1;
+        const t0 = performance.now();
+        fire();
+        while (Number(root.getAttribute("data-ack")) < want || !drawn()) await sleep(1);
+        await new Promise((res) => requestAnimationFrame(() => res()));
+        return performance.now() - t0;
+      };
+      const backup = await run("from rlf.viz import BackupWidget\nfrom rlf.envs import five_by_five\nbw = BackupWidget(five_by_five(), gamma=0.9)\nbw.sweep(5)\nbw", "backup-widget");
+      const backupClick = [];
+      for (let k = 0; k < 100; k++) {
+        const s = (k * 7) % 25;
+        const cell = backup.querySelector(`[data-testid=bw-state-${s}]`);
+        backupClick.push(await timed(backup, () => cell.click(), () => backup.querySelector("[data-testid=bw-diagram]").getAttribute("data-state") === String(s)));
+      }
+      const bandit = await run("from rlf.viz import BanditWidget\nbd = BanditWidget('thompson', 'bernoulli', means=[0.1, 0.3, 0.7, 0.2, 0.5], seed=0)\nbd", "bandit-widget");
+      const arms = bandit.querySelector("[data-testid=bd-arms]");
+      for (let t = 0; !arms.querySelector("[data-testid=bandit-pull-0]"); t++) {
+        if (t > 3000) throw new Error("the bandit's arms never rendered");
+        await sleep(10);
+      }
+      const pulls = [];
+      for (let k = 0; k < 60; k++) {
+        const want = String(k + 1);
+        pulls.push(await timed(bandit, () => arms.querySelector(`[data-testid=bandit-pull-${k % 5}]`).click(), () => arms.getAttribute("data-t") === want));
+      }
+      const curve = await run("import numpy as np\nfrom rlf.viz import LearningCurveWidget\ndef walk(seed=0):\n    rng = np.random.default_rng(seed)\n    while True:\n        yield {'return': float(rng.normal())}\nlc = LearningCurveWidget(lambda: walk(0), window=20)\nlc", "curve-widget");
+      const chart = curve.querySelector("[data-testid=lc-chart]");
+      const seen = [];
+      let last = chart.getAttribute("data-points");
+      curve.querySelector("[data-testid=lc-play]").click();
+      for (const t0 = performance.now(); performance.now() - t0 < 5000;) {
+        await sleep(2);
+        const p = chart.getAttribute("data-points");
+        if (p !== last) seen.push([performance.now(), Number(p)]);
+        last = p;
+      }
+      curve.querySelector("[data-testid=lc-play]").click();
+      const span = (seen.at(-1)[0] - seen[0][0]) / 1000;
+      return { backupClick, pulls, curve_updates_per_s: (seen.length - 1) / span, curve_episodes_per_s: (seen.at(-1)[1] - seen[0][1]) / span };
+    });
     if (external.length) throw new Error(`requests off the site: ${external.slice(0, 5).join(", ")}`);
     const rows = [
       { name: "widget-click", runtime: "jupyterlite", what: "state click -> Q-values + backup redrawn", n: r.click.length,
@@ -413,6 +472,12 @@ async function widgetLatency(browser, baseUrl, log) {
         median_ms: pct(r.slider, 0.5), p95_ms: pct(r.slider, 0.95) },
       { name: "widget-play", runtime: "jupyterlite", what: "redraws per second while Play trains", updates_per_s: +r.updates_per_s.toFixed(1),
         episodes_per_s: Math.round(r.episodes_per_s), goal_updates_per_s: 10 },
+      { name: "widget-backup-click", runtime: "jupyterlite", what: "BackupWidget: state click -> its backup diagram redrawn (5x5 grid)", n: more.backupClick.length,
+        median_ms: pct(more.backupClick, 0.5), p95_ms: pct(more.backupClick, 0.95), goal_median_ms: 100 },
+      { name: "widget-bandit-pull", runtime: "jupyterlite", what: "BanditWidget: arm pull -> its Plotly charts redrawn (5 arms)", n: more.pulls.length,
+        median_ms: pct(more.pulls, 0.5), p95_ms: pct(more.pulls, 0.95) },
+      { name: "widget-curve-play", runtime: "jupyterlite", what: "LearningCurveWidget: redraws per second while Play runs", updates_per_s: +more.curve_updates_per_s.toFixed(1),
+        episodes_per_s: Math.round(more.curve_episodes_per_s), goal_updates_per_s: 10 },
     ].map((row) => ({ ...row, load_start: l0, load_end: load() }));
     for (const row of rows) console.log(`[bench]   ${row.name}: ${row.median_ms != null ? `median ${row.median_ms} ms, p95 ${row.p95_ms} ms` : `${row.updates_per_s} updates/s, ${row.episodes_per_s} episodes/s`}`);
     return rows;

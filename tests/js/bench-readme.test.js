@@ -3,11 +3,12 @@
 // a figure was typed by hand or the report changed without regenerating the README.
 import { readFileSync } from "node:fs";
 import { describe, expect, test } from "vitest";
-import { README, REPORT, REPORTS, deepBlock, gradeBlock, renderReadme, staleBlocks } from "../../tools/bench-readme.mjs";
+import { README, REPORT, REPORTS, deepBlock, gradeBlock, renderReadme, staleBlocks, widgetsBlock } from "../../tools/bench-readme.mjs";
 
 const report = JSON.parse(readFileSync(REPORT, "utf8"));
 const gradeReport = JSON.parse(readFileSync(REPORTS.grade, "utf8"));
-const reports = { bench: report, grade: gradeReport };
+const widgetsReport0 = JSON.parse(readFileSync(REPORTS.widgets, "utf8"));
+const reports = { bench: report, grade: gradeReport, widgets: widgetsReport0 };
 const readme = readFileSync(README, "utf8");
 
 const row = (agent, runtime, seed, steps, seconds, extra = {}) => ({ agent, runtime, seed, steps_to_475: steps,
@@ -37,7 +38,7 @@ describe("README performance figures", () => {
     if (r.seconds_to_475 != null) r.seconds_to_475 += 7;
     else r.seconds += 7; // a failed seed: counted at the seconds it ran
     expect(staleBlocks(readme, { ...reports, bench: changed })).toEqual(["deep-rl"]);
-    expect(staleBlocks("no blocks here", reports)).toEqual(["deep-rl (missing)"]);
+    expect(staleBlocks("no blocks here", reports)).toEqual(["deep-rl (missing)", "widgets (missing)"]);
   });
 
   test("the table counts a failure at its budget, names it, leaves tuning seeds out, and the ratio is in-run", () => {
@@ -64,5 +65,30 @@ describe("README performance figures", () => {
     const edited = readme.replace(block, block.replace(/\| (\d+\.\d\d) \|/, "| 99.99 |"));
     expect(edited).not.toBe(readme);
     expect(staleBlocks(edited, reports)).toEqual(["grade"]);
+  });
+});
+
+describe("README widget figures", () => {
+  const widgetsReport = JSON.parse(readFileSync(REPORTS.widgets, "utf8"));
+  test("the widgets block is what the committed report generates, and a hand edit is caught", () => {
+    const all = { ...reports, widgets: widgetsReport };
+    expect(readme).toContain("<!-- bench:widgets -->");
+    expect(staleBlocks(readme, all)).toEqual([]);
+    const block = widgetsBlock(widgetsReport);
+    const edited = readme.replace(block, block.replace(/\| (\d+\.\d) ms \|/, "| 1.0 ms |"));
+    expect(edited).not.toBe(readme);
+    expect(staleBlocks(edited, all)).toEqual(["widgets"]);
+  });
+
+  test("a goal that is missed says so, and rows without a goal claim none", () => {
+    const machine = { cpu: "Test CPU", cpus: 2, load_start: [1, 1, 1], load_end: [2, 2, 2] };
+    const text = widgetsBlock({ date: "2026-12-21T00:00:00Z", machine, results: [
+      { name: "widget-click", what: "a click", n: 10, median_ms: 120, p95_ms: 200, goal_median_ms: 100 },
+      { name: "widget-x", what: "a pull", n: 5, median_ms: 50, p95_ms: 60 },
+      { name: "widget-play", what: "play", updates_per_s: 12.3, episodes_per_s: 999, goal_updates_per_s: 10 },
+    ] });
+    expect(text).toContain("| `widget-click` | a click | 10 | 120.0 ms | 200.0 ms | median ≤ 100 ms | **no** |");
+    expect(text).toContain("| `widget-x` | a pull | 5 | 50.0 ms | 60.0 ms | – | – |");
+    expect(text).toContain("| `widget-play` | play | 5 s | 12.3 redraws/s (999 episodes/s) | – | ≥ 10 redraws/s | yes |");
   });
 });

@@ -645,7 +645,7 @@ class _CurveControls(_Player, _Base):
     NO_LOOP = "call step(n) instead"
     MAX_WINDOW = 1000
     #: points per stream the view gets (the running mean is computed on all of them first)
-    MAX_POINTS = 1500
+    MAX_POINTS = 800
 
     def _setup(self, run, window: int, smooth, title: str, x_label: str, chunk: int) -> None:
         from .learning_curve import LearningCurveRecorder
@@ -760,21 +760,27 @@ class _CurveControls(_Player, _Base):
     def curve(self) -> dict:
         """The ``rlf.viz.learning-curve/1`` payload the view shows: every stream's running mean
         over all its points, then at most ``MAX_POINTS`` points per stream (first and last kept)."""
+        from ._common import nums
         from .bandit import downsample_index
-        from .learning_curve import learning_curve_payload
+        from .learning_curve import learning_curve_payload, running_mean
 
         r = self.recorder
         if not r.streams:
             return learning_curve_payload({"return": []}, window=r.window, smooth=r.smooth,
                                           title=r.title, x_label=r.x_label)
-        payload = learning_curve_payload(r.streams, window=r.window, x=r.xs, smooth=r.smooth,
-                                         title=r.title, x_label=r.x_label)
+        # thin first, then build: a long run costs the push what MAX_POINTS points cost
+        ys, xs, means = {}, {}, {}
+        for name, values in r.streams.items():
+            y = np.asarray(values, dtype=float)
+            idx = downsample_index(y.size, self.MAX_POINTS)
+            ys[name], xs[name] = y[idx], np.asarray(r.xs[name])[idx]
+            if name in r.smooth:
+                means[name] = running_mean(y, r.window)[idx]
+        payload = learning_curve_payload(ys, window=r.window, x=xs, smooth=(), title=r.title,
+                                         x_label=r.x_label)
         for st in payload["streams"]:
-            idx = downsample_index(len(st["x"]), self.MAX_POINTS)
-            if len(idx) < len(st["x"]):
-                for key in ("x", "y", "running_mean"):
-                    if st[key] is not None:
-                        st[key] = [st[key][i] for i in idx]
+            if st["name"] in means:
+                st["running_mean"] = nums(means[st["name"]])
         return payload
 
     def _state(self) -> dict:
