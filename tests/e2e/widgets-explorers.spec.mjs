@@ -6,7 +6,7 @@
 import { execFileSync } from "node:child_process";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
-import { AXE, ROOT, cellText, manifest, notebookFrame, runNewCell, waitForKernelIdle } from "./shell-helpers.mjs";
+import { AXE, ROOT, cellText, manifest, notebookFrame, runNewCell, waitForKernelIdle, waitForNotebook } from "./shell-helpers.mjs";
 
 const lesson = manifest().lessons[0];
 const PY = join(ROOT, ".venv", "bin", "python");
@@ -212,4 +212,26 @@ test("every widget is labelled and axe finds nothing serious in it", async () =>
     }, testid);
     expect(violations, testid).toEqual([]);
   }
+});
+
+test("the saved notebook keeps every widget's state: reopened, each view shows its last numbers", async () => {
+  const last = async (testid, attr) => frame.locator(`[data-testid=${testid}]`).last().getAttribute(attr);
+  const before = { sweeps: await last("backup-widget", "data-sweeps"), t: await last("bd-arms", "data-t"), episodes: await last("curve-widget", "data-episodes") };
+  expect(Number(before.t)).toBeGreaterThan(0);
+  expect(Number(before.episodes)).toBeGreaterThan(0);
+  const views = await frame.evaluate(async () => {
+    const panel = window.jupyterapp.shell.currentWidget;
+    await panel.context.save();
+    const state = panel.context.model.getMetadata("widgets")?.["application/vnd.jupyter.widget-state+json"]?.state ?? {};
+    return Object.values(state).filter((m) => m.model_name === "AnyModel").map((m) => m.state._rlf_view).sort();
+  });
+  expect(views).toEqual(expect.arrayContaining(["backup", "bandit", "curve"]));
+  await page.reload();
+  await waitForNotebook(page);
+  frame = notebookFrame(page);
+  // no cell has run in the new kernel: the views come from the state saved in the notebook
+  await expect(frame.locator("[data-testid=curve-widget]").last()).toBeVisible({ timeout: 60_000 });
+  await expect.poll(() => last("backup-widget", "data-sweeps"), { timeout: 30_000 }).toBe(before.sweeps);
+  await expect.poll(() => last("bd-arms", "data-t"), { timeout: 30_000 }).toBe(before.t);
+  await expect.poll(() => last("curve-widget", "data-episodes"), { timeout: 30_000 }).toBe(before.episodes);
 });
