@@ -6,8 +6,9 @@
 //
 // A block is everything between `<!-- bench:NAME -->` and `<!-- /bench:NAME -->`; NAME is one of
 // BLOCKS. The deep-RL block states the machine, date and load of the one run it comes from, and
-// every ratio in it is made inside that run (tools/bench-summary.mjs). The widgets block comes from
-// a run of `--only widget` (bench/reports/widgets.json).
+// every ratio in it is made inside that run (tools/bench-summary.mjs). Each block has its report:
+// bench/reports/deep.json (a run of `--only deep`), widgets.json (`--only widget`), grade.json
+// (`--only grade`), bench.json (the rest: the lesson start-up).
 import { copyFileSync, existsSync, mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -149,8 +150,13 @@ export function widgetsBlock(report) {
 
 // Which committed report each block is generated from (bench/reports/NAME.json).
 export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock, grade: gradeBlock, widgets: widgetsBlock };
-const SOURCE = { "deep-rl": "bench", startup: "bench", grade: "grade", widgets: "widgets" };
-export const REPORTS = { bench: REPORT, grade: join(ROOT, "bench", "reports", "grade.json"), widgets: join(ROOT, "bench", "reports", "widgets.json") };
+const SOURCE = { "deep-rl": "deep", startup: "bench", grade: "grade", widgets: "widgets" };
+export const REPORTS = {
+  bench: REPORT,
+  deep: join(ROOT, "bench", "reports", "deep.json"),
+  grade: join(ROOT, "bench", "reports", "grade.json"),
+  widgets: join(ROOT, "bench", "reports", "widgets.json"),
+};
 // A block's report, from {bench, grade} (the committed reports by name).
 const reportFor = (reports, name) => reports[SOURCE[name]] || {};
 
@@ -179,11 +185,12 @@ export function runReadmeCli(argv) {
   const from = argv.includes("--from") ? resolve(argv[argv.indexOf("--from") + 1]) : null;
   if (from) {
     const fresh = JSON.parse(readFileSync(from, "utf8")); // a broken report is refused before it replaces a committed one
-    // a run of the grading bench alone becomes the grading block's report, of the widget bench
-    // alone the widgets block's; any other, the rest's
+    // a run of one bench alone becomes its block's report (grading, widgets, deep RL); any
+    // other, the rest's
     const results = fresh.results || [];
     const kind = !results.length ? "bench" : results.every((r) => r.bench === "grade-throughput") ? "grade"
-      : results.every((r) => String(r.name || "").startsWith("widget-")) ? "widgets" : "bench";
+      : results.every((r) => String(r.name || "").startsWith("widget-")) ? "widgets"
+        : results.every((r) => "steps_to_475" in r) ? "deep" : "bench";
     mkdirSync(dirname(REPORTS[kind]), { recursive: true });
     copyFileSync(from, REPORTS[kind]);
     console.log(`[bench] ${from} -> ${REPORTS[kind]}`);

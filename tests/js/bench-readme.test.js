@@ -5,10 +5,11 @@ import { readFileSync } from "node:fs";
 import { describe, expect, test } from "vitest";
 import { README, REPORT, REPORTS, deepBlock, gradeBlock, renderReadme, staleBlocks, widgetsBlock } from "../../tools/bench-readme.mjs";
 
-const report = JSON.parse(readFileSync(REPORT, "utf8"));
+const report = JSON.parse(readFileSync(REPORTS.deep, "utf8"));
+const startupReport = JSON.parse(readFileSync(REPORT, "utf8"));
 const gradeReport = JSON.parse(readFileSync(REPORTS.grade, "utf8"));
 const widgetsReport0 = JSON.parse(readFileSync(REPORTS.widgets, "utf8"));
-const reports = { bench: report, grade: gradeReport, widgets: widgetsReport0 };
+const reports = { bench: startupReport, deep: report, grade: gradeReport, widgets: widgetsReport0 };
 const readme = readFileSync(README, "utf8");
 
 const row = (agent, runtime, seed, steps, seconds, extra = {}) => ({ agent, runtime, seed, steps_to_475: steps,
@@ -37,7 +38,7 @@ describe("README performance figures", () => {
     const r = changed.results.find((x) => "steps_to_475" in x && !x.tuning_seed);
     if (r.seconds_to_475 != null) r.seconds_to_475 += 7;
     else r.seconds += 7; // a failed seed: counted at the seconds it ran
-    expect(staleBlocks(readme, { ...reports, bench: changed })).toEqual(["deep-rl"]);
+    expect(staleBlocks(readme, { ...reports, deep: changed })).toEqual(["deep-rl"]);
     expect(staleBlocks("no blocks here", reports)).toEqual(["deep-rl (missing)", "widgets (missing)"]);
   });
 
@@ -49,7 +50,7 @@ describe("README performance figures", () => {
     expect(text).not.toContain("1,000"); // the tuning seed's row
     expect(text).toContain("| `cleanrl-dqn` (1 torch thread) | native | 250,000 | 60.0 | none | 250,000 | 60.0 s |");
     expect(text).toContain("`dqn` over CleanRL's `cleanrl-dqn` (1 torch thread) 0.5× in Pyodide");
-    const rendered = renderReadme("a\n<!-- bench:deep-rl -->\nold\n<!-- /bench:deep-rl -->\nb", { bench: tiny });
+    const rendered = renderReadme("a\n<!-- bench:deep-rl -->\nold\n<!-- /bench:deep-rl -->\nb", { deep: tiny });
     expect(rendered).toBe(`a\n<!-- bench:deep-rl -->\n${text}\n<!-- /bench:deep-rl -->\nb`);
   });
 

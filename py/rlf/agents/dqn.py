@@ -124,9 +124,10 @@ class DQNConfig:
 DQN_CARTPOLE = DQNConfig(
     total_steps=400_000,
     double=True,
+    n_step=4,
     loss="mse",
     max_grad_norm=None,
-    learning_rate=5e-4,
+    learning_rate=1.5e-3,
     lr_end_fraction=0.1,
     lr_anneal_steps=200_000,
     buffer_size=10_000,
@@ -139,31 +140,39 @@ DQN_CARTPOLE = DQNConfig(
     exploration_steps=60_000,
     hidden=(128,),
 )
-"""DQN settings that solve CartPole-v1 (mean of the last 100 *training* returns >= 475) on
-seeds 0, 1 and 2 within 400k steps. Use a copy: ``dataclasses.replace(DQN_CARTPOLE, seed=1)``.
+"""DQN settings that solve CartPole-v1 (mean of the last 100 *training* returns >= 475) within
+400k steps. Use a copy: ``dataclasses.replace(DQN_CARTPOLE, seed=1)``.
 
 The recipe is CleanRL's ``dqn.py`` (small 10k replay buffer, batch 128, a gradient step every
 few env steps, hard target copy every 500 steps, MSE loss without gradient clipping, long
-epsilon decay), fewer steps to solve and much cheaper per step in the browser:
+epsilon decay), with fewer steps to solve and a much cheaper step in the browser:
 
-* Double DQN; one hidden layer of 128 ReLU units (CleanRL: 120 and 84). Without BLAS (Pyodide)
-  the arithmetic is what an update costs: 768 multiply-adds per sample and forward pass, against
-  4,480 for two layers of 64, so a step costs about 60% as much with Double DQN on;
-* Adam 5e-4 decayed linearly to 5e-5 over 200k steps, constant after: the mean return sits at
-  ~250-350 after exploration ends and climbs to 475 only as the step size shrinks;
+* Double DQN with 4-step returns, ``y = r_t + ... + gamma^3 r_(t+3) + gamma^4 Q^-(s_(t+4),
+  argmax_a Q(s_(t+4), a))``: the reward of keeping the pole up reaches the start states four
+  times faster than with one-step targets;
+* one hidden layer of 128 ReLU units (CleanRL: 120 and 84). Without BLAS (Pyodide) the
+  arithmetic is what an update costs: 768 multiply-adds per sample and forward pass, against
+  4,480 for two layers of 64;
+* Adam 1.5e-3 decayed linearly to 1.5e-4 over 200k steps, constant after: the late, small steps
+  stop undoing what the early ones learned, so the mean return stays at 475 once there;
 * epsilon 1 -> 0.02 over 60k steps (the *training* returns must reach 475, so the final
   epsilon must be small, and a long decay keeps the replay data diverse);
 * one update every 8 steps (16 replayed samples per env step, CleanRL: 12.8);
 * bootstrapping through the 500-step time limit (only ``terminated`` stops the target).
 
-Measured in CPython (numpy 2, one core), steps to 475: seeds 0-5: 107,652; 190,171; 195,325;
-278,506; 281,433; 293,827 (CleanRL's dqn.py: 254k-327k on seeds 0-2). DQN on CartPole is
-high-variance: Pyodide's float rounding differs in the last bits, so its runs follow other
-trajectories from the same seeds (``npm run bench`` reports them). What did not work (seeds
-0-2, within 300k steps): two layers of 32 (seed 1 peaks at 430), one layer of 64 with Adam 1e-3
-(seed 1: 346), no Double DQN with 128 units (seed 0: 400), an update every 16 steps (seed 0:
-315), a 50k replay buffer (seeds 0/1: 354/383), Huber loss with Adam 1e-3 and gradient clipping
-(peaks at 150-280), RL Zoo's 128 gradient steps every 256 env steps (below 300).
+Chosen on the tuning seeds 0-5 only, in CPython (numpy 2, one core), steps to 475 and the mean
+of the last 100 returns 20 episodes later: 94,592 (494.2); 116,530 (488.3); 97,965 (492.4);
+103,870 (484.8); 92,549 (495.7); 127,997 (486.7) -- median 100,918. The one-step recipe before
+it (Adam 5e-4): 107,652 to 293,827, median 236k. DQN on CartPole is high-variance: Pyodide's
+and other CPUs' float rounding differ in the last bits, so their runs follow other trajectories
+from the same seeds (``npm run bench`` reports held-out seeds). What did not do as well on the
+tuning seeds (medians of 6): 3-step returns at Adam 5e-4 (seed 0 never solved in 400k), 3-step
+at 1e-3 (136k), 2-step at 1e-3 (127k), 3-step at 1.5e-3 (114k), Adam 2e-3 (103k, but seed 5's
+mean fell back to 474.7 after the crossing), a target copy every 1,000 steps (162k), the step
+size decayed over 100k steps (292k). Before that, with one-step targets (seeds 0-2, within 300k
+steps): two layers of 32, one layer of 64 with Adam 1e-3, no Double DQN, an update every 16
+steps, a 50k replay buffer, Huber loss with gradient clipping, and RL Zoo's 128 gradient steps
+every 256 env steps all peaked below 475.
 """
 
 DQN_CARTPOLE_TUNING_SEEDS: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
