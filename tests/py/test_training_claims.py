@@ -17,16 +17,17 @@ figures measured earlier on an Intel Xeon and in Pyodide):
 fails when ``P >= 1e-3`` (a rerun of the measurement that widens the spread therefore makes
 this file fail until ``k``/``n``/budgets are changed).
 
-Latest measurement (126 rows: AMD EPYC with the Haswell and Prescott kernels, the figures quoted
+Latest measurement (124 rows: AMD EPYC with the Haswell and Prescott kernels, the figures quoted
 earlier for an Intel Xeon and for Pyodide, held-out Pyodide seeds from the bench; dqn-browser
-re-measured on 2026-12-21 for its 4-step preset, with Pyodide seeds 100-109 of bench/reports/deep.json):
+and ppo-browser re-measured on 2026-12-21 for their new presets, with Pyodide seeds 100-109 of
+bench/reports/deep.json):
 
 ==================  ========  =====  ==========  =========  ========
 claim               budget    runs   p (miss)    k of n     P(false)
 ==================  ========  =====  ==========  =========  ========
 dqn-browser          400,000     20     5.1e-05  3 of 3     1.5e-04
 ppo                  150,000     10       0.130  1 of 4     2.8e-04
-ppo-browser          200,000     31       0.041  2 of 5     1.4e-05
+ppo-browser          200,000     30     2.8e-05  3 of 3     8.3e-05
 reinforce            300,000      7       0.132  1 of 4     3.0e-04
 reinforce-baseline   300,000      7       0.007  2 of 3     1.6e-04
 ==================  ========  =====  ==========  =========  ========
@@ -54,7 +55,7 @@ MAX_FALSE_FAILURE = 1e-3
 # claim -> (n seeds run by the test, k that must solve within the config's budget)
 PLAN = {
     "ppo": (4, 1),
-    "ppo-browser": (5, 2),
+    "ppo-browser": (3, 3),
     "reinforce": (4, 1),
     "reinforce-baseline": (3, 2),
     "dqn-browser": (3, 3),

@@ -73,17 +73,23 @@ class PPOConfig:
     """Free-form notes carried into the result."""
 
 
-PPO_CARTPOLE = PPOConfig(hidden=(64,), update_epochs=10, learning_rate=2e-3, total_steps=200_000)
+PPO_CARTPOLE = PPOConfig(hidden=(64,), update_epochs=5, learning_rate=4e-3, gae_lambda=0.95,
+                         total_steps=200_000)
 """The Zoo's CartPole-v1 settings sized for the browser: one hidden layer of 64 units instead
-of two, 10 epochs per rollout instead of 20 at twice the step size, a 200k-step budget.
+of two, 5 epochs per rollout instead of 20 at four times the step size (4e-3), GAE lambda 0.95
+instead of 0.8, a 200k-step budget.
 
 Without BLAS (Pyodide) the arithmetic is the cost: the 64 x 64 layer is about 90% of the
 multiply-adds of an epoch, and the epochs are most of a step. Measured in Pyodide 0.27.7 (Node),
-20 epochs: 173 us per step, 10 epochs: 97 us. Steps to mean100 >= 475 in CPython, seeds 0-5,
-BLAS kernels: 132k, 79k, 100k, 110k, 86k, 129k; portable kernels (Pyodide's formulas, other
-rounding, so other trajectories): 119k, 74k, 96k, 145k, 78k, 132k. What did not hold up
-(same 12 runs): the Zoo's 20 epochs with one layer and a 150k budget (one run never solves:
-the step size anneals to zero first); 10 epochs at the Zoo's step size (two never solve).
+20 epochs: 173 us per step, 10 epochs: 97 us. Chosen on the tuning seeds 0-5 only, in CPython
+(BLAS kernels), steps to mean100 >= 475: 74,000; 81,536; 119,672; 76,408; 93,040; 96,216
+(median 87k), every run still at 500 twenty episodes later. The 10-epoch recipe before it
+(Adam 2e-3, lambda 0.8): median 92k on the same seeds, at twice the epochs a step. What did not
+do as well (medians of 6): 5 epochs at 4e-3 with lambda 0.8 (96k) or 0.9 (92k), at 3e-3 (146k,
+one never solved), at 5e-3 (122k); 4 epochs at 5e-3 (162k, two never solved); 8 epochs at 2.5e-3
+(94k); 6 epochs, two minibatches at 3e-3 (87k, at more cost a step). Before that: the Zoo's 20
+epochs with one layer and a 150k budget (one run never solves: the step size anneals to zero
+first); 10 epochs at the Zoo's step size (two never solve).
 """
 
 PPO_CARTPOLE_TUNING_SEEDS: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
