@@ -355,69 +355,19 @@ async function widgetLatency(browser, baseUrl, log) {
     await openLesson(page, baseUrl, builtLessons()[0].name, log);
     const frame = page.frames().find((f) => f.url().includes("/lite/notebooks/"));
     const l0 = load();
+    // every widget in the same notebook: one command timed from the event to the frame that
+    // drew the kernel's answer, and the redraws a second that showed new data while Play ran
     const r = await frame.evaluate(async () => {
       const app = window.jupyterapp;
       const nb = app.shell.currentWidget.content;
-      const index = nb.model.cells.length;
-      nb.model.sharedModel.insertCell(index, { cell_type: "code", source: "from rlf.viz import GridWorldWidget\nw = GridWorldWidget(seed=0, chunk=1000)\nw.train()\nw", metadata: {}, outputs: [], execution_count: null });
-      nb.activeCellIndex = index;
-      await app.commands.execute("notebook:run-cell");
       const sleep = (ms) => new Promise((res) => setTimeout(res, ms));
-      let root = null;
-      for (let t = 0; !(root = document.querySelector("[data-testid=gridworld-widget]")) || !root.querySelector("[data-testid=q-cell-0]"); t++) {
-        if (t > 2000) throw new Error("the widget never rendered");
-        await sleep(10);
-      }
-      // one command, timed from the event to the frame that drew the kernel's answer
-      const timed = async (fire) => {
-        const want = Number(root.getAttribute("data-ack")) + 1;
-        const t0 = performance.now();
-        fire();
-        while (Number(root.getAttribute("data-ack")) < want) await sleep(1);
-        await new Promise((res) => requestAnimationFrame(() => res()));
-        return performance.now() - t0;
-      };
-      const click = [];
-      for (let k = 0; k < 200; k++) {
-        const cell = root.querySelector(`[data-testid=q-cell-${(k * 5) % 16}]`);
-        click.push(await timed(() => cell.dispatchEvent(new MouseEvent("click", { bubbles: true }))));
-      }
-      const slider = [];
-      const input = root.querySelector("[data-testid=gw-alpha]");
-      for (let k = 0; k < 20; k++) {
-        slider.push(await timed(() => {
-          input.value = String(k % 2 ? 0.1 : 0.2);
-          input.dispatchEvent(new Event("change", { bubbles: true }));
-        }));
-      }
-      // Play for 5 s: the rate of redraws that showed new episodes, between the first and the last
-      const play = root.querySelector("[data-testid=gw-play]");
-      const seen = [];
-      let last = Number(root.getAttribute("data-episodes"));
-      play.click();
-      for (const t0 = performance.now(); performance.now() - t0 < 5000;) {
-        await sleep(2);
-        const e = Number(root.getAttribute("data-episodes"));
-        if (e !== last) seen.push([performance.now(), e]);
-        last = e;
-      }
-      play.click();
-      const span = (seen.at(-1)[0] - seen[0][0]) / 1000;
-      return { click, slider, updates_per_s: (seen.length - 1) / span, episodes_per_s: (seen.at(-1)[1] - seen[0][1]) / span };
-    });
-    // the other widgets, in the same notebook: a backup state click, a bandit arm pull (its
-    // Plotly charts redrawn), and the learning curve's redraws while Play runs a run
-    const more = await frame.evaluate(async () => {
-      const app = window.jupyterapp;
-      const nb = app.shell.currentWidget.content;
-      const sleep = (ms) => new Promise((res) => setTimeout(res, ms));
-      const run = async (source, testid) => {
+      const run = async (source, testid, ready = (root) => root.getAttribute("data-ack") !== null) => {
         const index = nb.model.cells.length;
         nb.model.sharedModel.insertCell(index, { cell_type: "code", source, metadata: {}, outputs: [], execution_count: null });
         nb.activeCellIndex = index;
         await app.commands.execute("notebook:run-cell");
         let root = null;
-        for (let t = 0; !(root = document.querySelector(`[data-testid=${testid}]`)) || root.getAttribute("data-ack") === null; t++) {
+        for (let t = 0; !(root = [...document.querySelectorAll(`[data-testid=${testid}]`)].pop()) || !ready(root); t++) {
           if (t > 3000) throw new Error(`${testid} never rendered`);
           await sleep(10);
         }
@@ -431,6 +381,37 @@ async function widgetLatency(browser, baseUrl, log) {
         await new Promise((res) => requestAnimationFrame(() => res()));
         return performance.now() - t0;
       };
+      // Play for 5 s, watching count(): redraws that showed a new count, between the first and the last
+      const playRate = async (play, count) => {
+        const seen = [];
+        let last = count();
+        play.click();
+        for (const t0 = performance.now(); performance.now() - t0 < 5000;) {
+          await sleep(2);
+          const c = count();
+          if (c !== last) seen.push([performance.now(), c]);
+          last = c;
+        }
+        play.click();
+        const span = (seen.at(-1)[0] - seen[0][0]) / 1000;
+        return { updates_per_s: (seen.length - 1) / span, episodes_per_s: (seen.at(-1)[1] - seen[0][1]) / span };
+      };
+      const grid = await run("from rlf.viz import GridWorldWidget\nw = GridWorldWidget(seed=0, chunk=1000)\nw.train()\nw", "gridworld-widget",
+        (root) => root.querySelector("[data-testid=q-cell-0]"));
+      const click = [];
+      for (let k = 0; k < 200; k++) {
+        const cell = grid.querySelector(`[data-testid=q-cell-${(k * 5) % 16}]`);
+        click.push(await timed(grid, () => cell.dispatchEvent(new MouseEvent("click", { bubbles: true }))));
+      }
+      const slider = [];
+      const input = grid.querySelector("[data-testid=gw-alpha]");
+      for (let k = 0; k < 20; k++) {
+        slider.push(await timed(grid, () => {
+          input.value = String(k % 2 ? 0.1 : 0.2);
+          input.dispatchEvent(new Event("change", { bubbles: true }));
+        }));
+      }
+      const gridPlay = await playRate(grid.querySelector("[data-testid=gw-play]"), () => Number(grid.getAttribute("data-episodes")));
       const backup = await run("from rlf.viz import BackupWidget\nfrom rlf.envs import five_by_five\nbw = BackupWidget(five_by_five(), gamma=0.9)\nbw.sweep(5)\nbw", "backup-widget");
       const backupClick = [];
       for (let k = 0; k < 100; k++) {
@@ -438,12 +419,9 @@ async function widgetLatency(browser, baseUrl, log) {
         const cell = backup.querySelector(`[data-testid=bw-state-${s}]`);
         backupClick.push(await timed(backup, () => cell.click(), () => backup.querySelector("[data-testid=bw-diagram]").getAttribute("data-state") === String(s)));
       }
-      const bandit = await run("from rlf.viz import BanditWidget\nbd = BanditWidget('thompson', 'bernoulli', means=[0.1, 0.3, 0.7, 0.2, 0.5], seed=0)\nbd", "bandit-widget");
+      const bandit = await run("from rlf.viz import BanditWidget\nbd = BanditWidget('thompson', 'bernoulli', means=[0.1, 0.3, 0.7, 0.2, 0.5], seed=0)\nbd", "bandit-widget",
+        (root) => root.querySelector("[data-testid=bandit-pull-0]"));
       const arms = bandit.querySelector("[data-testid=bd-arms]");
-      for (let t = 0; !arms.querySelector("[data-testid=bandit-pull-0]"); t++) {
-        if (t > 3000) throw new Error("the bandit's arms never rendered");
-        await sleep(10);
-      }
       const pulls = [];
       for (let k = 0; k < 60; k++) {
         const want = String(k + 1);
@@ -451,19 +429,10 @@ async function widgetLatency(browser, baseUrl, log) {
       }
       const curve = await run("import numpy as np\nfrom rlf.viz import LearningCurveWidget\ndef walk(seed=0):\n    rng = np.random.default_rng(seed)\n    while True:\n        yield {'return': float(rng.normal())}\nlc = LearningCurveWidget(lambda: walk(0), window=20)\nlc", "curve-widget");
       const chart = curve.querySelector("[data-testid=lc-chart]");
-      const seen = [];
-      let last = chart.getAttribute("data-points");
-      curve.querySelector("[data-testid=lc-play]").click();
-      for (const t0 = performance.now(); performance.now() - t0 < 5000;) {
-        await sleep(2);
-        const p = chart.getAttribute("data-points");
-        if (p !== last) seen.push([performance.now(), Number(p)]);
-        last = p;
-      }
-      curve.querySelector("[data-testid=lc-play]").click();
-      const span = (seen.at(-1)[0] - seen[0][0]) / 1000;
-      return { backupClick, pulls, curve_updates_per_s: (seen.length - 1) / span, curve_episodes_per_s: (seen.at(-1)[1] - seen[0][1]) / span };
+      const curvePlay = await playRate(curve.querySelector("[data-testid=lc-play]"), () => Number(chart.getAttribute("data-points")));
+      return { click, slider, ...gridPlay, backupClick, pulls, curve_updates_per_s: curvePlay.updates_per_s, curve_episodes_per_s: curvePlay.episodes_per_s };
     });
+
     if (external.length) throw new Error(`requests off the site: ${external.slice(0, 5).join(", ")}`);
     const rows = [
       { name: "widget-click", runtime: "jupyterlite", what: "state click -> Q-values + backup redrawn", n: r.click.length,
@@ -472,12 +441,12 @@ async function widgetLatency(browser, baseUrl, log) {
         median_ms: pct(r.slider, 0.5), p95_ms: pct(r.slider, 0.95) },
       { name: "widget-play", runtime: "jupyterlite", what: "redraws per second while Play trains", updates_per_s: +r.updates_per_s.toFixed(1),
         episodes_per_s: Math.round(r.episodes_per_s), goal_updates_per_s: 10 },
-      { name: "widget-backup-click", runtime: "jupyterlite", what: "BackupWidget: state click -> its backup diagram redrawn (5x5 grid)", n: more.backupClick.length,
-        median_ms: pct(more.backupClick, 0.5), p95_ms: pct(more.backupClick, 0.95), goal_median_ms: 100 },
-      { name: "widget-bandit-pull", runtime: "jupyterlite", what: "BanditWidget: arm pull -> its Plotly charts redrawn (5 arms)", n: more.pulls.length,
-        median_ms: pct(more.pulls, 0.5), p95_ms: pct(more.pulls, 0.95) },
-      { name: "widget-curve-play", runtime: "jupyterlite", what: "LearningCurveWidget: redraws per second while Play runs", updates_per_s: +more.curve_updates_per_s.toFixed(1),
-        episodes_per_s: Math.round(more.curve_episodes_per_s), goal_updates_per_s: 10 },
+      { name: "widget-backup-click", runtime: "jupyterlite", what: "BackupWidget: state click -> its backup diagram redrawn (5x5 grid)", n: r.backupClick.length,
+        median_ms: pct(r.backupClick, 0.5), p95_ms: pct(r.backupClick, 0.95), goal_median_ms: 100 },
+      { name: "widget-bandit-pull", runtime: "jupyterlite", what: "BanditWidget: arm pull -> its Plotly charts redrawn (5 arms)", n: r.pulls.length,
+        median_ms: pct(r.pulls, 0.5), p95_ms: pct(r.pulls, 0.95) },
+      { name: "widget-curve-play", runtime: "jupyterlite", what: "LearningCurveWidget: redraws per second while Play runs", updates_per_s: +r.curve_updates_per_s.toFixed(1),
+        episodes_per_s: Math.round(r.curve_episodes_per_s), goal_updates_per_s: 10 },
     ].map((row) => ({ ...row, load_start: l0, load_end: load() }));
     for (const row of rows) console.log(`[bench]   ${row.name}: ${row.median_ms != null ? `median ${row.median_ms} ms, p95 ${row.p95_ms} ms` : `${row.updates_per_s} updates/s, ${row.episodes_per_s} episodes/s`}`);
     return rows;

@@ -51,12 +51,14 @@ from rlf.viz import (
     LearningCurveRecorder,
     q_table_payload,
 )
-from rlf.viz.sessions import (
+from rlf.viz.sessions import (  # THETA: the sweeps' stopping threshold; GRID_ACTIONS: FrozenLake order
     BACKUP_MODELS,
-    BANDIT_STRATEGIES,
+    GRID_ACTIONS,
+    THETA,
     BackupSession,
     BanditComparison,
     BanditSession,
+    strategy_list,
 )
 
 __all__ = [
@@ -81,10 +83,6 @@ __all__ = [
     "grid_presets",
 ]
 
-#: Stopping threshold of the sweeps (the rlf.tabular default).
-THETA = 1e-10
-#: Actions of every editable grid (FrozenLake order).
-GRID_ACTIONS = ("left", "down", "right", "up")
 _SESSION: dict[str, dict[str, Any]] = {}
 
 
@@ -309,16 +307,13 @@ def grid_learn(episodes: int = 1, alpha: float = 0.1, epsilon: float = 0.1, seed
 
 
 # ── Bandits ──────────────────────────────────────────────────────────────────
-_STRATEGIES = BANDIT_STRATEGIES
-
-
 def bandit_strategies() -> list[dict]:
     """The strategies the bandit page offers, with their parameter and its default.
 
     >>> [s["id"] for s in bandit_strategies()]
     ['eps', 'ucb', 'boltzmann', 'thompson']
     """
-    return [{"id": k, "title": t, "param": p, "default": d} for k, (t, p, d) in _STRATEGIES.items()]
+    return strategy_list()
 
 
 def bandit_compare_new(kind: str = "gaussian", k: int = 10, n_runs: int = 200,
@@ -398,16 +393,13 @@ def bandit_hand_pull(arm: int | None = None, reveal: bool | None = None) -> dict
 
 
 # ── Backup explorer ──────────────────────────────────────────────────────────
-_BACKUP_MODELS = BACKUP_MODELS
-
-
 def backup_models() -> list[dict]:
     """The small MDPs the backup explorer offers.
 
     >>> [m["id"] for m in backup_models()]
     ['frozen_lake', 'two_by_two', 'five_by_five', 'three_state_chain']
     """
-    return [{"id": k, "title": t, "gamma": g} for k, (t, _, g) in _BACKUP_MODELS.items()]
+    return [{"id": k, "title": t, "gamma": g} for k, (t, _, g) in BACKUP_MODELS.items()]
 
 
 def backup_new(model: str = "frozen_lake", gamma: float | None = None) -> dict:

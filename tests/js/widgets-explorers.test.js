@@ -7,23 +7,7 @@ import { renderBackupWidget } from "../../site/src/widgets/backup.js";
 import { renderBanditWidget } from "../../site/src/widgets/bandit.js";
 import { createDocument, createFakePlotly } from "./viz/fake-dom.js";
 import { fixture } from "./viz/fixtures.js";
-
-function fakeModel(state) {
-  const handlers = {};
-  const sent = [];
-  return {
-    sent,
-    get: (k) => state[k],
-    on: (ev, fn) => (handlers[ev] ??= []).push(fn),
-    off: (ev, fn) => (handlers[ev] = (handlers[ev] ?? []).filter((f) => f !== fn)),
-    send: (msg) => sent.push(msg),
-    set(k, v) {
-      state[k] = v;
-      for (const fn of handlers[`change:${k}`] ?? []) fn();
-    },
-    listeners: () => Object.values(handlers).reduce((n, fs) => n + fs.length, 0),
-  };
-}
+import { fakeModel } from "./widget-model.js";
 
 function doc() {
   const d = createDocument();

@@ -5,23 +5,7 @@ import { describe, expect, it, vi } from "vitest";
 import { renderGridWorldWidget } from "../../site/src/widgets/gridworld.js";
 import { createDocument } from "./viz/fake-dom.js";
 import { fixture } from "./viz/fixtures.js";
-
-function fakeModel(state) {
-  const handlers = {};
-  const sent = [];
-  return {
-    sent,
-    get: (k) => state[k],
-    on: (ev, fn) => (handlers[ev] ??= []).push(fn),
-    off: (ev, fn) => (handlers[ev] = (handlers[ev] ?? []).filter((f) => f !== fn)),
-    send: (msg) => sent.push(msg),
-    set(k, v) {
-      state[k] = v;
-      for (const fn of handlers[`change:${k}`] ?? []) fn();
-    },
-    listeners: () => Object.values(handlers).reduce((n, fs) => n + fs.length, 0),
-  };
-}
+import { fakeModel } from "./widget-model.js";
 
 function setup(extra = {}) {
   const doc = createDocument();

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import subprocess
 import sys
 import zipfile
 from pathlib import Path
@@ -17,6 +16,8 @@ from rlf.envs import FastFrozenLake
 from rlf.tabular import EpsilonGreedy, td_control
 from rlf.viz import GridWorldWidget
 from rlf.viz.widgets import HAVE_ANYWIDGET, GridWorldCore, widget_esm
+
+from no_anywidget import run_without_anywidget
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -146,17 +147,14 @@ def test_displays_as_a_widget_with_the_static_visual_as_fallback():
 
 
 def test_without_anywidget_the_same_calls_give_the_static_fallback():
-    code = (
-        "import sys, json\nsys.modules['anywidget'] = None\n"
+    out = run_without_anywidget(
+        "import json\n"
         "from rlf.viz import GridWorldWidget\nfrom rlf.viz.widgets import HAVE_ANYWIDGET\n"
         "w = GridWorldWidget(seed=3, chunk=50); w.handle({'cmd': 'train'}); w.handle({'cmd': 'select', 'state': 10})\n"
         "b = w._repr_mimebundle_()\n"
         "print(json.dumps([HAVE_ANYWIDGET, w.episodes, sorted(b), json.loads(w.detail)['state']]))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
-                         env={"PYTHONPATH": str(ROOT / "py"), "PATH": "/usr/bin:/bin"}, timeout=120)
-    assert out.returncode == 0, out.stderr
-    have, episodes, mimes, state = json.loads(out.stdout)
+    have, episodes, mimes, state = json.loads(out)
     assert have is False and episodes == 50 and state == 10
     assert "application/vnd.jupyter.widget-view+json" not in mimes and "text/plain" in mimes
 

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +18,8 @@ from rlf.tabular import value_iteration
 from rlf.viz import BackupWidget, BanditWidget, backup_payload
 from rlf.viz.sessions import BackupSession, BanditComparison, BanditSession
 from rlf.viz.widgets import HAVE_ANYWIDGET
+
+from no_anywidget import run_without_anywidget
 
 ROOT = Path(__file__).resolve().parents[2]
 ARMS = [0.1, 0.3, 0.7, 0.2, 0.5]
@@ -207,17 +207,14 @@ def test_they_display_as_widgets_with_the_static_visual_as_fallback():
 
 
 def test_without_anywidget_the_same_calls_give_the_static_fallback():
-    code = (
-        "import sys, json\nsys.modules['anywidget'] = None\n"
+    out = run_without_anywidget(
+        "import json\n"
         "from rlf.viz import BackupWidget, BanditWidget\n"
         "b = BackupWidget(model='three_state_chain'); b.handle({'cmd': 'sweep', 'n': 2})\n"
         "h = BanditWidget(k=3); h.handle({'cmd': 'pull', 'arm': 1})\n"
         "print(json.dumps([b.v, sorted(b._repr_mimebundle_()), h.t, sorted(h._repr_mimebundle_())]))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
-                         env={"PYTHONPATH": str(ROOT / "py"), "PATH": "/usr/bin:/bin"}, timeout=120)
-    assert out.returncode == 0, out.stderr
-    v, mimes_b, t, mimes_h = json.loads(out.stdout)
+    v, mimes_b, t, mimes_h = json.loads(out)
     assert v == [10.0, 10.0, 0.0] and t == 1
     for mimes in (mimes_b, mimes_h):
         assert "application/vnd.jupyter.widget-view+json" not in mimes and "text/plain" in mimes

@@ -28,7 +28,7 @@ from .backup import backup_payload, value_iteration_sweep_payload
 from .bandit import bandit_payload
 
 __all__ = ["BACKUP_MODELS", "BANDIT_STRATEGIES", "BackupSession", "BanditComparison", "BanditSession",
-           "bandit_testbed", "make_bandit_agent"]
+           "bandit_testbed", "make_bandit_agent", "strategy_list"]
 
 #: Stopping threshold of the sweeps (the rlf.tabular default).
 THETA = 1e-10
@@ -188,6 +188,15 @@ BANDIT_STRATEGIES = {
     "boltzmann": ("Boltzmann", "tau", 0.1),
     "thompson": ("Thompson sampling", None, None),
 }
+
+
+def strategy_list() -> list[dict]:
+    """The strategies as the views list them: id, title, parameter name and its default.
+
+    >>> [s["id"] for s in strategy_list()]
+    ['eps', 'ucb', 'boltzmann', 'thompson']
+    """
+    return [{"id": k, "title": t, "param": p, "default": d} for k, (t, p, d) in BANDIT_STRATEGIES.items()]
 
 
 def make_bandit_agent(strategy: str, param: float | None, kind: str):

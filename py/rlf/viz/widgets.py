@@ -528,6 +528,9 @@ class _BanditControls(_Player, _Base):
         self.compare_runs, self.compare_steps = int(compare_runs), int(compare_steps)
         self.comparison = None
         self._reward = None
+        from .sessions import strategy_list
+
+        self.strategies = _compact(strategy_list())  # fixed: sent once, not with every push
         self._start()
 
     def _check_room(self, n: int) -> None:
@@ -612,8 +615,6 @@ class _BanditControls(_Player, _Base):
         return self.session.view(self._reward)
 
     def _state(self) -> dict:
-        from .sessions import BANDIT_STRATEGIES
-
         s = self.session
         out = self.view()
         regret = float(np.sum(s.regret)) if s.regret else 0.0
@@ -624,8 +625,6 @@ class _BanditControls(_Player, _Base):
         cmp = self.comparison
         return dict(payload=_compact(out["payload"]), strategy=s.strategy,
                     param=-1.0 if s.param is None else float(s.param),
-                    strategies=_compact([{"id": k, "title": t, "param": p, "default": d}
-                                         for k, (t, p, d) in BANDIT_STRATEGIES.items()]),
                     kind=s.kind, revealed=s.revealed, t=s.t, status=status,
                     curves=_compact(cmp["payload"]) if cmp else "",
                     summary=_compact(cmp["summary"]) if cmp else "[]")
@@ -643,6 +642,7 @@ class _CurveControls(_Player, _Base):
     COMMANDS = {"play": "play", "pause": "pause", "step": "_cmd_step", "reset": "_cmd_reset",
                 "configure": "_cmd_configure"}
     NO_LOOP = "call step(n) instead"
+    PLAY_CHUNK = 5
     MAX_WINDOW = 1000
     #: points per stream the view gets (the running mean is computed on all of them first)
     MAX_POINTS = 800
@@ -729,8 +729,6 @@ class _CurveControls(_Player, _Base):
             self.append(push=False, **item)
         return True
 
-    PLAY_CHUNK = 5
-
     def reset(self) -> None:
         """Forget the curve and start the run again (needs ``run`` to be a function)."""
         if self._factory is None:
@@ -783,8 +781,11 @@ class _CurveControls(_Player, _Base):
                 st["running_mean"] = nums(means[st["name"]])
         return payload
 
-    def _state(self) -> dict:
+    def _push(self) -> None:
         self._last_push = time.monotonic()
+        super()._push()
+
+    def _state(self) -> dict:
         r = self.recorder
         n = self.n_episodes
         last = {k: v[-1] for k, v in r.streams.items() if v}

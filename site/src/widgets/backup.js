@@ -8,7 +8,7 @@ import { renderBackupDiagram } from "../viz/backup-diagram/backup-diagram.js";
 import { formatNumber } from "../viz/shared/format.js";
 import { cividis, ROLE_COLORS } from "../viz/shared/palette.js";
 import { validatePayload } from "../viz/shared/schema.js";
-import { button, channel, make, parseJSON, redraws, showStatus, widgetRoot } from "./common.js";
+import { channel, make, parseJSON, showStatus, statusLines, toolbar, widgetRoot, wireView } from "./common.js";
 
 const POLICIES = [["uniform", "uniform random"], ["greedy", "greedy w.r.t. the current V"]];
 
@@ -16,8 +16,7 @@ export function renderBackupWidget({ model, el }) {
   const doc = el.ownerDocument;
   const { root, id } = widgetRoot(doc, { kind: "backup", testid: "backup-widget", label: "Bellman backup explorer" });
 
-  const status = make(doc, "div", { "data-testid": "bw-status", "aria-live": "polite", style: "margin:4px 0" });
-  const error = make(doc, "div", { "data-testid": "bw-error", role: "alert", style: "color:#A0410D;margin:2px 0" });
+  const { status, error } = statusLines(doc, "bw");
   const link = channel(model, error);
   const send = link.send;
 
@@ -60,12 +59,10 @@ export function renderBackupWidget({ model, el }) {
 
   const vBox = make(doc, "fieldset", { style: "border:1px solid #BBB;border-radius:4px;padding:6px 10px;margin:0;display:flex;flex-direction:column;gap:6px" });
   vBox.appendChild(make(doc, "legend", {}, "The V it reads"));
-  const bar = make(doc, "div", { role: "toolbar", "aria-label": "Value iteration", style: "display:flex;flex-wrap:wrap;gap:6px" });
-  for (const [msg, text, testid] of [[{ cmd: "sweep", n: 1 }, "1 value-iteration sweep", "bw-sweep"], [{ cmd: "sweep", n: 10 }, "10 sweeps", "bw-sweep10"], [{ cmd: "reset" }, "Reset V to 0", "bw-reset"]]) {
-    const b = button(doc, text, testid);
-    b.addEventListener("click", () => send(msg));
-    bar.appendChild(b);
-  }
+  const { bar } = toolbar(doc, {
+    label: "Value iteration", prefix: "bw", send, model,
+    items: [["sweep", "1 value-iteration sweep", { cmd: "sweep", n: 1 }], ["sweep10", "10 sweeps", { cmd: "sweep", n: 10 }], ["reset", "Reset V to 0", { cmd: "reset" }]],
+  });
   vBox.append(bar, status);
   const side = make(doc, "div", { style: "display:flex;flex-direction:column;gap:8px;flex:1 1 260px;min-width:0;max-width:30em" });
   side.append(form, vBox);
@@ -141,19 +138,10 @@ export function renderBackupWidget({ model, el }) {
     }
   }
 
-  const view = redraws(model, doc, {
-    picker: ["v", "state", "info"],
-    diagram: ["payload", "mode"],
-    controls: ["ack", "kind", "action", "policy", "status", "sweeps", "info"],
-  }, (part) => ({ picker: drawPicker, diagram: drawDiagram, controls: drawControls })[part](), () => {
-    link.drawn();
-    root.setAttribute("data-updates", String(Number(root.getAttribute("data-updates") || 0) + 1));
+  return wireView({
+    model, root, link,
+    parts: { picker: ["v", "state", "info"], diagram: ["payload", "mode"], controls: ["ack", "kind", "action", "policy", "status", "sweeps", "info"] },
+    draw: { picker: drawPicker, diagram: drawDiagram, controls: drawControls },
+    teardown: () => diagram?.destroy(),
   });
-  view.flush();
-  root.__rlfLatencies = link.latencies;
-  return () => {
-    link.close();
-    view.dispose();
-    diagram?.destroy();
-  };
 }

@@ -5,9 +5,10 @@
 // renderers. Plotly comes from the course site (see findPlotly); without it the arms are a table.
 import { renderBanditArms } from "../viz/bandit-arms/bandit-arms.js";
 import { renderLearningCurve } from "../viz/learning-curve/learning-curve.js";
+import { emit } from "../viz/shared/dom.js";
 import { formatNumber } from "../viz/shared/format.js";
 import { validatePayload } from "../viz/shared/schema.js";
-import { button, channel, findPlotly, make, parseJSON, redraws, showStatus, widgetRoot } from "./common.js";
+import { button, channel, findPlotly, latestDraw, make, parseJSON, showStatus, statusLines, toolbar, widgetRoot, wireView } from "./common.js";
 
 // Without Plotly (a Jupyter front end off the course site): the same numbers, as a table with
 // one pull button per arm. Keeps the handle shape of renderBanditArms.
@@ -33,7 +34,7 @@ function renderArmsTable(el, payload) {
       for (const c of cells) row.appendChild(make(doc, "td", { style: "padding:2px 8px" }, c));
       const b = button(doc, `Pull ${name}`, `bandit-pull-${a}`);
       b.setAttribute("data-arm", String(a));
-      b.addEventListener("click", () => el.dispatchEvent(new (doc.defaultView?.CustomEvent ?? CustomEvent)("pull", { detail: { arm: a }, bubbles: true })));
+      b.addEventListener("click", () => emit(el, "pull", { arm: a }));
       const td = make(doc, "td");
       td.appendChild(b);
       row.appendChild(td);
@@ -50,19 +51,14 @@ export function renderBanditWidget({ model, el }) {
   const doc = el.ownerDocument;
   const { root, id } = widgetRoot(doc, { kind: "bandit", testid: "bandit-widget", label: "A multi-armed bandit to pull by hand or by a strategy" });
 
-  const status = make(doc, "div", { "data-testid": "bd-status", "aria-live": "polite", style: "margin:4px 0" });
-  const error = make(doc, "div", { "data-testid": "bd-error", role: "alert", style: "color:#A0410D;margin:2px 0" });
+  const { status, error } = statusLines(doc, "bd");
   const link = channel(model, error);
   const send = link.send;
 
-  const bar = make(doc, "div", { role: "toolbar", "aria-label": "Let the strategy pull", style: "display:flex;flex-wrap:wrap;gap:6px;margin:0 0 6px" });
-  const buttons = {};
-  for (const [key, text, msg] of [["agent", "Strategy pulls once", { cmd: "agent", n: 1 }], ["agent10", "Strategy pulls 10 times", { cmd: "agent", n: 10 }], ["play", "Play", null], ["reset", "Start again", { cmd: "reset" }]]) {
-    const b = button(doc, text, `bd-${key}`);
-    b.addEventListener("click", () => send(msg ?? { cmd: model.get("running") ? "pause" : "play" }));
-    buttons[key] = b;
-    bar.appendChild(b);
-  }
+  const { bar, buttons } = toolbar(doc, {
+    label: "Let the strategy pull", prefix: "bd", send, model,
+    items: [["agent", "Strategy pulls once", { cmd: "agent", n: 1 }], ["agent10", "Strategy pulls 10 times", { cmd: "agent", n: 10 }], ["play", "Play", null], ["reset", "Start again", { cmd: "reset" }]],
+  });
   const settings = make(doc, "div", { style: "display:flex;flex-wrap:wrap;gap:6px 16px;align-items:center;margin:0 0 6px" });
   const strategySel = make(doc, "select", { id: `${id}-strategy`, "data-testid": "bd-strategy" });
   const param = make(doc, "input", { type: "number", id: `${id}-param`, step: "0.05", min: "0", style: "width:5em", "data-testid": "bd-param" });
@@ -112,32 +108,29 @@ export function renderBanditWidget({ model, el }) {
   const plotly = findPlotly(doc.defaultView).then((p) => (Plotly = p));
   let arms = null;
   let curves = null;
-  let drawing = Promise.resolve();
-  // draws run one after another (Plotly's are async); a newer payload waits for the last draw
-  const serial = (fn) => (drawing = drawing.then(fn).catch((err) => {
+  const failed = (err) => {
     error.textContent = `Cannot draw: ${err.message}`;
     console.error(err);
-  }));
+  };
 
-  function drawArms() {
+  // Plotly's redraws are async: each chart redraws one at a time, pushes that arrive meanwhile
+  // become one more redraw of the newest state
+  const drawArms = latestDraw(async () => {
     const text = model.get("payload");
     if (!text) return;
-    serial(async () => {
-      await plotly;
-      const payload = JSON.parse(text);
-      validatePayload(payload);
-      const focused = doc.activeElement?.getAttribute?.("data-testid");
-      if (arms) await arms.update(payload);
-      else arms = Plotly ? await renderBanditArms(armsBox, payload, { plotly: Plotly }) : renderArmsTable(armsBox, payload);
-      if (focused && root.contains(doc.activeElement) === false) armsBox.querySelector(`[data-testid="${focused}"]`)?.focus();
-      armsBox.setAttribute("data-t", String(payload.t));
-      armsBox.setAttribute("data-counts", payload.counts.join(","));
-      armsBox.setAttribute("data-estimates", payload.estimates.join(","));
-    });
-  }
+    await plotly;
+    const payload = JSON.parse(text);
+    validatePayload(payload);
+    const focused = doc.activeElement?.getAttribute?.("data-testid");
+    if (arms) await arms.update(payload);
+    else arms = Plotly ? await renderBanditArms(armsBox, payload, { plotly: Plotly }) : renderArmsTable(armsBox, payload);
+    if (focused && root.contains(doc.activeElement) === false) armsBox.querySelector(`[data-testid="${focused}"]`)?.focus();
+    armsBox.setAttribute("data-t", String(payload.t));
+    armsBox.setAttribute("data-counts", payload.counts.join(","));
+    armsBox.setAttribute("data-estimates", payload.estimates.join(","));
+  }, failed);
 
   function drawCurves() {
-    const text = model.get("curves");
     const summary = parseJSON(model.get("summary"), []);
     if (!summary.length) {
       cmpNote.textContent = "Runs each strategy on many problems like this one (the same problems for each).";
@@ -158,17 +151,19 @@ export function renderBanditWidget({ model, el }) {
     }
     cmpTable.replaceChildren(table);
     cmpNote.textContent = "";
-    if (!text) return;
-    serial(async () => {
-      await plotly;
-      if (!Plotly) return; // the table above carries the comparison
-      const payload = JSON.parse(text);
-      validatePayload(payload);
-      curves?.destroy();
-      cmpBox.replaceChildren();
-      curves = await renderLearningCurve(cmpBox, payload, { plotly: Plotly, height: 520 });
-    });
+    if (model.get("curves")) drawCurveChart();
   }
+
+  const drawCurveChart = latestDraw(async () => {
+    await plotly;
+    const text = model.get("curves");
+    if (!Plotly || !text) return; // without Plotly the table carries the comparison
+    const payload = JSON.parse(text);
+    validatePayload(payload);
+    curves?.destroy();
+    cmpBox.replaceChildren();
+    curves = await renderLearningCurve(cmpBox, payload, { plotly: Plotly, height: 520 });
+  }, failed);
 
   function drawControls() {
     const list = strategies();
@@ -193,22 +188,14 @@ export function renderBanditWidget({ model, el }) {
     root.setAttribute("data-t", String(model.get("t")));
   }
 
-  const view = redraws(model, doc, {
-    arms: ["payload"],
-    curves: ["curves", "summary"],
-    controls: ["ack", "strategy", "param", "strategies", "revealed", "running", "status", "t"],
-  }, (part) => ({ arms: drawArms, curves: drawCurves, controls: drawControls })[part](), () => {
-    drawing.then(() => {
-      link.drawn();
-      root.setAttribute("data-updates", String(Number(root.getAttribute("data-updates") || 0) + 1));
-    });
+  return wireView({
+    model, root, link,
+    parts: { arms: ["payload"], curves: ["curves", "summary"], controls: ["ack", "strategy", "param", "strategies", "revealed", "running", "status", "t"] },
+    draw: { arms: drawArms, curves: drawCurves, controls: drawControls },
+    settled: () => Promise.all([drawArms.settled(), drawCurveChart.settled()]),
+    teardown: () => {
+      arms?.destroy();
+      curves?.destroy();
+    },
   });
-  view.flush();
-  root.__rlfLatencies = link.latencies;
-  return () => {
-    link.close();
-    view.dispose();
-    arms?.destroy();
-    curves?.destroy();
-  };
 }

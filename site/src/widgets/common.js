@@ -47,6 +47,29 @@ export function button(doc, text, testid) {
   return make(doc, "button", { type: "button", "data-testid": testid, style: "padding:4px 10px;font:inherit" }, text);
 }
 
+// The status line (announced) and the alert line (refused commands, drawing errors) of a widget.
+export function statusLines(doc, prefix) {
+  return {
+    status: make(doc, "div", { "data-testid": `${prefix}-status`, "aria-live": "polite", style: "margin:4px 0" }),
+    error: make(doc, "div", { "data-testid": `${prefix}-error`, role: "alert", style: "color:#A0410D;margin:2px 0" }),
+  };
+}
+
+// A toolbar of command buttons: items are [key, text, message]; a null message is the
+// Play / Pause toggle (it sends "pause" while the model says it is running).
+// -> { bar, buttons: {key: button} }
+export function toolbar(doc, { label, prefix, items, send, model }) {
+  const bar = make(doc, "div", { role: "toolbar", "aria-label": label, style: "display:flex;flex-wrap:wrap;gap:6px;margin:0 0 6px;align-items:center" });
+  const buttons = {};
+  for (const [key, text, msg] of items) {
+    const b = button(doc, text, `${prefix}-${key}`);
+    b.addEventListener("click", () => send(msg ?? { cmd: model.get("running") ? "pause" : "play" }));
+    buttons[key] = b;
+    bar.appendChild(b);
+  }
+  return { bar, buttons };
+}
+
 // Messages to the kernel. A view restored from a saved notebook has no Python object behind
 // it until its cell runs again: a command nobody answers says so, instead of doing nothing.
 export function channel(model, errorEl) {
@@ -99,6 +122,45 @@ export function redraws(model, doc, parts, flushPart, after) {
     }
   }
   return { flush, dispose: () => handlers.forEach(([ev, fn]) => model.off(ev, fn)) };
+}
+
+// An async draw (Plotly's are) that runs one at a time: calls that arrive while one runs are
+// coalesced into one more run, which reads the model's newest state. onError(err) reports.
+// The returned function schedules; its .settled() resolves when the last scheduled run is done.
+export function latestDraw(fn, onError) {
+  let chain = Promise.resolve();
+  let queued = false;
+  const schedule = () => {
+    if (queued) return;
+    queued = true;
+    chain = chain.then(() => {
+      queued = false;
+      return fn();
+    }).catch((err) => {
+      queued = false;
+      onError(err);
+    });
+  };
+  schedule.settled = () => chain;
+  return schedule;
+}
+
+// Wires a view to its model: one redraw per frame for the traits of each part (draw[part]()),
+// the counters tests and the bench read (data-updates, __rlfLatencies), and one teardown.
+// settled() (optional) resolves once async draws have finished. Returns the view's cleanup.
+export function wireView({ model, root, link, parts, draw, settled = null, teardown = () => {} }) {
+  const counted = () => {
+    link.drawn();
+    root.setAttribute("data-updates", String(Number(root.getAttribute("data-updates") || 0) + 1));
+  };
+  const view = redraws(model, root.ownerDocument, parts, (part) => draw[part](), () => (settled ? settled().then(counted) : counted()));
+  view.flush();
+  root.__rlfLatencies = link.latencies;
+  return () => {
+    link.close();
+    view.dispose();
+    teardown();
+  };
 }
 
 // The "Not done: ..." status the kernel sets for a refused command goes to the alert line.

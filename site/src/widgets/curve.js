@@ -6,7 +6,7 @@
 import { renderLearningCurve } from "../viz/learning-curve/learning-curve.js";
 import { buildLearningCurveSummary } from "../viz/learning-curve/learning-curve-spec.js";
 import { validatePayload } from "../viz/shared/schema.js";
-import { button, channel, findPlotly, make, redraws, showStatus, widgetRoot } from "./common.js";
+import { channel, findPlotly, latestDraw, make, showStatus, statusLines, toolbar, widgetRoot, wireView } from "./common.js";
 
 // Without Plotly (a Jupyter front end off the course site): the curve's text summary, visible.
 function renderCurveText(el, payload) {
@@ -25,19 +25,14 @@ export function renderCurveWidget({ model, el }) {
   const doc = el.ownerDocument;
   const { root, id } = widgetRoot(doc, { kind: "curve", testid: "curve-widget", label: "Live learning curve" });
 
-  const status = make(doc, "div", { "data-testid": "lc-status", "aria-live": "polite", style: "margin:4px 0" });
-  const error = make(doc, "div", { "data-testid": "lc-error", role: "alert", style: "color:#A0410D;margin:2px 0" });
+  const { status, error } = statusLines(doc, "lc");
   const link = channel(model, error);
   const send = link.send;
 
-  const bar = make(doc, "div", { role: "toolbar", "aria-label": "Training", style: "display:flex;flex-wrap:wrap;gap:6px;margin:0 0 6px;align-items:center" });
-  const buttons = {};
-  for (const [key, text, msg] of [["play", "Play", null], ["step", "More episodes", { cmd: "step" }], ["reset", "Start again", { cmd: "reset" }]]) {
-    const b = button(doc, text, `lc-${key}`);
-    b.addEventListener("click", () => send(msg ?? { cmd: model.get("running") ? "pause" : "play" }));
-    buttons[key] = b;
-    bar.appendChild(b);
-  }
+  const { bar, buttons } = toolbar(doc, {
+    label: "Training", prefix: "lc", send, model,
+    items: [["play", "Play", null], ["step", "More episodes", { cmd: "step" }], ["reset", "Start again", { cmd: "reset" }]],
+  });
   const smoothWrap = make(doc, "span", { style: "display:flex;align-items:center;gap:6px;margin-left:8px" });
   const slider = make(doc, "input", { type: "range", id: `${id}-window`, min: "1", max: "200", step: "1", "data-testid": "lc-window" });
   const out = make(doc, "output", { for: `${id}-window`, "data-testid": "lc-window-value", style: "min-width:2.5em;font-variant-numeric:tabular-nums" });
@@ -53,32 +48,24 @@ export function renderCurveWidget({ model, el }) {
   let Plotly;
   const plotly = findPlotly(doc.defaultView).then((p) => (Plotly = p));
   let chart = null;
-  let drawing = Promise.resolve();
-  let queued = false;
 
-  // Plotly's redraws are async: while one runs, only the newest payload waits (coalesced)
-  function drawChart() {
-    if (queued) return;
-    queued = true;
-    drawing = drawing.then(async () => {
-      queued = false;
-      const text = model.get("payload");
-      if (!text) return;
-      await plotly;
-      const payload = JSON.parse(text);
-      validatePayload(payload);
-      if (chart) await chart.update(payload);
-      else chart = Plotly ? await renderLearningCurve(chartBox, payload, { plotly: Plotly, height: 360 }) : renderCurveText(chartBox, payload);
-      chartBox.setAttribute("data-points", payload.streams.map((s) => s.y.length).join(","));
-      chartBox.setAttribute("data-window", String(payload.window));
-      const smoothed = payload.streams.find((s) => s.running_mean && s.running_mean.length);
-      chartBox.setAttribute("data-running-mean", smoothed ? String(smoothed.running_mean.at(-1)) : "");
-    }).catch((err) => {
-      queued = false;
-      error.textContent = `Cannot draw the curve: ${err.message}`;
-      console.error(err);
-    });
-  }
+  // Plotly's redraws are async: while one runs, pushes wait as one more redraw of the newest
+  const drawChart = latestDraw(async () => {
+    const text = model.get("payload");
+    if (!text) return;
+    await plotly;
+    const payload = JSON.parse(text);
+    validatePayload(payload);
+    if (chart) await chart.update(payload);
+    else chart = Plotly ? await renderLearningCurve(chartBox, payload, { plotly: Plotly, height: 360 }) : renderCurveText(chartBox, payload);
+    chartBox.setAttribute("data-points", payload.streams.map((s) => s.y.length).join(","));
+    chartBox.setAttribute("data-window", String(payload.window));
+    const smoothed = payload.streams.find((s) => s.running_mean && s.running_mean.length);
+    chartBox.setAttribute("data-running-mean", smoothed ? String(smoothed.running_mean.at(-1)) : "");
+  }, (err) => {
+    error.textContent = `Cannot draw the curve: ${err.message}`;
+    console.error(err);
+  });
 
   function drawControls() {
     const w = model.get("window");
@@ -96,22 +83,11 @@ export function renderCurveWidget({ model, el }) {
     root.setAttribute("data-last", model.get("last") || "{}");
   }
 
-  const view = redraws(model, doc, {
-    chart: ["payload"],
-    controls: ["ack", "window", "running", "status", "episodes", "chunk", "finished", "can_reset", "last"],
-  }, (part) => ({ chart: drawChart, controls: drawControls })[part](), () => {
-    drawing.then(() => {
-      link.drawn();
-      root.setAttribute("data-updates", String(Number(root.getAttribute("data-updates") || 0) + 1));
-    });
+  return wireView({
+    model, root, link,
+    parts: { chart: ["payload"], controls: ["ack", "window", "running", "status", "episodes", "chunk", "finished", "can_reset", "last"] },
+    draw: { chart: drawChart, controls: drawControls },
+    settled: drawChart.settled,
+    teardown: () => chart?.destroy(),
   });
-  view.flush();
-  root.__rlfLatencies = link.latencies;
-  return () => {
-    link.close();
-    view.dispose();
-    chart?.destroy();
-  };
 }
-
-

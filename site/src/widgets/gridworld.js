@@ -7,7 +7,7 @@ import { renderBackupDiagram } from "../viz/backup-diagram/backup-diagram.js";
 import { renderQTable } from "../viz/q-table/q-table.js";
 import { formatNumber } from "../viz/shared/format.js";
 import { validatePayload } from "../viz/shared/schema.js";
-import { button, channel, make, redraws, showStatus, widgetRoot } from "./common.js";
+import { channel, make, showStatus, statusLines, toolbar, widgetRoot, wireView } from "./common.js";
 
 const ACTIONS = ["left", "down", "right", "up"];
 const ALGORITHMS = [["q_learning", "Q-learning"], ["sarsa", "SARSA"], ["expected_sarsa", "Expected SARSA"]];
@@ -29,17 +29,13 @@ export function renderGridWorldWidget({ model, el }) {
   const { root, id } = widgetRoot(doc, { kind: "gridworld", testid: "gridworld-widget", label: "Tabular learning on a FrozenLake map" });
 
   // controls
-  const bar = make(doc, "div", { role: "toolbar", "aria-label": "Training", style: "display:flex;flex-wrap:wrap;gap:6px;margin:0 0 6px" });
-  const buttons = {};
-  for (const [cmd, text] of [["step", "Step 1 episode"], ["train", "Train"], ["play", "Play"], ["reset", "Reset"]]) {
-    const b = button(doc, text, `gw-${cmd}`);
-    b.addEventListener("click", () => {
-      if (cmd === "play" && model.get("running")) send({ cmd: "pause" });
-      else send({ cmd });
-    });
-    buttons[cmd] = b;
-    bar.appendChild(b);
-  }
+  const { status, error } = statusLines(doc, "gw");
+  const link = channel(model, error);
+  const send = link.send;
+  const { bar, buttons } = toolbar(doc, {
+    label: "Training", prefix: "gw", send, model,
+    items: [["step", "Step 1 episode", { cmd: "step" }], ["train", "Train", { cmd: "train" }], ["play", "Play", null], ["reset", "Reset", { cmd: "reset" }]],
+  });
   const sliders = make(doc, "div", { style: "display:flex;flex-wrap:wrap;gap:4px 16px;margin:0 0 6px" });
   const inputs = {};
   for (const s of SLIDERS) {
@@ -73,8 +69,6 @@ export function renderGridWorldWidget({ model, el }) {
     toolWrap.appendChild(w);
   }
 
-  const status = make(doc, "div", { "data-testid": "gw-status", "aria-live": "polite", style: "margin:4px 0" });
-  const error = make(doc, "div", { "data-testid": "gw-error", role: "alert", style: "color:#A0410D;margin:2px 0" });
   const tableError = make(doc, "div", { "data-testid": "gw-table-error", role: "alert", style: "color:#A0410D;margin:2px 0" });
   // the table, then the selected state under it: a backup diagram needs the full width (about
   // 830 px for FrozenLake's three outcomes); narrower, it scrolls sideways inside its own box
@@ -87,9 +81,6 @@ export function renderGridWorldWidget({ model, el }) {
 
   let table = null;
   let backup = null;
-  const link = channel(model, error);
-  const send = link.send;
-
   function onSelect(state) {
     if (tool === "inspect") send({ cmd: "select", state });
     else send({ cmd: "paint", state, letter: tool });
@@ -148,22 +139,18 @@ export function renderGridWorldWidget({ model, el }) {
     root.setAttribute("data-ack", String(model.get("ack")));
   }
 
-  const view = redraws(model, doc, {
-    table: ["payload", "selected"],
-    detail: ["detail"],
-    controls: ["ack", "alpha", "epsilon", "gamma", "algorithm", "running", "status", "episodes", "chunk"],
-  }, (part) => ({ table: drawTable, detail: drawDetail, controls: drawControls })[part](), () => {
-    link.drawn();
-    root.setAttribute("data-updates", String(Number(root.getAttribute("data-updates") || 0) + 1));
+  // for tests and the benchmark: data-updates and the interaction-to-redraw times in ms
+  return wireView({
+    model, root, link,
+    parts: {
+      table: ["payload", "selected"],
+      detail: ["detail"],
+      controls: ["ack", "alpha", "epsilon", "gamma", "algorithm", "running", "status", "episodes", "chunk"],
+    },
+    draw: { table: drawTable, detail: drawDetail, controls: drawControls },
+    teardown: () => {
+      table?.destroy();
+      backup?.destroy();
+    },
   });
-  view.flush();
-  // for tests and the benchmark: interaction-to-redraw times in ms
-  root.__rlfLatencies = link.latencies;
-
-  return () => {
-    link.close();
-    view.dispose();
-    table?.destroy();
-    backup?.destroy();
-  };
 }
