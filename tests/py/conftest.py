@@ -29,3 +29,25 @@ def _no_leftover_ipython_shell():
         from IPython.core.interactiveshell import InteractiveShell
 
         InteractiveShell.clear_instance()
+
+
+CALLS_BEFORE_STOP = 15
+
+
+@_pytest.fixture
+def stop_after_a_few_calls(monkeypatch):
+    """A student who pressed Stop a few episodes into a training: ``rlf.runtime.stop_requested()``
+    answers True after CALLS_BEFORE_STOP calls. Reset ``calls["n"] = 0`` before each cell to
+    stop each cell's training a few episodes in."""
+    import rlf.runtime as rt
+
+    calls = {"n": 0}
+
+    def stop_requested():
+        calls["n"] += 1
+        return calls["n"] > CALLS_BEFORE_STOP
+
+    monkeypatch.setattr(rt, "stop_requested", stop_requested)
+    rt.training_finished()
+    yield calls
+    rt.training_finished()

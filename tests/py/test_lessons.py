@@ -77,18 +77,22 @@ def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path, no_le
             pytest.fail(f"{path.name}: cell {index + 1} raised {type(exc).__name__}: {exc}")
 
 
-# Graded lessons whose student build runs in seconds; the others train agents (slow).
-QUICK_GRADED = {"02-opening-hook", "03-intuition", "09-gate-corner"}
+# The student build differs from the instructor build only in its cells with a part in
+# grading: every other code cell, the trainings among them, is the same text (asserted below),
+# and test_lesson_runs_top_to_bottom_in_cpython runs those in full. So here each training is
+# stopped a few episodes in, as by a student who pressed Stop (tests/py/test_lessons_stopped.py),
+# and what is checked is what only the student build has: blank answers and the placeholder id,
+# through to the last cell. (Run in full, the student builds of the training lessons cost ~70 s
+# of CPU: the same trainings a second time.)
 def _student_build_params():
     for path in LESSONS:
-        if not is_graded(load_lesson(path)):
-            continue
-        marks = [] if path.stem in QUICK_GRADED else [pytest.mark.slow]
-        yield pytest.param(path, marks=marks, id=path.stem)
+        if is_graded(load_lesson(path)):
+            yield pytest.param(path, id=path.stem)
 
 
 @pytest.mark.parametrize("path", list(_student_build_params()))
-def test_student_build_runs_all_without_a_student_id(path, monkeypatch, tmp_path, no_leftover_shell, capsys):
+def test_student_build_runs_all_without_a_student_id(path, monkeypatch, tmp_path, no_leftover_shell, capsys,
+                                                    stop_after_a_few_calls):
     """What a student meets on opening a graded lesson and pressing Run all: the placeholder
     set_student("") and no answers. Every cell runs; personalised cells say they show samples."""
     import matplotlib
@@ -99,7 +103,13 @@ def test_student_build_runs_all_without_a_student_id(path, monkeypatch, tmp_path
     matplotlib.use("Agg")
     monkeypatch.chdir(tmp_path)
     monkeypatch.setitem(formative._STATE, "student", None)
-    student = assign_all(load_lesson(path), name=path.name).student
+    built = assign_all(load_lesson(path), name=path.name)
+    student = built.student
+    # Only cells with a part in grading (answers, public tests, the answer key salted anew per
+    # build) differ; the rest ran in full in test_lesson_runs_top_to_bottom_in_cpython.
+    def others(nb):
+        return [c["source"] for c in nb["cells"] if c["cell_type"] == "code" and "nbgrader" not in c["metadata"]]
+    assert others(student) == others(built.instructor)
     namespace = {"__name__": "__main__"}
     ran_identity = False
     for index, cell in enumerate(student["cells"]):
@@ -107,6 +117,7 @@ def test_student_build_runs_all_without_a_student_id(path, monkeypatch, tmp_path
             continue
         source = "".join(cell["source"])
         ran_identity |= source.startswith('set_student("")')
+        stop_after_a_few_calls["n"] = 0  # each cell's training, if any, is stopped a few episodes in
         code = "\n".join(line for line in source.splitlines() if not line.lstrip().startswith(("%", "!")))
         try:
             exec(compile(code, f"{path.name}[cell {index + 1}]", "exec"), namespace)

@@ -18,28 +18,11 @@ sys.path.insert(0, str(ROOT / "tools"))
 from lessons import is_graded, load_lesson  # noqa: E402
 
 TRAINING = sorted(p for p in (ROOT / "lessons").glob("*.md") if "stop_requested" in p.read_text(encoding="utf-8"))
-CALLS_BEFORE_STOP = 15
 
 
 def test_the_training_lessons_are_found():
     names = {p.stem for p in TRAINING}
     assert {"06b-dqn-cartpole", "06c-reinforce-cartpole"} <= names
-
-
-@pytest.fixture
-def stop_after_a_few_calls(monkeypatch):
-    import rlf.runtime as rt
-
-    calls = {"n": 0}
-
-    def stop_requested():
-        calls["n"] += 1
-        return calls["n"] > CALLS_BEFORE_STOP
-
-    monkeypatch.setattr(rt, "stop_requested", stop_requested)
-    rt.training_finished()
-    yield calls
-    rt.training_finished()
 
 
 @pytest.mark.parametrize("path", TRAINING, ids=lambda p: p.stem)
