@@ -20,9 +20,13 @@ export default defineConfig({
     baseURL: `http://127.0.0.1:${port}/`,
     browserName: "chromium",
     headless: true,
-    // Traces are kept for failed tests, without the screencast: recording frames of every page
-    // made lesson 11 run 50% slower on its own (run-all 99.6 s against 66.5 s with no trace).
-    trace: { mode: "retain-on-failure", screenshots: false, snapshots: true, sources: true },
+    // Traces are kept for failed tests, with actions, console, network and sources, but neither
+    // the screencast nor DOM snapshots. Recording either costs every test its CPU even when it
+    // passes: frames made lesson 11 run 50% slower (run-all 99.6 s against 66.5 s), and DOM
+    // snapshots of JupyterLab's page cost 8 short lessons 220 CPU-s against 153 without them
+    // (2026-12-22, 2 cores; the same 153 as no trace at all). A lesson's failure report names the
+    // cell, its traceback and the console, which a snapshot would only repeat.
+    trace: { mode: "retain-on-failure", screenshots: false, snapshots: false, sources: true },
     launchOptions: { executablePath: findBrowser({ required: true }), args: CHROMIUM_ARGS },
   },
   // The grading specs each launch a browser of their own that grades two submissions at a time
