@@ -55,6 +55,7 @@ from pathlib import Path
 
 from .exercises import CODE_PLACEHOLDER, EXERCISE_KINDS, SECRET_KEYS, TEXT_PLACEHOLDER, Exercise, default_variable
 from .keys import build_key
+from .replay import is_demo
 from .metadata import (
     GRADED_ANSWER_KINDS, NBGRADER_SCHEMA_VERSION, NOTEBOOK_SCHEMA, MetadataError, Problem,
     cell_info, check_notebook, exercise_specs, find_secrets, notebook_lesson, source_text,
@@ -545,6 +546,8 @@ def build_master(instructor: dict, student: dict, *, name: str = "<notebook>") -
             "checksum": ((rc.get("metadata") or {}).get("nbgrader") or {}).get("checksum")
             if rc is not None else None,
         }
+        if role == "context" and is_demo(cell):
+            entry["demo"] = True  # the grader leaves it out unless a submission needs it (replay.py)
         cells.append(entry)
     for _, spec in exercise_specs(instructor):
         ex = Exercise.from_spec(spec)

@@ -62,6 +62,7 @@ from . import guard as _guard
 from .assign import checksum as _checksum
 from .exercises import EXERCISE_KINDS, MISSING, CodeExercise, Exercise, resolve
 from .ids import is_grade_id, lesson_of, normalise_student_id
+from .replay import demo_decisions
 from .results import Verdict
 from .wire import RUN_SCHEMA, from_wire, to_wire
 
@@ -259,6 +260,8 @@ def _plan(master: dict, submission, student_id: str, scan: bool) -> dict:
             plan_cells.append(entry)
             continue
         if role != "answer":
+            if mc.get("demo"):
+                entry["demo"] = True
             plan_cells.append(entry)
             continue
         # ---- answer cells
@@ -309,8 +312,38 @@ def _plan(master: dict, submission, student_id: str, scan: bool) -> dict:
                            "function": ex.function, "driver": spec.get("driver"),
                            "check_args": list(ex.check_args), "forbid_mutation": ex.forbid_mutation,
                            "cases": wired})
+    _leave_out_demos(plan_cells, master, verdicts)
     base.update(ok=True, cells=plan_cells, verdicts=[v.to_dict() for v in verdicts])
     return _with_answers(base, master, answers)
+
+
+def _demo_labeller(plan_cells: list[dict], master: dict):
+    """Names plan cell ``k`` as the student's notebook numbers it (its place in the release)."""
+    def label(k):
+        mi = plan_cells[k].get("master_index")
+        ri = master["cells"][mi].get("release_index") if mi is not None else None
+        return f"cell {ri + 1}" if isinstance(ri, int) else f"grader cell {k}"
+    return label
+
+
+def _leave_out_demos(plan_cells: list[dict], master: dict, verdicts: list) -> None:
+    """Give the demo cells that this submission does not need the role ``demo``: the session
+    records them without running them (:mod:`rlf.grading.replay` decides, here, on the
+    judge's side)."""
+    if not any(c.get("demo") for c in plan_cells):
+        return
+    label = _demo_labeller(plan_cells, master)
+    final = {x for e in master.get("exercises", {}).values() for x in (e.get("variable"), e.get("function")) if x}
+    try:
+        left_out = [k for k, why in demo_decisions(plan_cells, final, label).items() if why is None]
+    except (RecursionError, MemoryError, ValueError, TypeError):  # a pathological answer cell: replay everything
+        return
+    for k in left_out:
+        plan_cells[k]["role"] = "demo"
+    if left_out:
+        verdicts.append(_v("demo-cells-not-replayed", "info",
+                           f"{len(left_out)} demonstration cell(s) of the lesson were not rerun for grading "
+                           f"({', '.join(label(k) for k in left_out)}): no graded answer uses what they compute"))
 
 
 def _checksum_of(sc: dict, mc: dict) -> str:
@@ -416,6 +449,8 @@ class Session:
             self._run_calls(cell)
         elif role in ("text-answer",):
             rec["status"] = "recorded"
+        elif role == "demo":
+            rec["status"] = "not-replayed"  # a demonstration no graded answer uses (plan_submission)
         elif cell.get("origin") == "missing":
             rec["status"] = "missing"
         else:

@@ -31,7 +31,7 @@ from .metadata import Problem, cell_info, exercise_specs, source_text
 CHECK_STUDENT = "rlf-build-check"
 EXECUTED_ROLES = ("context", "locked")
 
-__all__ = ["cell_names", "needed_cells", "reference_problems", "untouched_problems", "cache_key", "CHECK_STUDENT"]
+__all__ = ["cell_names", "needed_cells", "demo_problems", "reference_problems", "untouched_problems", "cache_key", "CHECK_STUDENT"]
 
 
 def cell_names(source: str) -> tuple[set[str], set[str]] | None:
@@ -206,8 +206,36 @@ def reference_problems(result, source_nb: dict, *, name: str = "<notebook>", cac
         return (f"the reference earns {r.points:g} of {r.max_points:g} points "
                 f"({r.status}: {'; '.join(r.feedback)[:300]}); fix the solution or the key")
 
-    return _check(result, source_nb, result.instructor, name=name, entry=name, cache=cache, student=student,
-                  flawed=_shortfalls, describe=describe, verdicts=True)
+    return demo_problems(result, source_nb, name=name) + _check(
+        result, source_nb, result.instructor, name=name, entry=name, cache=cache, student=student,
+        flawed=_shortfalls, describe=describe, verdicts=True)
+
+
+def demo_problems(result, source_nb: dict, *, name: str = "<notebook>", student: str = CHECK_STUDENT) -> list[Problem]:
+    """One :class:`Problem` per cell tagged ``demo`` that grading the reference would replay all
+    the same (a later cell reads what it binds or changes): the tag would only mislead. Whether
+    the reference still earns full marks with the demo cells left out is the grading check's."""
+    from .autograde import plan_submission
+
+    plan = plan_submission(result.master, json.dumps(result.instructor), student)
+    left_out = {c["master_index"] for c in plan["cells"] if c["role"] == "demo"}
+    ids = {c["id"]: i + 1 for i, c in enumerate(source_nb["cells"])}
+    problems = []
+    for mi, c in enumerate(result.master["cells"]):
+        if c.get("demo") and mi not in left_out:
+            why = next((d for k, d in _demo_reasons(plan, result.master).items() if plan["cells"][k]["master_index"] == mi), "")
+            problems.append(Problem(name, ids.get(c["id"]), None,
+                                    f"this cell is tagged demo, but grading replays it: {why}; take the tag "
+                                    "off, or tag the cells that use it too"))
+    return problems
+
+
+def _demo_reasons(plan: dict, master: dict) -> dict:
+    from .autograde import _demo_labeller
+    from .replay import demo_decisions
+
+    final = {x for e in master.get("exercises", {}).values() for x in (e.get("variable"), e.get("function")) if x}
+    return {k: why for k, why in demo_decisions(plan["cells"], final, _demo_labeller(plan["cells"], master)).items() if why}
 
 
 def _earned(report) -> list:

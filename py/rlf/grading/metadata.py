@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 from .exercises import COMMON_SPEC_KEYS, EXERCISE_KINDS, SECRET_KEYS, Exercise, resolve
 from .ids import EXERCISE_ID_RE, GRADE_ID_RE, exercise_of, is_exercise_id, is_grade_id, is_lesson_id
+from .replay import DEMO_TAG
 
 NBGRADER_SCHEMA_VERSION = 3
 RLF_CELL_SCHEMA_VERSION = 1
@@ -196,6 +197,11 @@ def validate_notebook(nb: object, name: str = "<notebook>", *, source: bool = Tr
             err(i, None, "cell metadata must be an object")
             continue
         nbg, rlf = cmd.get("nbgrader"), cmd.get("rlf")
+        tags = cmd.get("tags")
+        if isinstance(tags, list) and DEMO_TAG in tags and (ctype != "code" or nbg is not None or rlf is not None):
+            err(i, nbg.get("grade_id") if isinstance(nbg, dict) else None,
+                f"only a plain code cell (no nbgrader or rlf metadata) can be tagged {DEMO_TAG!r}: "
+                "the grader leaves demo cells out, and graded, locked and answer cells always run")
         if nbg is None and rlf is None:
             continue
         gid = nbg.get("grade_id") if isinstance(nbg, dict) else None
