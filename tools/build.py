@@ -44,7 +44,7 @@ def step(title: str):
 
 
 # The notebook app and everything a lesson can load; the full lab/tree apps are not needed.
-PRECACHE_SKIP = ("lite/lab/", "lite/tree/", "lite/doc/", "lite/consoles/", "lite/edit/", "lite/repl/")
+PRECACHE_SKIP = ("lite/lab/", "lite/tree/", "lite/doc/", "lite/consoles/", "lite/edit/", "lite/repl/", "lite/grade/")
 
 
 def write_precache(dist: Path) -> None:
@@ -75,6 +75,56 @@ def add_page_scripts(lite: Path) -> None:
         shutil.copy2(ROOT / "site" / "lite" / name, lite / name)
         tags += f'<script src="../{name}"></script>\n'
     html.write_text(text.replace("</body>", tags + "</body>", 1), encoding="utf-8")
+
+
+# The headless grader's host page (tools/kernel-exec.mjs): the notebook app with its UI left out.
+# It only starts kernels through the service manager; the UI's plugins (menus, editors, themes,
+# renderers, the widget manager) cost each submission 1.2-1.3 CPU-s of its ~13 (interleaved A/B
+# of 10 page + kernel starts each, 2026-12-22). The kernel is the students' own: the same
+# pyodide-kernel extension, Pyodide, packages and service worker (its drive). A plugin not named
+# here stays enabled, so a new JupyterLite release can only add plugins to this page.
+GRADER_PAGE = "grade"
+GRADER_DISABLED_PACKAGES = (
+    "@jupyter-notebook/console-extension", "@jupyter-notebook/docmanager-extension",
+    "@jupyter-notebook/help-extension", "@jupyter-notebook/notebook-extension", "@jupyter-widgets/jupyterlab-manager",
+    "@jupyterlab/apputils-extension", "@jupyterlab/cell-toolbar-extension", "@jupyterlab/celltags-extension",
+    "@jupyterlab/codemirror-extension", "@jupyterlab/completer-extension", "@jupyterlab/console-extension",
+    "@jupyterlab/docmanager-extension", "@jupyterlab/documentsearch-extension", "@jupyterlab/filebrowser-extension",
+    "@jupyterlab/fileeditor-extension", "@jupyterlab/help-extension", "@jupyterlab/javascript-extension",
+    "@jupyterlab/json-extension", "@jupyterlab/json-lines-extension", "@jupyterlab/logconsole-extension",
+    "@jupyterlab/lsp-extension", "@jupyterlab/mainmenu-extension", "@jupyterlab/markedparser-extension",
+    "@jupyterlab/mathjax-extension", "@jupyterlab/mermaid-extension", "@jupyterlab/metadataform-extension",
+    "@jupyterlab/notebook-extension", "@jupyterlab/rendermime-extension", "@jupyterlab/shortcuts-extension",
+    "@jupyterlab/theme-dark-extension", "@jupyterlab/theme-dark-high-contrast-extension",
+    "@jupyterlab/theme-light-extension", "@jupyterlab/toc-extension", "@jupyterlab/tooltip-extension",
+    "@jupyterlab/ui-components-extension", "@jupyterlab/vega5-extension", "@jupyterlite/apputils-extension",
+    "@jupyterlite/iframe-extension", "@jupyterlite/notebook-application-extension", "anywidget",
+)
+GRADER_DISABLED_PLUGINS = {  # packages the page needs some plugins of (the shell, paths, the service worker)
+    "@jupyter-notebook/application-extension": ("menus", "menu-spacer", "rendermime", "sidepanel", "splash", "status",
+                                                "tab-title", "title", "top", "tree-resolver", "tree-updater", "zen"),
+    "@jupyterlab/application-extension": ("context-menu", "faviconbusy", "top-bar", "mimedocument"),
+    "@jupyterlab/translation-extension": ("plugin",),
+    "@jupyterlite/application-extension": ("about", "clear-browser-data", "download", "logo", "lsp-connection-manager",
+                                           "notify-commands", "opener", "session-context-patch", "share-file",
+                                           "licenses-client", "plugin-manager"),
+}
+
+
+def write_grader_page(lite: Path) -> None:
+    """lite/grade/: the notebook app's page and config, with the UI's plugins disabled."""
+    src, dst = lite / "notebooks", lite / GRADER_PAGE
+    dst.mkdir()
+    text = (src / "index.html").read_text(encoding="utf-8")
+    for name in PAGE_SCRIPTS:  # UI mends: no UI here
+        text = text.replace(f'<script src="../{name}"></script>\n', "")
+    (dst / "index.html").write_text(text, encoding="utf-8")
+    config = json.loads((src / "jupyter-lite.json").read_text(encoding="utf-8"))
+    config.setdefault("jupyter-config-data", {})["disabledExtensions"] = list(GRADER_DISABLED_PACKAGES) + [
+        f"{pkg}:{plugin}" for pkg, plugins in GRADER_DISABLED_PLUGINS.items() for plugin in plugins]
+    (dst / "jupyter-lite.json").write_text(json.dumps(config, indent=2) + "\n", encoding="utf-8")
+    for name in ("favicon.ico", "package.json"):
+        shutil.copy2(src / name, dst / name)
 
 
 def write_favicon(dist: Path) -> None:
@@ -155,6 +205,7 @@ def main() -> int:
         patched = kernel_prewarm.apply(out, ROOT / "site" / "lite" / kernel_prewarm.SCRIPT)
         print(f"[build]   {patched['page_chunk']} adopts an early {patched['worker_chunk']}", flush=True)
         add_page_scripts(out)
+        write_grader_page(out)
         write_favicon(DIST)
         search = manifest.pop("search")
         (DIST / "lessons.json").write_text(json.dumps(manifest, indent=1) + "\n")

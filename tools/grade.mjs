@@ -13,8 +13,10 @@
 // Execute untrusted, judge trusted (py/rlf/grading/judge.py). A judge process (CPython, never
 // runs student code) plans each submission from the instructor's master file (build/grader/,
 // never part of the site): locked cells restored, only answer cells taken from the student, and
-// the inputs of the hidden cases. The plan runs in a fresh JupyterLite Pyodide kernel in a fresh
-// browser context of headless Chromium (one browser, reused; a new context for every attempt),
+// the inputs of the hidden cases, and the demo cells the submission does not need left out
+// (py/rlf/grading/replay.py). The plan runs in a fresh JupyterLite Pyodide kernel, the students'
+// own, started from lite/grade/ (the notebook app without its UI plugins, tools/build.py), in a
+// fresh browser context of headless Chromium (one browser, reused; a new context for every attempt),
 // which returns plain data: the answers and what the student's functions returned. No answer
 // key, expected value, test or nonce ever enters that kernel; the judge grades the returned
 // data against the master. Writes OUT/records/*.json, then (tools/gradebook.py) OUT/gradebook.csv,

@@ -5,14 +5,19 @@ import { guardNetwork } from "./run-lessons.mjs";
 
 const ANSI = /\u001b\[[0-9;]*[A-Za-z]/g;
 
-/** A page of the built JupyterLite site (the notebook app, no notebook open) that can start kernels. */
-export async function openKernelHost(browser, baseUrl) {
+/**
+ * A page of the built JupyterLite site that can start kernels: lite/grade/, the notebook app with
+ * its UI plugins left out (tools/build.py, GRADER_PAGE), no notebook open. `page: "notebooks"`
+ * opens the students' own notebook page instead.
+ */
+export async function openKernelHost(browser, baseUrl, { page: app = "grade" } = {}) {
   const context = await browser.newContext();
   const external = await guardNetwork(context, baseUrl);
   const page = await context.newPage();
-  // The notebook app, as students open it: its kernel worker starts booting Pyodide while the
-  // app loads (tools/kernel_prewarm.py), and the first kernel started here adopts it.
-  await page.goto(`${baseUrl}lite/notebooks/index.html`);
+  // The kernel is the students' own; as on their notebook page, its worker starts booting
+  // Pyodide while the app loads (tools/kernel_prewarm.py), and the first kernel started here
+  // adopts it.
+  await page.goto(`${baseUrl}lite/${app}/index.html`);
   await page.waitForFunction(() => window.jupyterapp && window.jupyterapp.serviceManager
     && window.jupyterapp.serviceManager.kernelspecs, null, { timeout: 120_000 });
   await page.evaluate(async () => {

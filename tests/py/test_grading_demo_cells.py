@@ -120,6 +120,7 @@ def test_without_the_tag_the_same_cell_runs_and_its_error_is_reported():
     ("ans_b1 = globals()['curve'][0] / 2", "reaches the namespace by name"),
     ("import sys\nans_b1 = 0.5", "imports sys"),
     ("ans_b1 = (lambda: 0.5).__globals__ and 0.5", "walks to a namespace"),
+    ("import IPython\nans_b1 = 0.5 if IPython.get_ipython() else 0.5", "asks IPython for its namespace"),
 ])
 def test_a_submission_that_needs_the_demo_gets_it_replayed(lesson, source, why):
     _, result = lesson

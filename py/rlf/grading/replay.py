@@ -10,6 +10,10 @@ again for every submission, on the plan the judge built (the trusted side): the 
 sent a smaller list of cells to run, and a student cannot make the grader leave out anything
 that is not tagged in the master.
 
+It is a courtesy to honest work, not a defence: a student who hides a read from it (a name
+built from strings, say) only loses the demo's values in their own run. Leaving cells out never
+adds a point, and the judge checks the results as before.
+
 The analysis over-approximates on purpose: every name a cell reads anywhere (also inside the
 functions it defines) counts, and a cell that reaches the namespace by other means
 (``globals()``, ``exec``, ``sys``, frames, ``get_ipython()``...) makes every demo cell replayed.
@@ -52,9 +56,10 @@ DEMO_TAG = "demo"
 _DYNAMIC_NAMES = frozenset({"globals", "locals", "vars", "eval", "exec", "compile", "__import__",
                             "breakpoint", "get_ipython", "__builtins__", "__dict__"})
 _DYNAMIC_ATTRS = frozenset({"__globals__", "f_globals", "f_locals", "f_back", "gi_frame", "cr_frame",
-                            "ag_frame", "tb_frame", "__builtins__", "__subclasses__", "__closure__"})
+                            "ag_frame", "tb_frame", "__builtins__", "__subclasses__", "__closure__", "get_ipython"})
 _DYNAMIC_MODULES = frozenset({"sys", "inspect", "gc", "ctypes", "builtins", "__main__", "importlib",
-                              "traceback", "pyodide", "pyodide_js", "js"})
+                              "traceback", "pyodide", "pyodide_js", "js", "IPython", "pickle", "marshal",
+                              "types", "code", "pdb", "runpy"})
 
 
 def is_demo(cell: dict) -> bool:

@@ -1,0 +1,47 @@
+// The grader's host page (lite/grade/, tools/build.py GRADER_PAGE) runs the students' own kernel
+// without the notebook UI: the same Pyodide, packages, kernel extension, working folder and
+// drive as the notebook page, with none of the notebook's UI plugins started.
+import { expect, test } from "@playwright/test";
+import { execute, openKernelHost, startKernel, textOf } from "../../tools/kernel-exec.mjs";
+
+const PROBE = `
+import json, os, sys, pyodide, numpy, matplotlib, gymnasium, rlf
+from importlib.metadata import version
+open("probe.txt", "w").write("written")
+print(json.dumps({"pyodide": pyodide.__version__, "python": sys.version, "cwd": os.getcwd(),
+  "versions": {p: version(p) for p in ("numpy", "matplotlib", "gymnasium", "ipykernel", "pyodide-kernel", "rlf")},
+  "modules": sorted(m for m in ("IPython", "ipykernel", "pyodide_kernel", "comm", "jedi") if m in sys.modules),
+  "read_back": open("probe.txt").read()}))
+`;
+
+async function probe(browser, baseURL, app) {
+  const host = await openKernelHost(browser, baseURL, { page: app });
+  try {
+    const id = await startKernel(host);
+    const r = await execute(host, id, PROBE, { timeoutMs: 120_000 });
+    expect(r.status, JSON.stringify(r.error)).toBe("ok");
+    const plugins = await host.page.evaluate(() => window.jupyterapp.listPlugins()
+      .filter((p) => window.jupyterapp.isPluginActivated(p)));
+    expect(host.external, "requests that left the site").toEqual([]);
+    return { report: JSON.parse(textOf(r.outputs).trim().split("\n").pop()), plugins };
+  } finally {
+    await host.close();
+  }
+}
+
+test("the grader's page runs the students' kernel, with the notebook UI left out", async ({ browser, baseURL }) => {
+  test.setTimeout(5 * 60_000);
+  const grade = await probe(browser, baseURL, "grade");
+  const notebooks = await probe(browser, baseURL, "notebooks");
+  expect(grade.report).toEqual(notebooks.report);
+  expect(grade.report.read_back).toBe("written");
+  expect(grade.report.modules).toEqual(["IPython", "comm", "ipykernel", "jedi", "pyodide_kernel"]);
+  for (const p of ["@jupyterlite/pyodide-kernel-extension:kernel", "@jupyterlite/services-extension:kernel-manager",
+    "@jupyterlite/application-extension:service-worker-manager"]) {
+    expect(grade.plugins, p).toContain(p);
+  }
+  // the notebook page starts ~190 plugins; the grader's, a few dozen, none of a notebook's UI
+  expect(notebooks.plugins.length).toBeGreaterThan(150);
+  expect(grade.plugins.length).toBeLessThan(notebooks.plugins.length / 2);
+  expect(grade.plugins.filter((p) => /notebook-extension|codemirror|completer|jupyterlab-manager|anywidget/.test(p))).toEqual([]);
+});
