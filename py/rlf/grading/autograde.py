@@ -317,13 +317,18 @@ def _plan(master: dict, submission, student_id: str, scan: bool) -> dict:
     return _with_answers(base, master, answers)
 
 
-def _demo_labeller(plan_cells: list[dict], master: dict):
-    """Names plan cell ``k`` as the student's notebook numbers it (its place in the release)."""
-    def label(k):
-        mi = plan_cells[k].get("master_index")
-        ri = master["cells"][mi].get("release_index") if mi is not None else None
-        return f"cell {ri + 1}" if isinstance(ri, int) else f"grader cell {k}"
-    return label
+def plan_demo_decisions(plan_cells: list[dict], master: dict) -> dict[int, str | None]:
+    """:func:`rlf.grading.replay.demo_decisions` for a plan: cells named as the student's
+    notebook numbers them (their place in the release), and the answers' variables and functions
+    read after the last cell."""
+    final = {x for e in master.get("exercises", {}).values() for x in (e.get("variable"), e.get("function")) if x}
+    return demo_decisions(plan_cells, final, lambda k: _release_label(plan_cells, master, k))
+
+
+def _release_label(plan_cells: list[dict], master: dict, k: int) -> str:
+    mi = plan_cells[k].get("master_index")
+    ri = master["cells"][mi].get("release_index") if mi is not None else None
+    return f"cell {ri + 1}" if isinstance(ri, int) else f"grader cell {k}"
 
 
 def _leave_out_demos(plan_cells: list[dict], master: dict, verdicts: list) -> None:
@@ -332,18 +337,18 @@ def _leave_out_demos(plan_cells: list[dict], master: dict, verdicts: list) -> No
     judge's side)."""
     if not any(c.get("demo") for c in plan_cells):
         return
-    label = _demo_labeller(plan_cells, master)
-    final = {x for e in master.get("exercises", {}).values() for x in (e.get("variable"), e.get("function")) if x}
     try:
-        left_out = [k for k, why in demo_decisions(plan_cells, final, label).items() if why is None]
+        decisions = plan_demo_decisions(plan_cells, master)
     except (RecursionError, MemoryError, ValueError, TypeError):  # a pathological answer cell: replay everything
         return
+    left_out = [k for k, why in decisions.items() if why is None]
     for k in left_out:
         plan_cells[k]["role"] = "demo"
     if left_out:
+        cells = ", ".join(_release_label(plan_cells, master, k) for k in left_out)
         verdicts.append(_v("demo-cells-not-replayed", "info",
                            f"{len(left_out)} demonstration cell(s) of the lesson were not rerun for grading "
-                           f"({', '.join(label(k) for k in left_out)}): no graded answer uses what they compute"))
+                           f"({cells}): no graded answer uses what they compute"))
 
 
 def _checksum_of(sc: dict, mc: dict) -> str:

@@ -18,15 +18,13 @@ and the ``rlf`` package sources.
 
 from __future__ import annotations
 
-import ast
 import copy
 import hashlib
 import json
-import symtable
 from pathlib import Path
 
-from .guard import neutralise_magics
 from .metadata import Problem, cell_info, exercise_specs, source_text
+from .replay import cell_names as _replay_names
 
 CHECK_STUDENT = "rlf-build-check"
 EXECUTED_ROLES = ("context", "locked")
@@ -36,48 +34,16 @@ __all__ = ["cell_names", "needed_cells", "demo_problems", "reference_problems", 
 
 def cell_names(source: str) -> tuple[set[str], set[str]] | None:
     """``(bound, free)`` names of one cell: names it binds at module level, and names it reads
-    that must come from an earlier cell. ``None`` if the cell does not parse.
+    that must come from an earlier cell (:func:`rlf.grading.replay.cell_names`). ``None`` if the
+    cell does not parse.
 
     >>> [sorted(s) for s in cell_names("import numpy as np\\ndef f(x):\\n    return np.sum(x) + k\\ny = f(q)")]
     [['f', 'np', 'y'], ['k', 'q']]
     >>> [sorted(s) for s in cell_names("x = x + 1")]
     [['x'], ['x']]
     """
-    src, cell_magic = neutralise_magics(source)
-    if cell_magic:
-        return set(), set()
-    try:
-        tree = ast.parse(src)
-        top = symtable.symtable(src, "<cell>", "exec")
-    except (SyntaxError, ValueError):
-        return None
-    bound = {s.get_name() for s in top.get_symbols() if s.is_assigned() or s.is_imported()}
-    refs = {s.get_name() for s in top.get_symbols() if s.is_referenced()}
-
-    def nested(t):
-        for ch in t.get_children():
-            for s in ch.get_symbols():
-                if s.is_global() and s.is_referenced():
-                    refs.add(s.get_name())
-            nested(ch)
-
-    nested(top)
-    # a name bound in this cell is still free if the cell reads it before binding it
-    first_load, first_store = {}, {}
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Name):
-            d = first_load if isinstance(node.ctx, ast.Load) else first_store
-            d[node.id] = min(d.get(node.id, 10**9), node.lineno)
-        elif isinstance(node, ast.AugAssign) and isinstance(node.target, ast.Name):
-            first_load[node.target.id] = min(first_load.get(node.target.id, 10**9), node.lineno)
-        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
-            first_store[node.name] = min(first_store.get(node.name, 10**9), node.lineno)
-        elif isinstance(node, (ast.Import, ast.ImportFrom)):
-            for a in node.names:
-                n = (a.asname or a.name).split(".")[0]
-                first_store[n] = min(first_store.get(n, 10**9), node.lineno)
-    free = {n for n in refs if n not in bound or first_load.get(n, 10**9) <= first_store.get(n, 10**9)}
-    return bound, free
+    names = _replay_names(source)
+    return (set(names.binds), set(names.free)) if names.parsed else None
 
 
 def needed_cells(sources: list[str], roots: set[int]) -> set[int]:
@@ -215,27 +181,19 @@ def demo_problems(result, source_nb: dict, *, name: str = "<notebook>", student:
     """One :class:`Problem` per cell tagged ``demo`` that grading the reference would replay all
     the same (a later cell reads what it binds or changes): the tag would only mislead. Whether
     the reference still earns full marks with the demo cells left out is the grading check's."""
-    from .autograde import plan_submission
+    from .autograde import plan_demo_decisions, plan_submission
 
     plan = plan_submission(result.master, json.dumps(result.instructor), student)
-    left_out = {c["master_index"] for c in plan["cells"] if c["role"] == "demo"}
+    why = {plan["cells"][k]["master_index"]: reason
+           for k, reason in plan_demo_decisions(plan["cells"], result.master).items() if reason}
     ids = {c["id"]: i + 1 for i, c in enumerate(source_nb["cells"])}
     problems = []
     for mi, c in enumerate(result.master["cells"]):
-        if c.get("demo") and mi not in left_out:
-            why = next((d for k, d in _demo_reasons(plan, result.master).items() if plan["cells"][k]["master_index"] == mi), "")
+        if mi in why:
             problems.append(Problem(name, ids.get(c["id"]), None,
-                                    f"this cell is tagged demo, but grading replays it: {why}; take the tag "
+                                    f"this cell is tagged demo, but grading replays it: {why[mi]}; take the tag "
                                     "off, or tag the cells that use it too"))
     return problems
-
-
-def _demo_reasons(plan: dict, master: dict) -> dict:
-    from .autograde import _demo_labeller
-    from .replay import demo_decisions
-
-    final = {x for e in master.get("exercises", {}).values() for x in (e.get("variable"), e.get("function")) if x}
-    return {k: why for k, why in demo_decisions(plan["cells"], final, _demo_labeller(plan["cells"], master)).items() if why}
 
 
 def _earned(report) -> list:
