@@ -5,7 +5,9 @@
 //   npm run lessons                         every built lesson
 //   npm run lessons -- path/to/x.md|.ipynb  any notebook (uploaded into the browser's storage)
 //   options: --out FILE (default reports/lessons.json)  --cell-timeout S  --lesson-timeout S
-import { mkdirSync, readFileSync, writeFileSync } from "node:fs";
+import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { createServer } from "node:net";
+import { tmpdir } from "node:os";
 import { basename, dirname, extname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import { spawnSync } from "node:child_process";
@@ -42,15 +44,69 @@ export async function guardNetwork(context, baseUrl) {
   await context.route("**/*", (route) => {
     const url = route.request().url();
     // the exact origin: "http://127.0.0.1:4800" is a prefix of "http://127.0.0.1:48001/…"
-    let same = false;
-    try {
-      same = new URL(url).origin === origin;
-    } catch { /* not a URL: blocked */ }
-    if (same || url.startsWith("data:") || url.startsWith("blob:")) return route.continue();
+    if (sameSite(url, origin) || url.startsWith("data:") || url.startsWith("blob:")) return route.continue();
     external.push(url);
     return route.abort("blockedbyclient");
   });
   return external;
+}
+
+// What a run leaves in the site's storage: the drive, settings, the service worker and its caches.
+const SITE_STORAGE = "cookies,file_systems,indexeddb,local_storage,websql,service_workers,cache_storage,shared_storage,storage_buckets";
+
+/**
+ * A browser profile on disk shared by a series of notebook runs (lessons.spec, `npm run lessons`).
+ * Every run begins with the site's storage empty (drive, settings, service worker and caches are
+ * cleared), as on a first visit, but the HTTP cache and V8's code cache (JupyterLab's compiled
+ * scripts, Pyodide's compiled wasm) carry over, as in a student's browser on any later visit: a
+ * notebook start with `import numpy, matplotlib.pyplot` took 9.3 CPU-s here against 12.4 in a
+ * fresh context (2 cores, 2026-12-22, 10 starts each). The first visit itself is what the
+ * shell-offline and kernel-prewarm specs test, in fresh contexts.
+ *
+ * Nothing may leave the site, and request routing (guardNetwork) would switch the HTTP cache off,
+ * so the guard here is the profile's proxy: a local port that drops every connection, with only
+ * the site's host:port let past it; `<-loopback>` switches off Chromium's implicit bypass for
+ * loopback, so other local ports are blocked too. Every request to another origin is recorded.
+ */
+export async function openWarmProfile(baseUrl) {
+  const { chromium } = await import("playwright-core");
+  const { host, origin } = new URL(baseUrl);
+  const sink = createServer((socket) => socket.destroy());
+  await new Promise((ok) => sink.listen(0, "127.0.0.1", ok));
+  const dir = mkdtempSync(join(tmpdir(), "rlf-profile-"));
+  const context = await chromium.launchPersistentContext(dir, {
+    executablePath: findBrowser({ required: true }), headless: true, args: CHROMIUM_ARGS,
+    proxy: { server: `http://127.0.0.1:${sink.address().port}`, bypass: `<-loopback>,${host}` },
+  });
+  const blank = context.pages()[0] || await context.newPage();
+  const cdp = await context.newCDPSession(blank);
+  let external = [];
+  context.on("request", (req) => {
+    const url = req.url();
+    if (!sameSite(url, origin) && !url.startsWith("data:") && !url.startsWith("blob:") && !external.includes(url)) external.push(url);
+  });
+  return {
+    context,
+    /** Empty the site's storage; returns the list this run's outside requests are recorded in. */
+    async begin() {
+      await cdp.send("Storage.clearDataForOrigin", { origin, storageTypes: SITE_STORAGE });
+      external = [];
+      return external;
+    },
+    async close() {
+      await context.close();
+      sink.close();
+      rmSync(dir, { recursive: true, force: true });
+    },
+  };
+}
+
+function sameSite(url, origin) {
+  try {
+    return new URL(url).origin === origin;
+  } catch {
+    return false;
+  }
 }
 
 // In-page helpers, evaluated inside the JupyterLite page (window.jupyterapp is exposed).
@@ -134,13 +190,14 @@ export async function uploadNotebook(page, path, notebook) {
 }
 
 /**
- * Run one notebook in a fresh browser context (fresh storage, fresh kernel).
+ * Run one notebook with fresh storage and a fresh kernel: in a fresh browser context, or in a
+ * page of `profile` (openWarmProfile: the same, with warm HTTP and code caches).
  * `lesson` is {name, path} for a built lesson or {name, notebook} for an uploaded one.
  */
 export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 300_000, kernelTimeoutMs = 240_000,
-  onConsole, inspect, beforeRun } = {}) {
-  const context = await browser.newContext();
-  const external = await guardNetwork(context, baseUrl);
+  onConsole, inspect, beforeRun, profile } = {}) {
+  const context = profile ? profile.context : await browser.newContext();
+  const external = profile ? await profile.begin() : await guardNetwork(context, baseUrl);
   const page = await context.newPage();
   const consoleErrors = [];
   const transfer = { bytes: 0, requests: 0 };
@@ -191,7 +248,7 @@ export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 30
   } catch (err) {
     report.error = { cell: null, ename: "RunnerError", evalue: err.message.split("\n")[0], traceback: err.stack || "" };
   } finally {
-    report.externalRequests = external;
+    report.externalRequests = [...external];
     report.bytesTotal = transfer.bytes;
     report.requests = transfer.requests;
     if (external.length) {
@@ -199,7 +256,8 @@ export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 30
       report.error = report.error || { cell: null, ename: "ExternalRequest", evalue: `tried to fetch ${external[0]}`, traceback: "" };
     }
     report.consoleErrors = consoleErrors.slice(0, 20);
-    await context.close();
+    if (profile) await page.close();
+    else await context.close();
   }
   return report;
 }
@@ -241,19 +299,19 @@ export async function runLessonsCli(argv) {
     ? opts.files.map((f) => ({ name: basename(f).replace(/\.(md|ipynb)$/, ""), notebook: readNotebook(f) }))
     : builtLessons();
   const { server, url } = await serve({ root: DIST, port: 0 });
-  const browser = await launchBrowser();
+  const profile = await openWarmProfile(url);
   const reports = [];
   try {
     for (const lesson of lessons) {
       process.stdout.write(`[lessons] ${lesson.name} … `);
-      const r = await runNotebook(browser, url, lesson, { cellTimeoutMs: opts.cellTimeout * 1000,
-        kernelTimeoutMs: opts.kernelTimeout * 1000 });
+      const r = await runNotebook(null, url, lesson, { cellTimeoutMs: opts.cellTimeout * 1000,
+        kernelTimeoutMs: opts.kernelTimeout * 1000, profile });
       reports.push(r);
       process.stdout.write(r.ok ? `ok (kernel idle ${r.kernelIdleSeconds.toFixed(1)} s, run-all ${r.runAllSeconds.toFixed(1)} s)\n`
         : `FAILED\n${formatFailure(r)}\n`);
     }
   } finally {
-    await browser.close();
+    await profile.close();
     server.close();
   }
   mkdirSync(dirname(opts.out), { recursive: true });

@@ -3,15 +3,24 @@
 import { mkdirSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
-import { builtLessons, formatFailure, runNotebook } from "../../tools/run-lessons.mjs";
+import { builtLessons, formatFailure, openWarmProfile, runNotebook } from "../../tools/run-lessons.mjs";
 import { AXE } from "./shell-helpers.mjs";
 
 const REPORTS = join(import.meta.dirname, "..", "..", "reports");
 const timings = {};
 
-test.afterAll(() => {
+// One browser profile per worker (tools/run-lessons.mjs, openWarmProfile): each lesson starts with
+// the site's storage empty and its own kernel, but with the HTTP and code caches of the lessons
+// before it, as on a student's later visits; 2.4 CPU-s less per lesson than a fresh context (7
+// short lessons, 110 against 93 CPU-s, 2 cores, 2026-12-22). First visits are shell-offline's.
+let profile = null;
+const warm = async (baseURL) => (profile ??= await openWarmProfile(baseURL));
+
+test.afterAll(async () => {
   mkdirSync(REPORTS, { recursive: true });
   writeFileSync(join(REPORTS, `lesson-timings-${process.pid}.json`), JSON.stringify(timings, null, 1));
+  await profile?.close();
+  profile = null;
 });
 
 // The lessons run on both Playwright workers (each test opens its own context), the ones that
@@ -33,7 +42,7 @@ for (const lesson of builtLessons().sort((a, b) => weight(a.name) - weight(b.nam
     const long = weight(lesson.name) < LONG_FIRST.length;
     if (long) test.setTimeout(25 * 60_000);
     const r = await runNotebook(browser, baseURL, lesson, { cellTimeoutMs: (long ? 600 : 300) * 1000,
-      inspect: AXE_LESSONS.includes(lesson.name) ? axeInNotebook : undefined });
+      inspect: AXE_LESSONS.includes(lesson.name) ? axeInNotebook : undefined, profile: await warm(baseURL) });
     timings[lesson.name] = { kernelIdleSeconds: r.kernelIdleSeconds, runAllSeconds: r.runAllSeconds };
     expect(r.externalRequests, "requests that left the site").toEqual([]);
     expect(r.ok, r.error ? formatFailure(r) : "").toBe(true);
@@ -51,7 +60,7 @@ for (const lesson of builtLessons().sort((a, b) => weight(a.name) - weight(b.nam
 // run the same way in tests/py/test_lessons.py).
 test("a graded lesson's student version runs all its cells with no student id set", async ({ browser, baseURL }) => {
   const lesson = builtLessons().find((l) => l.name === "03-intuition");
-  const r = await runNotebook(browser, baseURL, { name: lesson.name, path: `lessons/${lesson.name}.ipynb` });
+  const r = await runNotebook(browser, baseURL, { name: lesson.name, path: `lessons/${lesson.name}.ipynb` }, { profile: await warm(baseURL) });
   expect(r.externalRequests).toEqual([]);
   expect(r.ok, r.error ? formatFailure(r) : "").toBe(true);
   const text = r.cells.map((c) => c.text).join("\n");
