@@ -6,7 +6,8 @@
 //                                     merge them into OUT's gradebook, no re-grading)
 //                    [--lms-points all|authoritative]  (the LMS exports with every point, or
 //                                     without the advisory points of instant-feedback exercises)
-//                    [--ahead N]     (open N fresh browser contexts ahead of need; default 0)
+//                    [--ahead N]     (a fresh browser context per attempt, N of them opened ahead of
+//                                     need; default 0: each job its own profile, gradingSlot)
 //                    [--no-scan]     (leave out the static scan of answer cells: for testing that
 //                                     the judge split alone keeps grades honest; never for a class)
 //
@@ -16,8 +17,8 @@
 // the inputs of the hidden cases, and the demo cells the submission does not need left out
 // (py/rlf/grading/replay.py). The plan runs in a fresh JupyterLite Pyodide kernel, the students'
 // own, started from lite/grade/ (the notebook app without its UI plugins, tools/build.py), in a
-// fresh browser context of headless Chromium (one browser, reused; a new context for every attempt),
-// which returns plain data: the answers and what the student's functions returned. No answer
+// new page of headless Chromium with the site's storage emptied first (each job its own browser
+// profile, one attempt at a time: gradingSlot), which returns plain data: the answers and what the student's functions returned. No answer
 // key, expected value, test or nonce ever enters that kernel; the judge grades the returned
 // data against the master. Writes OUT/records/*.json, then (tools/gradebook.py) OUT/gradebook.csv,
 // OUT/gradebook.json, the LMS CSVs, OUT/feedback/*.txt, OUT/manual/*.csv
@@ -27,10 +28,11 @@
 // rest (--no-resume grades everything again).
 import { createHash } from "node:crypto";
 import { spawn, spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, readFileSync, readdirSync, renameSync, statSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, renameSync, rmSync, statSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
 import { basename, dirname, join, relative, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
-import { execute, openKernelHost, startKernel } from "./kernel-exec.mjs";
+import { execute, loadKernelPage, openKernelHost, startKernel } from "./kernel-exec.mjs";
 import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
 import { whoSubmitted } from "./submission-id.mjs";
@@ -232,8 +234,9 @@ const MAX_REPLAYS = 3;
 export const MAX_SUBMISSION_CHARS = 20_000_000; // restarts without a failing cell before the rest is not run at all
 const NOT_RUN = "was not run: earlier cells kept hitting the limits";
 
-// One submission: each attempt in a fresh browser context (its own drive, storage and
-// kernel), so nothing a student writes outlives the attempt or reaches another submission.
+// One submission: each attempt with the site's storage empty and a kernel of its own (a new page
+// of its job's profile after the storage is cleared, or a fresh browser context with --ahead), so
+// nothing a student writes outlives the attempt or reaches another submission.
 async function gradeOne(openHost, sub, masters, opts, snippets, judge) {
   const t0 = Date.now();
   const deadline = t0 + opts.notebookTimeout * 1000;
@@ -306,7 +309,7 @@ async function gradeOne(openHost, sub, masters, opts, snippets, judge) {
         skipWhy[failed.k] = failed.why;
         // Still failing after the replays: leave out every cell from this one on, once.
         if (attempt === MAX_REPLAYS) for (let j = failed.k + 1; j < info.n_cells; j++) skipWhy[j] ??= NOT_RUN;
-        continue; // replay in a new context (the finally block closes this one)
+        continue; // replay with a new kernel (the finally block closes this page)
       }
       const after = await execute(host, id, snippets.snapshot, { timeoutMs: 60_000 });
       if (after.outputs.filter((o) => o.output_type === "execute_result").length !== 1) {
@@ -417,25 +420,98 @@ function writeAtomic(file, text) {
 // Chromium with its sandbox where the system allows it (not as root, not where user
 // namespaces are off: then it says so and runs without), every request sent through the
 // course's own server as proxy (loopback included), which serves only its own origin, and
-// WebRTC kept to proxied connections (none).
-export async function launchGradingBrowser(proxyUrl) {
+// WebRTC kept to proxied connections (none). With `profileDir`, a persistent profile there
+// (returned as `context`, Playwright's one context of such a browser) instead of a browser.
+export async function launchGradingBrowser(proxyUrl, { profileDir = null, quiet = false } = {}) {
   const { chromium } = await import("playwright-core");
   const executablePath = findBrowser({ required: true });
   const base = CHROMIUM_ARGS.filter((a) => a !== "--no-sandbox").concat([
     "--force-webrtc-ip-handling-policy=disable_non_proxied_udp", "--webrtc-ip-handling-policy=disable_non_proxied_udp"]);
-  const launch = (args, sandbox) => chromium.launch({ executablePath, headless: true, args, chromiumSandbox: sandbox,
+  const options = (args, sandbox) => ({ executablePath, headless: true, args, chromiumSandbox: sandbox,
     proxy: { server: proxyUrl.replace(/\/$/, "") } });
+  const launch = async (args, sandbox) => (profileDir
+    ? { context: await chromium.launchPersistentContext(profileDir, options(args, sandbox)) }
+    : { browser: await chromium.launch(options(args, sandbox)) });
   const root = typeof process.getuid === "function" && process.getuid() === 0;
   if (!root && process.env.RLF_NO_SANDBOX !== "1") {
     try {
-      return { browser: await launch(base, true), sandbox: true };
+      return { ...await launch(base, true), sandbox: true };
     } catch (err) {
-      process.stderr.write(`[grade] Chromium's sandbox is not available here (${err.message.split("\n")[0]}); grading without it\n`);
+      if (!quiet) process.stderr.write(`[grade] Chromium's sandbox is not available here (${err.message.split("\n")[0]}); grading without it\n`);
     }
-  } else {
+  } else if (!quiet) {
     process.stderr.write(`[grade] Chromium's sandbox is off: ${root ? "running as root" : "RLF_NO_SANDBOX=1"}\n`);
   }
-  return { browser: await launch(base.concat(["--no-sandbox"]), false), sandbox: false };
+  return { ...await launch(base.concat(["--no-sandbox"]), false), sandbox: false };
+}
+
+// What an attempt can leave in the site's storage: the drive, settings, a service worker and
+// its caches, and the rest of what a page can write for its origin.
+const SITE_STORAGE = "cookies,file_systems,indexeddb,local_storage,websql,service_workers,cache_storage,shared_storage,storage_buckets";
+
+/**
+ * The kernel hosts of one grading job: a browser profile on disk of its own, used by one attempt
+ * at a time. `open()` empties the site's storage (SITE_STORAGE) and then opens the grader's page
+ * in a new page; the attempt's `close()` closes that page, and with it the kernel's worker. So
+ * nothing a student writes reaches the next attempt, as with a fresh browser context. What does
+ * carry over is Chromium's HTTP cache, which holds only the site's own files (the proxy serves
+ * nothing else, and the Cache API is cleared), and V8's code cache of them. Request routing would
+ * switch that cache off, so the site's server as proxy is the network guard here, as it is for
+ * every attempt. An attempt then costs 6.5 CPU-s instead of 9.4 (page, kernel and `import numpy,
+ * matplotlib.pyplot`, 5 of each interleaved, 2 cores, 2026-12-22). A browser that died (a
+ * crash, the memory bomb) is started again for the next attempt.
+ */
+export function gradingSlot(proxyUrl, { quiet = false } = {}) {
+  const origin = new URL(proxyUrl).origin;
+  let live = null; // {context, cdp, dir}
+  const start = async () => {
+    const dir = mkdtempSync(join(tmpdir(), "rlf-grade-profile-"));
+    const { context, sandbox } = await launchGradingBrowser(proxyUrl, { profileDir: dir, quiet });
+    quiet = true; // said once
+    const blank = context.pages()[0] || await context.newPage();
+    const slot = { context, dir, sandbox, cdp: await context.newCDPSession(blank), dead: false };
+    context.on("close", () => { slot.dead = true; });
+    return slot;
+  };
+  const stop = async (slot) => {
+    await slot.context.close().catch(() => {});
+    rmSync(slot.dir, { recursive: true, force: true });
+  };
+  return {
+    async sandbox() {
+      live ??= await start();
+      return live.sandbox;
+    },
+    async open() {
+      if (live && live.dead) {
+        await stop(live);
+        live = null;
+      }
+      live ??= await start();
+      // one attempt at a time: close whatever the last one left open, then empty the storage
+      for (const page of live.context.pages().slice(1)) await page.close().catch(() => {});
+      try {
+        await live.cdp.send("Storage.clearDataForOrigin", { origin, storageTypes: SITE_STORAGE });
+      } catch {
+        await stop(live); // a profile that cannot be cleared is not used again
+        live = await start();
+        await live.cdp.send("Storage.clearDataForOrigin", { origin, storageTypes: SITE_STORAGE });
+      }
+      const { context } = live;
+      const page = await context.newPage();
+      try {
+        await loadKernelPage(page, proxyUrl);
+      } catch (err) {
+        await page.close().catch(() => {});
+        throw err;
+      }
+      return { context, page, close: () => page.close() };
+    },
+    async close() {
+      if (live) await stop(live);
+      live = null;
+    },
+  };
 }
 
 export async function runGradeCli(argv) {
@@ -486,17 +562,28 @@ export async function runGradeCli(argv) {
   const t0 = Date.now();
   let graded = 0;
   if (todo.length) {
-    const { browser, sandbox } = await launchGradingBrowser(url);
+    const jobs = Math.min(opts.jobs, todo.length);
+    // By default each job grades in a browser profile of its own (gradingSlot), one attempt at a
+    // time. With --ahead N, every attempt takes a fresh context of one shared browser instead,
+    // N of them opened in advance, so that a page loads and its kernel's worker boots while
+    // other submissions run: on a machine with cores to spare. On 2 cores grading 2 at a time,
+    // that only oversubscribed them (npm run bench -- --only grade: see README).
+    let browser = null;
+    let pool = null;
+    const slots = [];
+    let sandbox;
+    if (opts.ahead > 0) {
+      ({ browser, sandbox } = await launchGradingBrowser(url));
+      pool = hostPool(() => openKernelHost(browser, url), Math.min(opts.ahead, todo.length));
+    } else {
+      for (let k = 0; k < jobs; k++) slots.push(gradingSlot(url, { quiet: k > 0 }));
+      sandbox = await slots[0].sandbox();
+    }
     console.log(`[grade] Chromium sandbox ${sandbox ? "on" : "off"}; every request goes through the site's own server`);
-    // Each attempt takes a fresh context. With --ahead N, N of them are opened in advance, so
-    // that a page loads and its kernel's worker boots while other submissions run: on a
-    // machine with cores to spare. On 2 cores grading 2 at a time, that only oversubscribed
-    // them (npm run bench -- --only grade: see README), so the default is 0.
-    const pool = hostPool(() => openKernelHost(browser, url), Math.min(opts.ahead, todo.length));
-    const openHost = () => pool.take();
     try {
       let next = 0;
-      const worker = async () => {
+      const worker = async (k) => {
+        const openHost = pool ? () => pool.take() : () => slots[k].open();
         while (next < todo.length) {
           const { sub, name } = todo[next++];
           let rec;
@@ -530,10 +617,11 @@ export async function runGradeCli(argv) {
               : `not graded: ${rec.error}`));
         }
       };
-      await Promise.all(Array.from({ length: Math.min(opts.jobs, todo.length) }, worker));
+      await Promise.all(Array.from({ length: jobs }, (_, k) => worker(k)));
     } finally {
-      await pool.close();
-      await browser.close().catch(() => {});
+      if (pool) await pool.close();
+      if (browser) await browser.close().catch(() => {});
+      await Promise.all(slots.map((slot) => slot.close()));
       judge.close();
     }
   } else judge.close();

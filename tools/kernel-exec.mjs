@@ -14,6 +14,12 @@ export async function openKernelHost(browser, baseUrl, { page: app = "grade" } =
   const context = await browser.newContext();
   const external = await guardNetwork(context, baseUrl);
   const page = await context.newPage();
+  await loadKernelPage(page, baseUrl, app);
+  return { context, page, external, close: () => context.close() };
+}
+
+/** Load lite/<app>/ in `page` and wait until it can start kernels. */
+export async function loadKernelPage(page, baseUrl, app = "grade") {
   // The kernel is the students' own; as on their notebook page, its worker starts booting
   // Pyodide while the app loads (tools/kernel_prewarm.py), and the first kernel started here
   // adopts it.
@@ -27,7 +33,6 @@ export async function openKernelHost(browser, baseUrl, { page: app = "grade" } =
     // In-page registry of running kernels, so Node can refer to them by id.
     window.__rlfKernels = new Map();
   });
-  return { context, page, external, close: () => context.close() };
 }
 
 /** Start a fresh kernel; resolves when it answered kernel_info. Returns its id. */
