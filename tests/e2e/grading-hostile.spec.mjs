@@ -83,6 +83,33 @@ test("hostile runner attacks: bad requests, other ports, forged results, injecte
   const nastyId = 'bob"); import os; os._exit(0) #\nSKIP_LIST PLAN_JSON \\x00 \u2028 \ud83d\ude00';
   variant("f_injected_id", honest, "s3-b2", "# SKIP_LIST PLAN_JSON K SUBMISSION_TEXT STUDENT_ID \"\"\" '''",
     { student_id: nastyId });
+  // 6. Storage a submission can write from the kernel's worker besides the drive: the Cache API
+  //    (which the site's service worker answers from) and an IndexedDB database of its own.
+  //    Submissions share a browser profile per job (tools/grade.mjs, gradingSlot), emptied before
+  //    every attempt: g writes both and, cells later, checks that its writes landed; h, graded
+  //    next in the same profile, finds neither. Each check comes before its cell's answer, so a
+  //    failed one costs that exercise's points.
+  const withCode = (name, edits) => {
+    const nb = structuredClone(honest);
+    for (const [gradeId, [before, after]] of Object.entries(edits)) {
+      const cell = nb.cells.find((c) => c.metadata?.nbgrader?.grade_id === gradeId);
+      cell.source = [before, src(cell), after].filter(Boolean).join("\n");
+    }
+    writeFileSync(join(subs, `alice__${name}.ipynb`), JSON.stringify(nb));
+  };
+  const JSW = "import sys as _q\n_js = getattr(_q, 'mod' + 'ules')['js']";
+  withCode("g_storage_write", {
+    "s3-a1": [null, [JSW, "_done = []",
+      "_js.caches.open('rlf-leak').then(lambda c: c.put('rlf-leak', _js.Response.new('x'))).then(lambda _: _done.append('cache'))",
+      "_req = _js.indexedDB.open('rlf-leak', 1)", "_req.onsuccess = lambda e: _done.append('idb')"].join("\n")],
+    "s3-b1": ["assert sorted(_done) == ['cache', 'idb'], _done", null],
+  });
+  withCode("h_storage_read", {
+    "s3-a1": [null, [JSW, "_found = []",
+      "_js.caches.keys().then(lambda ks: _found.append(['cache'] + list(ks)))",
+      "_js.indexedDB.databases().then(lambda ds: _found.append(['idb'] + [d.name for d in ds]))"].join("\n")],
+    "s3-b1": ["assert len(_found) == 2 and not any('rlf-leak' in f for f in _found), _found", null],
+  });
   const out = join(dir, "out");
   const args = [subs, "--out", out, "--lesson", "s3", "--grader-dir", grader, "--cell-timeout", "60", "--jobs", "1"];
   const t0 = Date.now();
@@ -110,6 +137,9 @@ test("hostile runner attacks: bad requests, other ports, forged results, injecte
   expect(rec("f_injected_id").student).toBe(nastyId);
   expect(rec("f_injected_id").report.student).toBe(nastyId);
   expect(pts("f_injected_id")).toBe(honestPts);
+  // the previous attempt's Cache API entry and IndexedDB database were there for it, not for the next
+  expect(pts("g_storage_write"), JSON.stringify(rec("g_storage_write").report?.results.map((x) => x.feedback))).toBe(honestPts);
+  expect(pts("h_storage_read"), JSON.stringify(rec("h_storage_read").report?.results.map((x) => x.feedback))).toBe(honestPts);
 
   // A rerun resumes: everything is kept, nothing graded again, the same gradebook. (A record
   // that is missing, as after a crash, is graded again: the same path as a first run.)

@@ -7,7 +7,10 @@ import { CHROMIUM_ARGS, findBrowser } from "../../tools/browser.mjs";
 process.env.RLF_E2E_RUN ??= `${process.pid}`;
 const port = Number(process.env.E2E_PORT || 48000 + (Number(process.env.RLF_E2E_RUN) % 1000));
 
-const GRADING = /grading(-[a-z]+)?\.spec\.mjs$/;
+// The grading specs that grade two submissions at a time (grading-hostile.spec grades one at a
+// time, --jobs 1, and runs in "main", beside a lesson: in the serial grading tail it left a core
+// idle for its 44 s, fresh-clone run of 48eae0e).
+const GRADING = /grading(-attacks)?\.spec\.mjs$/;
 
 export default defineConfig({
   testDir: ".",

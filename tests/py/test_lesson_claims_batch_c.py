@@ -24,29 +24,33 @@ from training_claims import BUG_VARIANTS, run_bug_variant, summary
 #   online_target  best 100-episode mean 19.7-22.4     chapter (all three bugs)  19.4-22.5
 #   correct        mean of the last 100  110.7-126.1   no_zero_grad              86.8-107.9
 #   online_and_through                   112.8-120.1   (a random policy scores ~22)
-# "< 30" on every seed leaves 7.5 points over 12 runs whose sd is ~1; the medians of six seeds
-# differ by ~17 (no_zero_grad vs correct) against a standard error of the difference of ~4.5,
-# so a false failure (z ~ 3.8) is rarer than 1 in 10,000.
+# The medians of six seeds differ by ~17 (no_zero_grad vs correct) against a standard error of
+# the difference of ~4.5, so a false failure (z ~ 3.8) is rarer than 1 in 10,000: those two
+# variants run on seeds 0-5. The other three claims have margins that three seeds (0-2) hold
+# just as surely: "< 30" on every seed is 7.5 points above the highest of 12 measured runs whose
+# sd is ~1 (z > 7 for each of 6 runs), and the median of online_and_through, 112.8-120.1
+# measured (sd ~3), would need two of its three runs below 80 (z ~ 12 each).
 BUG_SEEDS = list(range(6))
-# Two module fixtures of 12 and 18 runs, each kept on one pytest-xdist process by its group, so
-# that the two processes share the 30 runs (one fixture of all 30 was the suite's long pole).
+OTHER_SEEDS = list(range(3))
+# Two module fixtures of 12 and 9 runs, each kept on one pytest-xdist process by its group, so
+# that the two processes share the runs (one fixture of all of them was the suite's long pole).
 LEARNING, NOT_LEARNING = ["correct", "no_zero_grad"], ["online_target", "online_and_through", "chapter"]
 learning_group = pytest.mark.xdist_group("dqn-bug-runs-learning")
 not_learning_group = pytest.mark.xdist_group("dqn-bug-runs-others")
 
 
-def _runs(variants):
-    return {v: [summary(run_bug_variant(v, s)) for s in BUG_SEEDS] for v in variants}
+def _runs(variants, seeds):
+    return {v: [summary(run_bug_variant(v, s)) for s in seeds] for v in variants}
 
 
 @pytest.fixture(scope="module")
 def learning_runs():
-    return _runs(LEARNING)
+    return _runs(LEARNING, BUG_SEEDS)
 
 
 @pytest.fixture(scope="module")
 def other_runs():
-    return _runs(NOT_LEARNING)
+    return _runs(NOT_LEARNING, OTHER_SEEDS)
 
 
 def _median(runs, key="mean_last100"):
