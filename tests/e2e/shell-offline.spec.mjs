@@ -16,53 +16,12 @@ const { lessons } = manifest();
 // which slows the pages, it has not happened in any run so far; the race itself stays to fix.
 test.use({ trace: { mode: "retain-on-failure", screenshots: true, snapshots: true, sources: true } });
 
-test("after one online visit, lessons open and run with the network cut", async ({ browser }) => {
-  const dir = copyOfDist();
-  const site = await serve({ root: dir, port: 0 });
-  const context = await browser.newContext();
-  const page = await context.newPage();
-  try {
-    await page.goto(`${site.url}index.html`);
-    await expect(page.locator("#offline-status")).toHaveText("Available offline.", { timeout: 120_000 });
-    const first = lessons[0];
-    await page.goto(`${site.url}lesson.html?id=${first.id}`);
-    await waitForKernelIdle(page);
-
-    // the network goes: the server stops and the browser is offline
-    site.server.close();
-    site.server.closeAllConnections();
-    await context.setOffline(true);
-
-    await page.goto(`${site.url}index.html`);
-    await expect(page.locator("#lessons li")).toHaveCount(lessons.length);
-    // really offline: anything not in the cache fails
-    expect(await page.evaluate(() => fetch(`./not-cached-${Date.now()}.txt`).then(() => "fetched", () => "failed"))).toBe("failed");
-
-    const other = lessons[lessons.length - 1]; // never opened online
-    const t0 = Date.now();
-    await page.goto(`${site.url}lesson.html?id=${other.id}`);
-    await waitForKernelIdle(page);
-    const idle = (Date.now() - t0) / 1000;
-    const index = await runNewCell(page, [
-      "import numpy as np, gymnasium as gym, matplotlib",
-      "import rlf.tabular",
-      "env = gym.make('FrozenLake-v1')",
-      "print('offline ok', int(np.arange(4).sum()), env.observation_space.n)",
-    ].join("\n"));
-    expect(await cellText(page, index)).toBe("offline ok 6 16\n");
-    test.info().annotations.push({ type: "offline: navigation -> kernel idle", description: `${idle.toFixed(1)} s` });
-    console.log(`[shell-offline] offline lesson start: navigation -> kernel idle ${idle.toFixed(1)} s`);
-  } finally {
-    await context.close();
-    site.server.close();
-    rmSync(dir, { recursive: true, force: true });
-  }
-});
-
 // Repeat visits: the service worker answers every file the deploy's manifest lists from its
 // cache (sha256-tagged), so the network sees only the pages and the manifest. A redeploy
 // changes a file and its sha256 in the manifest: that file, and only that, is fetched again.
-test("a repeat visit fetches only pages and the manifest; a redeployed file is fetched again", async ({ browser }) => {
+// Then offline: with the server gone and the browser offline, lessons open and run. (One test:
+// as two, each paid for its own copy of dist/, first visit and offline copy, ~40 s of a core.)
+test("a repeat visit fetches only pages and the manifest; a redeployed file is fetched again; offline, lessons run", async ({ browser }) => {
   const dir = copyOfDist();
   const site = await serve({ root: dir, port: 0 });
   const log = [];
@@ -119,6 +78,32 @@ test("a repeat visit fetches only pages and the manifest; a redeployed file is f
     await page.goto(`${site.url}lesson.html?id=${lesson.id}`);
     await waitForKernelIdle(page);
     expect(log.filter((p) => p.startsWith("/lite/static/pyodide/"))).toEqual([]);
+
+    // Then the network goes: the server stops and the browser is offline. The front page and
+    // every lesson (also one never opened) open and run from the cache, the redeployed lock too.
+    site.server.close();
+    site.server.closeAllConnections();
+    await context.setOffline(true);
+
+    await page.goto(`${site.url}index.html`);
+    await expect(page.locator("#lessons li")).toHaveCount(lessons.length);
+    // really offline: anything not in the cache fails
+    expect(await page.evaluate(() => fetch(`./not-cached-${Date.now()}.txt`).then(() => "fetched", () => "failed"))).toBe("failed");
+
+    const other = lessons[lessons.length - 1]; // never opened online
+    const t0 = Date.now();
+    await page.goto(`${site.url}lesson.html?id=${other.id}`);
+    await waitForKernelIdle(page);
+    const idle = (Date.now() - t0) / 1000;
+    const index = await runNewCell(page, [
+      "import numpy as np, gymnasium as gym, matplotlib",
+      "import rlf.tabular",
+      "env = gym.make('FrozenLake-v1')",
+      "print('offline ok', int(np.arange(4).sum()), env.observation_space.n)",
+    ].join("\n"));
+    expect(await cellText(page, index)).toBe("offline ok 6 16\n");
+    test.info().annotations.push({ type: "offline: navigation -> kernel idle", description: `${idle.toFixed(1)} s` });
+    console.log(`[shell-offline] offline lesson start: navigation -> kernel idle ${idle.toFixed(1)} s`);
   } finally {
     await context.close();
     site.server.close();
