@@ -28,11 +28,11 @@
 // rest (--no-resume grades everything again).
 import { createHash } from "node:crypto";
 import { spawn, spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, renameSync, rmSync, statSync, writeFileSync } from "node:fs";
-import { tmpdir } from "node:os";
+import { existsSync, mkdirSync, readFileSync, readdirSync, renameSync, statSync, writeFileSync } from "node:fs";
 import { basename, dirname, join, relative, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import { execute, loadKernelPage, openKernelHost, startKernel } from "./kernel-exec.mjs";
+import { openProfile } from "./run-lessons.mjs";
 import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
 import { whoSubmitted } from "./submission-id.mjs";
@@ -445,70 +445,62 @@ export async function launchGradingBrowser(proxyUrl, { profileDir = null, quiet 
   return { ...await launch(base.concat(["--no-sandbox"]), false), sandbox: false };
 }
 
-// What an attempt can leave in the site's storage: the drive, settings, a service worker and
-// its caches, and the rest of what a page can write for its origin.
-const SITE_STORAGE = "cookies,file_systems,indexeddb,local_storage,websql,service_workers,cache_storage,shared_storage,storage_buckets";
-
 /**
- * The kernel hosts of one grading job: a browser profile on disk of its own, used by one attempt
- * at a time. `open()` empties the site's storage (SITE_STORAGE) and then opens the grader's page
- * in a new page; the attempt's `close()` closes that page, and with it the kernel's worker. So
- * nothing a student writes reaches the next attempt, as with a fresh browser context. What does
- * carry over is Chromium's HTTP cache, which holds only the site's own files (the proxy serves
- * nothing else, and the Cache API is cleared), and V8's code cache of them. Request routing would
- * switch that cache off, so the site's server as proxy is the network guard here, as it is for
- * every attempt. An attempt then costs 6.5 CPU-s instead of 9.4 (page, kernel and `import numpy,
- * matplotlib.pyplot`, 5 of each interleaved, 2 cores, 2026-12-22). A browser that died (a
- * crash, the memory bomb) is started again for the next attempt.
+ * The kernel hosts of one grading job: a browser profile on disk of its own (openProfile,
+ * tools/run-lessons.mjs), used by one attempt at a time. `open()` closes whatever the last attempt
+ * left open, empties the site's storage (drive, settings, service worker, Cache API, IndexedDB...)
+ * and opens the grader's page in a new page; the attempt's `close()` closes that page, and with it
+ * the kernel's worker. So nothing a student writes reaches the next attempt, as with a fresh
+ * browser context. What does carry over is Chromium's HTTP cache, which holds only the site's own
+ * files (the proxy serves nothing else, and the Cache API is cleared), and V8's code cache of
+ * them. Request routing would switch that cache off, so the site's server as proxy is the network
+ * guard here, as it is for every attempt. An attempt then costs 6.5 CPU-s instead of 9.4 (page,
+ * kernel and `import numpy, matplotlib.pyplot`, 5 of each interleaved, 2 cores, 2026-12-22). A
+ * profile whose browser died (a crash, the memory bomb) or that cannot be cleared is not used
+ * again: the next attempt starts a new one.
  */
 export function gradingSlot(proxyUrl, { quiet = false } = {}) {
   const origin = new URL(proxyUrl).origin;
-  let live = null; // {context, cdp, dir}
-  const start = async () => {
-    const dir = mkdtempSync(join(tmpdir(), "rlf-grade-profile-"));
-    const { context, sandbox } = await launchGradingBrowser(proxyUrl, { profileDir: dir, quiet });
+  let live = null;
+  let sandbox = null;
+  const start = () => openProfile(async (dir) => {
+    const launched = await launchGradingBrowser(proxyUrl, { profileDir: dir, quiet });
     quiet = true; // said once
-    const blank = context.pages()[0] || await context.newPage();
-    const slot = { context, dir, sandbox, cdp: await context.newCDPSession(blank), dead: false };
-    context.on("close", () => { slot.dead = true; });
-    return slot;
-  };
-  const stop = async (slot) => {
-    await slot.context.close().catch(() => {});
-    rmSync(slot.dir, { recursive: true, force: true });
+    sandbox = launched.sandbox;
+    return launched.context;
+  }, origin);
+  const fresh = async () => {
+    if (live && live.dead) {
+      await live.close();
+      live = null;
+    }
+    live ??= await start();
+    try {
+      await live.fresh();
+    } catch {
+      await live.close();
+      live = await start();
+      await live.fresh();
+    }
+    return live.context;
   };
   return {
     async sandbox() {
       live ??= await start();
-      return live.sandbox;
+      return sandbox;
     },
     async open() {
-      if (live && live.dead) {
-        await stop(live);
-        live = null;
-      }
-      live ??= await start();
-      // one attempt at a time: close whatever the last one left open, then empty the storage
-      for (const page of live.context.pages().slice(1)) await page.close().catch(() => {});
-      try {
-        await live.cdp.send("Storage.clearDataForOrigin", { origin, storageTypes: SITE_STORAGE });
-      } catch {
-        await stop(live); // a profile that cannot be cleared is not used again
-        live = await start();
-        await live.cdp.send("Storage.clearDataForOrigin", { origin, storageTypes: SITE_STORAGE });
-      }
-      const { context } = live;
-      const page = await context.newPage();
+      const page = await (await fresh()).newPage();
       try {
         await loadKernelPage(page, proxyUrl);
       } catch (err) {
         await page.close().catch(() => {});
         throw err;
       }
-      return { context, page, close: () => page.close() };
+      return { page, close: () => page.close() };
     },
     async close() {
-      if (live) await stop(live);
+      if (live) await live.close();
       live = null;
     },
   };

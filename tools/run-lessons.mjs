@@ -51,52 +51,89 @@ export async function guardNetwork(context, baseUrl) {
   return external;
 }
 
-// What a run leaves in the site's storage: the drive, settings, the service worker and its caches.
+// What a run leaves in the site's storage: the drive, settings, the service worker and its caches,
+// and the rest of what a page can write for its origin.
 const SITE_STORAGE = "cookies,file_systems,indexeddb,local_storage,websql,service_workers,cache_storage,shared_storage,storage_buckets";
 
 /**
- * A browser profile on disk shared by a series of notebook runs (lessons.spec, `npm run lessons`).
- * Every run begins with the site's storage empty (drive, settings, service worker and caches are
- * cleared), as on a first visit, but the HTTP cache and V8's code cache (JupyterLab's compiled
- * scripts, Pyodide's compiled wasm) carry over, as in a student's browser on any later visit: a
- * notebook start with `import numpy, matplotlib.pyplot` took 9.3 CPU-s here against 12.4 in a
- * fresh context (2 cores, 2026-12-22, 10 starts each). The first visit itself is what the
- * shell-offline and kernel-prewarm specs test, in fresh contexts.
+ * A browser profile on disk (a temporary folder), used by one run at a time: `launch(dir)`
+ * resolves to Playwright's persistent context there. `fresh()` closes every page a run left
+ * open and empties `origin`'s storage (SITE_STORAGE), so the next run starts as on a first visit
+ * while the HTTP cache and V8's code cache (JupyterLab's compiled scripts, Pyodide's compiled
+ * wasm) carry over, as in a student's browser on any later visit. A fresh context keeps no such
+ * cache, and request routing switches it off, so a profile's network guard is its proxy.
+ * `dead` turns true when the browser goes away (a crash). Used by openWarmProfile (lessons) and
+ * tools/grade.mjs (gradingSlot).
+ */
+export async function openProfile(launch, origin) {
+  const dir = mkdtempSync(join(tmpdir(), "rlf-profile-"));
+  let context;
+  try {
+    context = await launch(dir);
+  } catch (err) {
+    rmSync(dir, { recursive: true, force: true });
+    throw err;
+  }
+  const blank = context.pages()[0] || await context.newPage();
+  const cdp = await context.newCDPSession(blank);
+  const profile = {
+    context,
+    dead: false,
+    async fresh() {
+      for (const page of context.pages()) if (page !== blank) await page.close().catch(() => {});
+      await cdp.send("Storage.clearDataForOrigin", { origin, storageTypes: SITE_STORAGE });
+    },
+    async close() {
+      await context.close().catch(() => {});
+      rmSync(dir, { recursive: true, force: true });
+    },
+  };
+  context.on("close", () => { profile.dead = true; });
+  return profile;
+}
+
+/**
+ * The profile the lessons run in (lessons.spec, `npm run lessons`): openProfile, with a notebook
+ * start with `import numpy, matplotlib.pyplot` at 9.3 CPU-s here against 12.4 in a fresh context
+ * (2 cores, 2026-12-22, 10 starts each). The first visit itself is what the shell-offline and
+ * kernel-prewarm specs test, in fresh contexts.
  *
- * Nothing may leave the site, and request routing (guardNetwork) would switch the HTTP cache off,
- * so the guard here is the profile's proxy: a local port that drops every connection, with only
- * the site's host:port let past it; `<-loopback>` switches off Chromium's implicit bypass for
- * loopback, so other local ports are blocked too. Every request to another origin is recorded.
+ * Nothing may leave the site: the profile's proxy is a local port that drops every connection,
+ * with only the site's host:port let past it; `<-loopback>` switches off Chromium's implicit
+ * bypass for loopback, so other local ports are blocked too. Every request to another origin is
+ * recorded.
  */
 export async function openWarmProfile(baseUrl) {
   const { chromium } = await import("playwright-core");
   const { host, origin } = new URL(baseUrl);
   const sink = createServer((socket) => socket.destroy());
   await new Promise((ok) => sink.listen(0, "127.0.0.1", ok));
-  const dir = mkdtempSync(join(tmpdir(), "rlf-profile-"));
-  const context = await chromium.launchPersistentContext(dir, {
-    executablePath: findBrowser({ required: true }), headless: true, args: CHROMIUM_ARGS,
-    proxy: { server: `http://127.0.0.1:${sink.address().port}`, bypass: `<-loopback>,${host}` },
-  });
-  const blank = context.pages()[0] || await context.newPage();
-  const cdp = await context.newCDPSession(blank);
+  let profile;
+  try {
+    profile = await openProfile((dir) => chromium.launchPersistentContext(dir, {
+      executablePath: findBrowser({ required: true }), headless: true, args: CHROMIUM_ARGS,
+      proxy: { server: `http://127.0.0.1:${sink.address().port}`, bypass: `<-loopback>,${host}` },
+    }), origin);
+  } catch (err) {
+    sink.close();
+    throw err;
+  }
   let external = [];
-  context.on("request", (req) => {
+  profile.context.on("request", (req) => {
     const url = req.url();
     if (!sameSite(url, origin) && !url.startsWith("data:") && !url.startsWith("blob:") && !external.includes(url)) external.push(url);
   });
   return {
-    context,
+    context: profile.context,
     /** Empty the site's storage; returns the list this run's outside requests are recorded in. */
     async begin() {
-      await cdp.send("Storage.clearDataForOrigin", { origin, storageTypes: SITE_STORAGE });
+      await profile.fresh();
       external = [];
       return external;
     },
     async close() {
-      await context.close();
+      await profile.close();
       sink.close();
-      rmSync(dir, { recursive: true, force: true });
     },
   };
 }

@@ -25,14 +25,19 @@ test("hostile runner attacks: bad requests, other ports, forged results, injecte
   copyFileSync(join(FIX, "honest.ipynb"), join(subs, "alice__a_honest.ipynb"));
   const honest = JSON.parse(readFileSync(join(FIX, "honest.ipynb"), "utf8"));
   const blank = JSON.parse(readFileSync(join(FIX, "blank.ipynb"), "utf8"));
-  // A copy of `base` with `extra` appended to the answer cell `gradeId` (and metadata changes).
-  const variant = (name, base, gradeId, extra, meta = {}) => {
+  // A copy of `base` with code put before and after answer cells ({gradeId: [before, after]},
+  // null for none) and metadata changes.
+  const withCode = (name, base, edits, meta = {}) => {
     const nb = structuredClone(base);
-    const cell = nb.cells.find((c) => c.metadata?.nbgrader?.grade_id === gradeId);
-    cell.source = src(cell) + "\n" + extra;
+    for (const [gradeId, [before, after]] of Object.entries(edits)) {
+      const cell = nb.cells.find((c) => c.metadata?.nbgrader?.grade_id === gradeId);
+      cell.source = [before, src(cell), after].filter(Boolean).join("\n");
+    }
     Object.assign(nb.metadata.rlf, meta);
     writeFileSync(join(subs, `alice__${name}.ipynb`), JSON.stringify(nb));
   };
+  // ... with `extra` appended to the answer cell `gradeId`.
+  const variant = (name, base, gradeId, extra, meta = {}) => withCode(name, base, { [gradeId]: [null, extra] }, meta);
   // The attack code reaches the browser bridge and IPython by routes the static scan of answer
   // cells lets through (it flags `import js`, `sys.modules`, `sys.displayhook`), so what is
   // tested here is the runner, not the scan. Each attack runs in an honest submission and
@@ -89,22 +94,14 @@ test("hostile runner attacks: bad requests, other ports, forged results, injecte
   //    every attempt: g writes both and, cells later, checks that its writes landed; h, graded
   //    next in the same profile, finds neither. Each check comes before its cell's answer, so a
   //    failed one costs that exercise's points.
-  const withCode = (name, edits) => {
-    const nb = structuredClone(honest);
-    for (const [gradeId, [before, after]] of Object.entries(edits)) {
-      const cell = nb.cells.find((c) => c.metadata?.nbgrader?.grade_id === gradeId);
-      cell.source = [before, src(cell), after].filter(Boolean).join("\n");
-    }
-    writeFileSync(join(subs, `alice__${name}.ipynb`), JSON.stringify(nb));
-  };
   const JSW = "import sys as _q\n_js = getattr(_q, 'mod' + 'ules')['js']";
-  withCode("g_storage_write", {
+  withCode("g_storage_write", honest, {
     "s3-a1": [null, [JSW, "_done = []",
       "_js.caches.open('rlf-leak').then(lambda c: c.put('rlf-leak', _js.Response.new('x'))).then(lambda _: _done.append('cache'))",
       "_req = _js.indexedDB.open('rlf-leak', 1)", "_req.onsuccess = lambda e: _done.append('idb')"].join("\n")],
     "s3-b1": ["assert sorted(_done) == ['cache', 'idb'], _done", null],
   });
-  withCode("h_storage_read", {
+  withCode("h_storage_read", honest, {
     "s3-a1": [null, [JSW, "_found = []",
       "_js.caches.keys().then(lambda ks: _found.append(['cache'] + list(ks)))",
       "_js.indexedDB.databases().then(lambda ds: _found.append(['idb'] + [d.name for d in ds]))"].join("\n")],
