@@ -178,29 +178,54 @@ async function start() {
 }
 
 async function test() {
+  const t0 = Date.now();
   setup();
   build();
+  const stages = { "set-up and build": (Date.now() - t0) / 1000 };
   const failures = [];
-  const stage = (name, cmd, args, env) => {
+  const stage = (name, cmd, args, env, short) => {
     log(`── ${name}`);
+    const ts = Date.now();
     const status = run(cmd, args, { env: { ...process.env, ...env } });
+    stages[short] = (Date.now() - ts) / 1000;
     if (status !== 0) failures.push(name);
   };
   // One BLAS thread: on 2 shared cores, threaded OpenBLAS made small matmuls ~60x slower.
   const oneThread = { OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1", MKL_NUM_THREADS: "1" };
   // One process per core (pytest-xdist); tests that share an expensive module fixture are
   // kept on one process by an xdist_group mark (--dist loadgroup).
-  stage("Python unit tests (pytest, CPython)", PY, ["-m", "pytest", "-q", "-n", pyWorkers(), "--dist", "loadgroup"], oneThread);
-  stage("JavaScript unit tests (vitest)", join(ROOT, "node_modules", ".bin", "vitest"), ["run"]);
+  stage("Python unit tests (pytest, CPython)", PY, ["-m", "pytest", "-q", "-n", pyWorkers(), "--dist", "loadgroup",
+    "--durations", "12"], oneThread, "pytest");
+  stage("JavaScript unit tests (vitest)", join(ROOT, "node_modules", ".bin", "vitest"), ["run"], {}, "vitest");
   const { findBrowser } = await import("./browser.mjs");
   findBrowser({ required: true }); // clear message and exit 1 when no Chromium is found
   stage("End-to-end tests (Playwright, headless Chromium)", join(ROOT, "node_modules", ".bin", "playwright"), [
     "test",
     "--config",
     join(ROOT, "tests", "e2e", "playwright.config.mjs"),
-  ]);
+  ], {}, "Playwright");
+  stages.total = (Date.now() - t0) / 1000;
+  await reportTimes(stages).catch((err) => log(`no time report: ${err.message}`));
   if (failures.length) die(`failed: ${failures.join("; ")}`);
   log("all tests passed");
+}
+
+// reports/test-times.json: this run's stage times and Playwright's seconds per spec (from
+// reports/e2e.json, when Playwright wrote one), also printed; see tools/test-times.mjs.
+async function reportTimes(stages) {
+  const { e2eTimes, formatTimes, machine } = await import("./test-times.mjs");
+  let e2e = null;
+  const json = join(ROOT, "reports", "e2e.json");
+  try {
+    if (existsSync(json) && statSync(json).mtimeMs >= Date.now() - stages.Playwright * 1000 - 5000) e2e = e2eTimes(JSON.parse(readFileSync(json, "utf8")));
+  } catch (err) {
+    log(`could not read ${relative(ROOT, json)}: ${err.message}`);
+  }
+  const round = (x) => Math.round(x * 10) / 10;
+  const times = { when: new Date().toISOString(), machine: machine(), stages: Object.fromEntries(Object.entries(stages).map(([k, v]) => [k, round(v)])), e2e };
+  mkdirSync(join(ROOT, "reports"), { recursive: true });
+  writeFileSync(join(ROOT, "reports", "test-times.json"), `${JSON.stringify(times, null, 1)}\n`);
+  for (const line of formatTimes(times)) log(line);
 }
 
 // The CPython suite under forced CPU kernels: OpenBLAS's per-CPU matrix kernels (Haswell is

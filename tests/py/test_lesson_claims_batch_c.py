@@ -18,8 +18,9 @@ from training_claims import BUG_VARIANTS, run_bug_variant, summary
 
 # ── 06b: which of the chapter's listed bugs matter ───────────────────────────
 # 15,000 steps is thousands of updates, so the exact returns may differ between CPUs: each
-# claim is asserted over seeds 0-5 (30 runs of ~1 s), on every seed where the measured margin is
-# wide and on medians where it is not. Measured (tests/fixtures/training-spread.jsonl, claims
+# claim is asserted over seeds, on every seed where the measured margin is wide and on medians
+# where it is not. One run costs 5-6 s of a core (correct 5.2 s, online_target 6.2 s, idle AMD
+# EPYC, 2026-12-22), so the 21 runs below are ~2 min of the CPython suite's CPU. Measured (tests/fixtures/training-spread.jsonl, claims
 # "bug:*", seeds 0-5, AMD EPYC with the Haswell and Prescott kernels, which agreed exactly):
 #   online_target  best 100-episode mean 19.7-22.4     chapter (all three bugs)  19.4-22.5
 #   correct        mean of the last 100  110.7-126.1   no_zero_grad              86.8-107.9
