@@ -589,6 +589,11 @@ def test_judge_server_answers_plan_and_judge_requests(master, tmp_path):
 
 
 def test_snapshot_source_runs_standalone_like_the_browser_runner_would():
+    # guard.snapshot() compiles its function on the first call and keeps it in the module, one of
+    # those it snapshots: call it first, so that both snapshots below see the same module state,
+    # whichever test of this process happened to call it before (a fresh-clone run failed here
+    # with the three _SNAPSHOT_FN entries as the only difference).
+    guard.snapshot()
     ns = {}
     exec(guard.SNAPSHOT_SOURCE, ns)
     fresh = ns["_rlf_snapshot"]()
