@@ -8,10 +8,11 @@
 import { spawn, spawnSync } from "node:child_process";
 import { createHash } from "node:crypto";
 import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from "node:fs";
-import { cpus, loadavg, totalmem } from "node:os";
+import { loadavg } from "node:os";
 import { basename, dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import { deepSummary, formatSummary, median } from "./bench-summary.mjs";
+import { machine as describeMachine } from "./test-times.mjs";
 import { builtLessons, launchBrowser, waitForKernel } from "./run-lessons.mjs";
 import { precompress, serve } from "./serve.mjs";
 
@@ -536,7 +537,7 @@ export async function runBenchCli(argv) {
   const log = recordServer(server);
   await precompress(join(ROOT, "dist")); // the server's gzip and ETags are made before any visit
   const browser = opts.pyodide ? await launchBrowser() : null;
-  const machine = { cpus: cpus().length, cpu: cpus()[0]?.model, memory_gb: +(totalmem() / 2 ** 30).toFixed(1), load_start: loadStart };
+  const machine = { ...describeMachine(), load_start: loadStart };
   console.log(`[bench] machine: ${machine.cpu}, ${machine.cpus} cpus, ${machine.memory_gb} GB; load average ${loadStart.join(" ")}`);
   const peersDone = new Set();
   try {

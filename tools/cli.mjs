@@ -199,6 +199,7 @@ async function test() {
   stage("JavaScript unit tests (vitest)", join(ROOT, "node_modules", ".bin", "vitest"), ["run"], {}, "vitest");
   const { findBrowser } = await import("./browser.mjs");
   findBrowser({ required: true }); // clear message and exit 1 when no Chromium is found
+  rmSync(E2E_REPORT, { force: true }); // so the time report reads this run's or none
   stage("End-to-end tests (Playwright, headless Chromium)", join(ROOT, "node_modules", ".bin", "playwright"), [
     "test",
     "--config",
@@ -212,17 +213,17 @@ async function test() {
 
 // reports/test-times.json: this run's stage times and Playwright's seconds per spec (from
 // reports/e2e.json, when Playwright wrote one), also printed; see tools/test-times.mjs.
+const E2E_REPORT = join(ROOT, "reports", "e2e.json"); // written by tests/e2e/playwright.config.mjs
 async function reportTimes(stages) {
   const { e2eTimes, formatTimes, machine } = await import("./test-times.mjs");
   let e2e = null;
-  const json = join(ROOT, "reports", "e2e.json");
   try {
-    if (existsSync(json) && statSync(json).mtimeMs >= Date.now() - stages.Playwright * 1000 - 5000) e2e = e2eTimes(JSON.parse(readFileSync(json, "utf8")));
+    if (existsSync(E2E_REPORT)) e2e = e2eTimes(JSON.parse(readFileSync(E2E_REPORT, "utf8")));
   } catch (err) {
-    log(`could not read ${relative(ROOT, json)}: ${err.message}`);
+    log(`could not read ${relative(ROOT, E2E_REPORT)}: ${err.message}`);
   }
   const round = (x) => Math.round(x * 10) / 10;
-  const times = { when: new Date().toISOString(), machine: machine(), stages: Object.fromEntries(Object.entries(stages).map(([k, v]) => [k, round(v)])), e2e };
+  const times = { when: new Date().toISOString(), machine: { ...machine(), load1: +os.loadavg()[0].toFixed(2) }, stages: Object.fromEntries(Object.entries(stages).map(([k, v]) => [k, round(v)])), e2e };
   mkdirSync(join(ROOT, "reports"), { recursive: true });
   writeFileSync(join(ROOT, "reports", "test-times.json"), `${JSON.stringify(times, null, 1)}\n`);
   for (const line of formatTimes(times)) log(line);

@@ -40,10 +40,10 @@ export function e2eTimes(report, { slowest = 10 } = {}) {
   };
 }
 
-/** What the machine was: cores, CPU model, load (for reading a run's figures next to another's). */
+/** The machine (cores, CPU model, memory), as the bench report and npm test's time report record it. */
 export function machine() {
   const cpus = os.cpus();
-  return { cores: os.availableParallelism(), cpu: cpus.length ? cpus[0].model.trim() : "unknown", load1: os.loadavg()[0] };
+  return { cpus: cpus.length, cpu: cpus[0]?.model, memory_gb: +(os.totalmem() / 2 ** 30).toFixed(1) };
 }
 
 const minutes = (s) => `${(s / 60).toFixed(1)} min`;
