@@ -12,9 +12,12 @@ const { lessons } = manifest();
 // repeat visit below lost 1-4 of JupyterLab's chunk loads (net::ERR_ABORTED ~150-230 ms after
 // the navigation, ChunkLoadError, the kernel never started) in both fresh-clone runs of
 // 4c98bab, and in none of the runs before: a race on a repeat visit that comes straight after
-// the first one, not yet explained (see the closing note of 2026-12-18). With the recording on,
+// the first one, not yet explained (see the closing note of 2026-12-18). With the screencast on,
 // which slows the pages, it has not happened in any run so far; the race itself stays to fix.
-test.use({ trace: { mode: "retain-on-failure", screenshots: true, snapshots: true, sources: true } });
+// DOM snapshots are not part of that: they were on in the 4c98bab runs that failed. Left out,
+// the spec alone took 71 CPU-s against 104 (2 cores, idle, 2026-12-22) and passed 3 of 3 runs
+// with two CPU burners beside it.
+test.use({ trace: { mode: "retain-on-failure", screenshots: true, snapshots: false, sources: true } });
 
 // Repeat visits: the service worker answers every file the deploy's manifest lists from its
 // cache (sha256-tagged), so the network sees only the pages and the manifest. A redeploy
