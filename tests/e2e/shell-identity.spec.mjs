@@ -66,14 +66,52 @@ test("an id saved on the front page fills every lesson's set_student cell, and t
   }
 });
 
-// KNOWN BUG (open, 2026-12-18): once in three fresh-clone runs JupyterLab showed its "File
-// Changed ... has changed on disk" dialog during this download, with Python still starting, so
-// the save and the download never came (reruns: 0 of 2 in the same clone). Until the race
-// between the course's writes to the drive and the notebook's save is found, a failure here is
-// retried once; a second failure fails the suite. Every assertion stays.
-test.describe(() => {
-  test.describe.configure({ retries: 1 });
-  test("a notebook that names another id is asked about at download, and the answer goes everywhere", async ({ page }) => {
+// A download while the autosave is still writing waits for it (site/src/shell/lesson-page.js,
+// saveLive). Started beside it, JupyterLab's save saw the other save's newer time on the drive
+// and asked "File Changed ... overwrite or revert?" instead, so no download came (the first test
+// above, once in a loaded fresh-clone run, 2026-12-22). Here the drive holds every notebook save
+// for 1.5 s after writing it, so the two saves overlap on every run.
+test("a download while the autosave is still writing waits for it: no File Changed dialog", async ({ page }) => {
+  await page.goto("index.html");
+  await page.getByLabel("Student id").fill("s1112223");
+  await page.getByRole("button", { name: "Save id" }).click();
+  await page.goto(`lesson.html?id=${first.id}`);
+  await waitForNotebook(page);
+  await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s1112223"\)/);
+  const frame = notebookFrame(page);
+  // the autosave of the filled-in id has finished
+  await expect.poll(() => frame.evaluate(() => window.jupyterapp.shell.currentWidget.context.model.dirty)).toBe(false);
+  await page.waitForTimeout(1000);
+  await frame.evaluate(() => {
+    const contents = window.jupyterapp.serviceManager.contents;
+    const save = contents.save.bind(contents);
+    window.rlfHeldSaves = 0;
+    contents.save = async (path, options) => {
+      const out = await save(path, options);
+      if (options && options.type === "notebook") {
+        window.rlfHeldSaves++;
+        await new Promise((resolve) => setTimeout(resolve, 1500));
+      }
+      return out;
+    };
+    const cells = window.jupyterapp.shell.currentWidget.content.model.cells;
+    for (let i = 0; i < cells.length; i++) {
+      if (cells.get(i).type === "code") {
+        cells.get(i).sharedModel.setSource(`${cells.get(i).sharedModel.getSource()}\n# edited while saving`);
+        break;
+      }
+    }
+  });
+  await expect.poll(() => frame.evaluate(() => window.rlfHeldSaves), { intervals: [20] }).toBe(1); // the autosave is held
+  const file = await download(page);
+  expect(file.text).toContain("# edited while saving");
+  expectOneId(file, first.id, "s1112223");
+  await expect(frame.getByRole("dialog")).toHaveCount(0);
+});
+
+// (This test was retried once since 2026-12-18 for the same File Changed dialog: the race the
+// test above pins down, fixed with it.)
+test("a notebook that names another id is asked about at download, and the answer goes everywhere", async ({ page }) => {
   await page.goto("index.html");
   await page.getByLabel("Student id").fill("s1112223");
   await page.getByRole("button", { name: "Save id" }).click();
@@ -97,7 +135,6 @@ test.describe(() => {
   await page.goto(`lesson.html?id=${second.id}`);
   await waitForNotebook(page);
   await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s9998887"\)/);
-  });
 });
 
 test("with no course id, the id typed in the notebook becomes the course's: no question, one id in the file", async ({ page }) => {

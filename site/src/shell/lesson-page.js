@@ -174,9 +174,28 @@ async function renderDiff() {
   }
 }
 
+// A save the page needs now (download, reset), in line with the autosave below: one save at a
+// time. JupyterLab's save compares the file's time on disk with the time it last read or wrote;
+// a save started while another is still writing sees the first one's newer time and asks "File
+// Changed ... overwrite or revert?", and the download waited behind that dialog for ever
+// (shell-identity.spec, once in a few loaded runs: the download came straight after the page had
+// filled in the student id, whose autosave was still in flight).
 async function saveLive() {
   const p = panel();
-  await p.context.save();
+  clearTimeout(saver.timer);
+  saver.firstPending = null;
+  while (saver.saving) await saver.saving; // the autosave's promise never rejects
+  const run = p.context.save();
+  saver.saving = run.catch(() => {});
+  try {
+    await run;
+  } finally {
+    saver.saving = null;
+    if (saver.again) {
+      saver.again = false;
+      scheduleSave(); // a change that came while this save ran
+    }
+  }
 }
 
 async function resetCell(row) {
