@@ -44,6 +44,16 @@ async function download(page, { answer } = {}) {
   return { name: d.suggestedFilename(), text, nb: JSON.parse(text) };
 }
 
+// The front page saves the id s1112223; then `lesson` opens with it in its set_student cell.
+async function openWithSavedId(page, lesson) {
+  await page.goto("index.html");
+  await page.getByLabel("Student id").fill("s1112223");
+  await page.getByRole("button", { name: "Save id" }).click();
+  await page.goto(`lesson.html?id=${lesson.id}`);
+  await waitForNotebook(page);
+  await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s1112223"\)/);
+}
+
 function expectOneId(file, lessonId, student) {
   expect(file.name).toBe(`${student}__${lessonId}.ipynb`);
   expect(file.nb.metadata.rlf.student_id).toBe(student);
@@ -72,12 +82,7 @@ test("an id saved on the front page fills every lesson's set_student cell, and t
 // above, once in a loaded fresh-clone run, 2026-12-22). Here the drive holds every notebook save
 // for 1.5 s after writing it, so the two saves overlap on every run.
 test("a download while the autosave is still writing waits for it: no File Changed dialog", async ({ page }) => {
-  await page.goto("index.html");
-  await page.getByLabel("Student id").fill("s1112223");
-  await page.getByRole("button", { name: "Save id" }).click();
-  await page.goto(`lesson.html?id=${first.id}`);
-  await waitForNotebook(page);
-  await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s1112223"\)/);
+  await openWithSavedId(page, first);
   const frame = notebookFrame(page);
   // the autosave of the filled-in id has finished
   await expect.poll(() => frame.evaluate(() => window.jupyterapp.shell.currentWidget.context.model.dirty)).toBe(false);
@@ -112,12 +117,7 @@ test("a download while the autosave is still writing waits for it: no File Chang
 // (This test was retried once since 2026-12-18 for the same File Changed dialog: the race the
 // test above pins down, fixed with it.)
 test("a notebook that names another id is asked about at download, and the answer goes everywhere", async ({ page }) => {
-  await page.goto("index.html");
-  await page.getByLabel("Student id").fill("s1112223");
-  await page.getByRole("button", { name: "Save id" }).click();
-  await page.goto(`lesson.html?id=${first.id}`);
-  await waitForNotebook(page);
-  await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s1112223"\)/);
+  await openWithSavedId(page, first);
   await typeIdentity(page, 'set_student("s9998887")');
   const file = await download(page, {
     answer: async () => {
