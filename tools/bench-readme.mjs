@@ -148,14 +148,38 @@ export function widgetsBlock(report) {
   return lines.join("\n");
 }
 
+/**
+ * The test-suite block: where one `npm test` run's time went, from its reports/test-times.json
+ * (tools/test-times.mjs), copied to bench/reports/test-times.json: stage minutes and the specs that
+ * cost the most test-seconds.
+ */
+export function testTimesBlock(report, { specs = 6 } = {}) {
+  const st = report.stages;
+  if (!st || st.total == null) return "No test-suite times in the committed report.";
+  const m = report.machine || {};
+  const min = (s) => (s == null ? "–" : (s / 60).toFixed(1));
+  const stages = Object.entries(st).filter(([k]) => k !== "total").map(([k, s]) => `${k} ${min(s)}`).join(", ");
+  const lines = [
+    `One run of \`npm test\` on ${m.cpu ?? "unknown CPU"}, ${m.cpus ?? "?"} cores, ${String(report.when || "").slice(0, 10) || "undated"}`
+      + ` (load average ${m.load1 ?? "?"} at its end): **${min(st.total)} min** in all (${stages}; minutes).`,
+  ];
+  const e = report.e2e;
+  if (e && e.specs && e.specs.length) {
+    lines.push("", `Playwright's ${Math.round(e.testSeconds).toLocaleString("en-US")} test-seconds over both workers, the largest specs: `
+      + e.specs.slice(0, specs).map((s) => `${s.file.replace(/\.spec\.mjs$/, "")} ${Math.round(s.seconds)} s`).join(", ") + ".");
+  }
+  return lines.join("\n");
+}
+
 // Which committed report each block is generated from (bench/reports/NAME.json).
-export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock, grade: gradeBlock, widgets: widgetsBlock };
-const SOURCE = { "deep-rl": "deep", startup: "bench", grade: "grade", widgets: "widgets" };
+export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock, grade: gradeBlock, widgets: widgetsBlock, "test-times": testTimesBlock };
+const SOURCE = { "deep-rl": "deep", startup: "bench", grade: "grade", widgets: "widgets", "test-times": "testTimes" };
 export const REPORTS = {
   bench: REPORT,
   deep: join(ROOT, "bench", "reports", "deep.json"),
   grade: join(ROOT, "bench", "reports", "grade.json"),
   widgets: join(ROOT, "bench", "reports", "widgets.json"),
+  testTimes: join(ROOT, "bench", "reports", "test-times.json"),
 };
 // A block's report, from {bench, grade} (the committed reports by name).
 const reportFor = (reports, name) => reports[SOURCE[name]] || {};
@@ -188,7 +212,7 @@ export function runReadmeCli(argv) {
     // a run of one bench alone becomes its block's report (grading, widgets, deep RL); any
     // other, the rest's
     const results = fresh.results || [];
-    const kind = !results.length ? "bench" : results.every((r) => r.bench === "grade-throughput") ? "grade"
+    const kind = fresh.stages ? "testTimes" : !results.length ? "bench" : results.every((r) => r.bench === "grade-throughput") ? "grade"
       : results.every((r) => String(r.name || "").startsWith("widget-")) ? "widgets"
         : results.every((r) => "steps_to_475" in r) ? "deep" : "bench";
     mkdirSync(dirname(REPORTS[kind]), { recursive: true });

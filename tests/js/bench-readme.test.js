@@ -3,7 +3,7 @@
 // a figure was typed by hand or the report changed without regenerating the README.
 import { readFileSync } from "node:fs";
 import { describe, expect, test } from "vitest";
-import { README, REPORT, REPORTS, deepBlock, gradeBlock, renderReadme, staleBlocks, widgetsBlock } from "../../tools/bench-readme.mjs";
+import { README, REPORT, REPORTS, deepBlock, gradeBlock, renderReadme, staleBlocks, testTimesBlock, widgetsBlock } from "../../tools/bench-readme.mjs";
 
 const report = JSON.parse(readFileSync(REPORTS.deep, "utf8"));
 const startupReport = JSON.parse(readFileSync(REPORT, "utf8"));
@@ -91,5 +91,24 @@ describe("README widget figures", () => {
     expect(text).toContain("| `widget-click` | a click | 10 | 120.0 ms | 200.0 ms | median ≤ 100 ms | **no** |");
     expect(text).toContain("| `widget-x` | a pull | 5 | 50.0 ms | 60.0 ms | – | – |");
     expect(text).toContain("| `widget-play` | play | 5 s | 12.3 redraws/s (999 episodes/s) | – | ≥ 10 redraws/s | yes |");
+  });
+});
+
+describe("README test-suite figure", () => {
+  const times = { when: "2026-12-25T12:00:00Z", machine: { cpus: 2, cpu: "Test CPU", memory_gb: 23, load1: 3.5 },
+    stages: { "set-up and build": 90, pytest: 240, vitest: 12, Playwright: 1000, total: 1342 },
+    e2e: { testSeconds: 1900.4, specs: [{ file: "lessons.spec.mjs", project: "main", seconds: 800.2, tests: 3 },
+      { file: "grading.spec.mjs", project: "grading", seconds: 98, tests: 4 }] } };
+  test("the block states the run's machine, date, stage minutes and largest specs", () => {
+    const text = testTimesBlock(times);
+    expect(text).toContain("Test CPU, 2 cores, 2026-12-25 (load average 3.5 at its end): **22.4 min** in all");
+    expect(text).toContain("set-up and build 1.5, pytest 4.0, vitest 0.2, Playwright 16.7; minutes");
+    expect(text).toContain("Playwright's 1,900 test-seconds over both workers, the largest specs: lessons 800 s, grading 98 s.");
+    expect(testTimesBlock({})).toBe("No test-suite times in the committed report.");
+  });
+  test("a hand edit of the block is caught", () => {
+    const doc = renderReadme("<!-- bench:test-times -->\n<!-- /bench:test-times -->", { testTimes: times });
+    expect(staleBlocks(doc, { testTimes: times }, [])).toEqual([]);
+    expect(staleBlocks(doc.replace("22.4 min", "19.9 min"), { testTimes: times }, [])).toEqual(["test-times"]);
   });
 });
