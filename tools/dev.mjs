@@ -8,9 +8,10 @@
 // Rebuilt files go into an overlay (build/dev-overlay/) served in front of dist/: dist/ stays
 // the student site of the last full build, so nothing of the instructor build can be deployed.
 import { spawn } from "node:child_process";
-import { cpSync, createReadStream, existsSync, mkdirSync, readFileSync, rmSync, statSync, watch } from "node:fs";
+import { cpSync, createReadStream, existsSync, mkdirSync, readFileSync, rmSync, statSync } from "node:fs";
 import { createInterface } from "node:readline";
 import { basename, extname, join, relative, resolve, sep } from "node:path";
+import { watchTree } from "./watch.mjs";
 
 const ROOT = resolve(import.meta.dirname, "..");
 const log = (msg) => process.stdout.write(`[dev] ${msg}\n`);
@@ -248,8 +249,8 @@ export async function dev({ root = ROOT, dist = join(ROOT, "dist"), overlay = jo
       pump();
     }, 80));
   };
-  const watchers = ["lessons", "py", "site"].filter((d) => existsSync(join(root, d))).map((d) =>
-    watch(join(root, d), { recursive: true }, (_ev, name) => name && onChange(relative(root, join(root, d, String(name))))));
+  // fs.watch alone loses a lesson after one rename-style save (sed -i, most editors): tools/watch.mjs
+  const watcher = watchTree(root, ["lessons", "py", "site"].filter((d) => existsSync(join(root, d))), onChange);
 
   say(`serving ${relative(ROOT, dist) || dist} at ${url}  (watching lessons/, py/, site/; Ctrl+C to stop)`);
   say(`side by side: ${url}__dev/compare.html?id=04c-q-learning`);
@@ -264,7 +265,7 @@ export async function dev({ root = ROOT, dist = join(ROOT, "dist"), overlay = jo
       }
     },
     close() {
-      for (const w of watchers) w.close();
+      watcher.close();
       for (const res of clients) res.end();
       worker.stop();
       server.closeAllConnections?.();

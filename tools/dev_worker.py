@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import re
 import shutil
 import sys
 import tempfile
@@ -29,82 +28,24 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from lessons import LessonError, content_hash, hide_key_cells, is_graded, load_lesson, search_entry  # noqa: E402
-from rlf.grading.assign import assign_all  # noqa: E402  (imported once, not per edit)
-from rlf.grading.metadata import MetadataError  # noqa: E402
+from lessons import LessonError, check_lessons, content_hash, hide_key_cells, is_graded, lesson_ids, search_entry  # noqa: E402
+import rlf.grading.assign  # noqa: E402,F401  (imported once, not per edit)
+import rlf.grading.buildcheck  # noqa: E402,F401
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def cell_lines(text: str) -> list[int]:
-    """The 1-based line where each cell of a MyST-markdown lesson starts, in jupytext's order:
-    markdown cells are the text between code cells and `+++` breaks; code cells are fenced
-    ```{code-cell}. The YAML header is no cell.
-
-    >>> cell_lines("---\\nrlf: {}\\n---\\n\\n# T\\n\\n```{code-cell} ipython3\\nx = 1\\n```\\n\\n+++\\n\\nmore\\n")
-    [5, 7, 13]
-    """
-    lines = text.split("\n")
-    i = 0
-    if lines and lines[0].strip() == "---":
-        i = 1
-        while i < len(lines) and lines[i].strip() != "---":
-            i += 1
-        i += 1
-    starts: list[int] = []
-    md_start = None
-    while i < len(lines):
-        line = lines[i]
-        if line.startswith("```{code-cell}"):
-            if md_start is not None:
-                starts.append(md_start)
-                md_start = None
-            starts.append(i + 1)
-            i += 1
-            while i < len(lines) and lines[i].rstrip() != "```":
-                i += 1
-        elif line.strip() == "+++" or line.startswith("+++ {"):
-            if md_start is not None:
-                starts.append(md_start)
-            md_start = None
-        elif line.strip() and md_start is None:
-            md_start = i + 1
-        i += 1
-    if md_start is not None:
-        starts.append(md_start)
-    return starts
-
-
-def locate(message: str, path: Path, cell0: int | None = None) -> dict:
-    """File, cell (1-based, as JupyterLab counts) and line of a build error. `cell0` is the
-    0-based cell index when the error knows it; otherwise "cell N" (0-based, as tools/lessons.py
-    words it) or a grade id found in the message."""
+def failure(err: Exception, src: Path) -> dict:
+    """A refused lesson as the dev server shows it: the build's own message, and its first place
+    (file relative to the repo, cell and line 1-based as JupyterLab and editors count) from the
+    error's structured ``where``, not parsed back out of the text."""
+    where = next((w for w in getattr(err, "where", []) if w.get("line") or w.get("cell")), None)
+    where = where or {"file": str(src), "line": None, "cell": None}
     try:
-        rel = str(path.relative_to(ROOT))
+        rel = str(Path(where["file"]).resolve().relative_to(ROOT))
     except ValueError:
-        rel = str(path)
-    where = {"file": rel, "cell": None, "line": None}
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError:
-        return where
-    lines = text.split("\n")
-    starts = cell_lines(text)
-    if cell0 is None:
-        m = re.search(r"\bcell (\d+)", message)
-        if m:
-            cell0 = int(m.group(1))
-    if cell0 is None:
-        g = re.search(r"grade[_ ]id[^a-z0-9]*([a-z0-9][a-z0-9-]*)|\((s\d+[a-z]?-[a-z0-9-]+)\)", message)
-        gid = g and (g.group(1) or g.group(2))
-        for k, start in enumerate(starts if gid else []):
-            end = starts[k + 1] if k + 1 < len(starts) else len(lines) + 1
-            if re.search(rf"grade_id:\s*{re.escape(gid)}\s*$", "\n".join(lines[start - 1:end - 1]), re.M):
-                cell0 = k
-                break
-    if cell0 is not None and 0 <= cell0 < len(starts):
-        where["cell"], where["line"] = cell0 + 1, starts[cell0]
-    return where
+        rel = str(where["file"])
+    return {"ok": False, "error": str(err), "file": rel, "cell": where.get("cell"), "line": where.get("line")}
 
 
 class Site:
@@ -160,23 +101,23 @@ def _write_nb(path: Path, nb: dict) -> int:
 
 
 def build_lesson(src: Path, site: Site) -> dict:
+    """Rebuild one saved lesson into the overlay after the build's own checks of it
+    (tools/lessons.py `check_lessons`: headers, metadata, markers, its lesson id against the other
+    sources' and its reference solutions graded against their keys), so that the dev loop never
+    publishes what `npm run build` would refuse."""
     t0 = time.perf_counter()
     try:
-        nb = load_lesson(src)
-        nb["metadata"]["rlf"]["id"] = src.stem
-        if is_graded(nb):
-            result = assign_all(nb, name=src.name)
+        [(_, nb, result)] = check_lessons(src.parent, paths=[src], reference_for={src},
+                                          cache=ROOT / "build" / "reference-check.json",
+                                          known_ids=lesson_ids(src.parent, skip=src))
+        if result is not None:
             student, instructor = result.student, result.instructor
         else:
             student = instructor = nb
-    except MetadataError as e:
-        first = next((p.cell_index for p in e.problems if p.cell_index is not None), None)
-        return {"ok": False, "error": str(e), **locate(str(e), src, None if first is None else first - 1)}
-    except (LessonError, ValueError) as e:
-        return {"ok": False, "error": str(e), **locate(str(e), src)}
+    except LessonError as e:
+        return failure(e, src)
     except Exception as e:  # a bug in a transform: still say which lesson
-        return {"ok": False, "error": f"{type(e).__name__}: {e}", **locate(str(e), src),
-                "traceback": traceback.format_exc(limit=6)}
+        return {**failure(e, src), "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc(limit=6)}
     hide_key_cells(student)
     digest = content_hash(student)
     student["metadata"]["rlf"]["content_hash"] = digest

@@ -28,7 +28,17 @@ KERNELSPEC = {"name": "python", "display_name": "Python (Pyodide)", "language": 
 
 
 class LessonError(ValueError):
-    pass
+    """A lesson the build refuses. The message reads `file:line: cell N (grade id): ...`;
+    ``where`` holds the same places as data (``{"file", "line", "cell"}``, 1-based, None when
+    unknown), for tools that point at them (the dev server's error box)."""
+
+    def __init__(self, message: str, where: list[dict] | None = None):
+        super().__init__(message)
+        self.where = list(where or [])
+
+
+def _at(path: Path, line: int | None = None, cell: int | None = None) -> list[dict]:
+    return [{"file": str(path), "line": line or None, "cell": cell}]
 
 
 FENCE = re.compile(r"^(`{3,}|~{3,})\{code-cell\}")
@@ -106,14 +116,14 @@ def check_headers(path: Path, text: str) -> None:
                 yaml.safe_load(body)
         except json.JSONDecodeError as e:
             raise LessonError(f"{path}:{c['header_line']}: {where}: the metadata after '+++' is not JSON: "
-                              f"{e.msg} (column {e.colno + 3})") from None
+                              f"{e.msg} (column {e.colno + 3})", _at(path, c["header_line"], number or None)) from None
         except yaml.YAMLError as e:
             mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
             line = c["header_line"] + (mark.line if mark else 0)
             what = getattr(e, "problem", None) or str(e).split("\n")[0]
             ctx = getattr(e, "context", None)
             raise LessonError(f"{path}:{line}: {where}: the YAML header does not parse: {what}"
-                              + (f" ({ctx})" if ctx else "")) from None
+                              + (f" ({ctx})" if ctx else ""), _at(path, line, number or None)) from None
 
 
 def cell_lines(text: str, nb) -> list[int]:
@@ -134,12 +144,21 @@ def cell_lines(text: str, nb) -> list[int]:
 
 def where_in_source(path: Path, text: str, nb, problems) -> str:
     """Problems (rlf.grading.metadata.Problem) as 'file:line: cell N (grade id): message' lines."""
+    return "\n  ".join(m for m, _ in _placed(path, text, nb, problems))
+
+
+def places_in_source(path: Path, text: str, nb, problems) -> list[dict]:
+    """The same problems as data: ``{"file", "line", "cell"}`` each (LessonError.where)."""
+    return [w for _, w in _placed(path, text, nb, problems)]
+
+
+def _placed(path: Path, text: str, nb, problems) -> list[tuple[str, dict]]:
     starts = cell_lines(text, nb)
     code_body = {s["line"]: s for s in scan_cells(text)}
     out = []
     for p in problems:
         if p.cell_index is None:
-            out.append(f"{path}: {p.message}")
+            out.append((f"{path}: {p.message}", _at(path)[0]))
             continue
         start = starts[p.cell_index - 1] if 0 < p.cell_index <= len(starts) else 0
         line = start
@@ -152,27 +171,27 @@ def where_in_source(path: Path, text: str, nb, problems) -> str:
             line = body + p.line - 1
         loc = f"{path}:{line}" if line else str(path)
         gid = f" ({p.grade_id})" if p.grade_id else ""
-        out.append(f"{loc}: cell {p.cell_index}{gid}: {p.message}")
-    return "\n  ".join(out)
+        out.append((f"{loc}: cell {p.cell_index}{gid}: {p.message}", _at(path, line, p.cell_index)[0]))
+    return out
 
 
 def load_lesson(path: Path) -> dict:
     """Read one source into an nbformat-4 dict, checking its header."""
     if not ID.match(path.stem):
-        raise LessonError(f"{path}: lesson file names look like '06a-q-learning-frozenlake.md' ({ID.pattern})")
+        raise LessonError(f"{path}: lesson file names look like '06a-q-learning-frozenlake.md' ({ID.pattern})", _at(path))
     text = path.read_text(encoding="utf-8")
     check_headers(path, text)
     try:
         nb = jupytext.reads(text, fmt="md:myst")
     except Exception as e:  # noqa: BLE001 - jupytext's own errors, in one line
-        raise LessonError(f"{path}: jupytext cannot read it: {type(e).__name__}: {str(e).splitlines()[0]}") from None
+        raise LessonError(f"{path}: jupytext cannot read it: {type(e).__name__}: {str(e).splitlines()[0]}", _at(path)) from None
     meta = nb.metadata.get("rlf")
     if not isinstance(meta, dict) or not {"title", "section"} <= meta.keys():
-        raise LessonError(f"{path}: the header needs an 'rlf:' block with at least title and section")
+        raise LessonError(f"{path}: the header needs an 'rlf:' block with at least title and section", _at(path, 1))
     starts = cell_lines(text, nb)
     for i, cell in enumerate(nb.cells):
         if cell.cell_type == "code" and (cell.get("outputs") or cell.get("execution_count")):
-            raise LessonError(f"{path}:{starts[i]}: cell {i + 1} carries outputs; sources must not")
+            raise LessonError(f"{path}:{starts[i]}: cell {i + 1} carries outputs; sources must not", _at(path, starts[i], i + 1))
     nb.metadata["kernelspec"] = KERNELSPEC
     nb.metadata["language_info"] = {"name": "python"}
     nb.metadata.pop("jupytext", None)
@@ -226,18 +245,22 @@ def lesson_sources(src: Path) -> list[Path]:
 
 
 def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None = None,
-                  paths: list[Path] | None = None, reference_for: set[Path] | None = None) -> list:
+                  paths: list[Path] | None = None, reference_for: set[Path] | None = None,
+                  known_ids: dict[str, Path] | None = None) -> list:
     """Every check an author's slip can fail, for all lessons, before anything is written:
     headers, metadata and markers (rlf.grading.assign), one `lesson:` id per lesson, and every
     reference solution graded against its key in CPython (rlf.grading.buildcheck).
 
     Returns ``[(path, notebook, AssignResult or None)]``; raises :class:`LessonError` naming
     file, line and cell (1-based) for every problem found. ``paths`` replaces the lessons of
-    ``src``; ``reference_for`` limits the reference check to those files."""
+    ``src``; ``reference_for`` limits the reference check to those files; ``known_ids`` are the
+    lesson ids of sources not in ``paths`` (:func:`lesson_ids`), for the clash check."""
     from rlf.grading.assign import assign_all
     from rlf.grading.metadata import MetadataError
 
-    out, errors, owners = [], [], {}
+    out, errors, where, owners = [], [], [], {}
+    if known_ids:
+        owners.update(known_ids)
     for path in (lesson_sources(src) if paths is None else paths):
         try:
             nb = load_lesson(path)
@@ -248,15 +271,18 @@ def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None
                 try:
                     result = assign_all(nb, name=path.name)
                 except MetadataError as e:
-                    raise LessonError("invalid grading metadata:\n  " + where_in_source(path, text, nb, e.problems)) from None
+                    raise LessonError("invalid grading metadata:\n  " + where_in_source(path, text, nb, e.problems),
+                                      places_in_source(path, text, nb, e.problems)) from None
         except LessonError as e:
             errors.append(str(e))
+            where += e.where
             continue
         lesson = (nb["metadata"]["rlf"] or {}).get("lesson")
         if lesson:
-            if lesson in owners:
+            if lesson in owners and owners[lesson].resolve() != path.resolve():
                 errors.append(f"{path}: lesson id {lesson!r} is also the id of {owners[lesson].name}; "
                               "every lesson needs its own (its gradebook rows and feedback files would collide)")
+                where += _at(path, 1)
             owners.setdefault(lesson, path)
         out.append((path, nb, result))
     if not errors and reference_check:
@@ -267,11 +293,31 @@ def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None
             if problems:
                 errors.append("a reference solution does not earn full marks against its key:\n  "
                               + where_in_source(path, text, nb, problems))
+                where += places_in_source(path, text, nb, problems)
             if free:
                 errors.append("the untouched student version earns points:\n  "
                               + where_in_source(path, text, nb, free))
+                where += places_in_source(path, text, nb, free)
     if errors:
-        raise LessonError("\n".join(errors))
+        raise LessonError("\n".join(errors), where)
+    return out
+
+
+HEADER_LESSON = re.compile(r"^\s+lesson:\s*['\"]?([A-Za-z0-9_.-]+)", re.M)
+
+
+def lesson_ids(src: Path, *, skip: Path | None = None) -> dict[str, Path]:
+    """The `lesson:` id of every source in `src` (from its YAML header alone, without jupytext:
+    cheap enough for the dev loop's clash check on every save), but `skip`'s."""
+    out = {}
+    for p in lesson_sources(src):
+        if skip is not None and p.resolve() == skip.resolve():
+            continue
+        text = p.read_text(encoding="utf-8", errors="replace")
+        head = text.split("\n---", 1)[0] if text.startswith("---") else ""
+        m = HEADER_LESSON.search(head)
+        if m:
+            out.setdefault(m.group(1), p)
     return out
 
 

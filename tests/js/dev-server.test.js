@@ -2,7 +2,7 @@
 // overlay and the page told to reload; a bad one reports file, cell and line; dist/ is never
 // written. Runs the real watcher, worker (jupytext + the assign pipeline) and server on a temp
 // copy of a lesson and a small stand-in for dist/.
-import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync, copyFileSync, readdirSync } from "node:fs";
+import { mkdirSync, mkdtempSync, readFileSync, renameSync, rmSync, writeFileSync, copyFileSync, readdirSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join, resolve } from "node:path";
 import { afterAll, beforeAll, describe, expect, it } from "vitest";
@@ -165,5 +165,39 @@ describe("dev server: edit a lesson, see it rebuilt", () => {
     writeFileSync(src(), good);
     await waitFor((m) => m.type === "fixed" && m.at >= t1);
     await waitFor((m) => m.type === "reload" && m.at >= t1);
+  }, 30_000);
+
+  // sed -i and most editors save by writing a temporary file and renaming it over the lesson: after
+  // one such save Node's recursive fs.watch never reported the lesson again (tools/watch.mjs)
+  it("rename-style saves are noticed, every time", async () => {
+    for (const n of [1, 2, 3]) {
+      const marker = `Rename save ${n} ${Date.now()}`;
+      const t0 = Date.now();
+      const tmpFile = join(tmp, "src", "lessons", `sed${n}XXXX`);
+      writeFileSync(tmpFile, readFileSync(src(), "utf8").replace(/^Rename save .*\n\n/m, "").replace("# 19.3", `${marker}\n\n# 19.3`));
+      renameSync(tmpFile, src());
+      await waitFor((m) => m.type === "reload" && m.id === ID && m.at >= t0);
+      const student = await (await fetch(`${handle.url}lite/files/lessons/${ID}.ipynb`)).json();
+      expect(student.cells.map((c) => [].concat(c.source).join("")).join("\n")).toContain(marker);
+    }
+  }, 60_000);
+
+  // the dev loop runs the build's own lesson checks: a reference solution that no longer earns full
+  // marks against its key is refused with the build's file:line, and nothing is published
+  it("a reference solution that disagrees with its key is refused, as npm run build refuses it", async () => {
+    const good = readFileSync(src(), "utf8");
+    const broken = good.replace("ans_b1 = 0.0 + 0.1 * (0.0 + 0.9 * 0.1 - 0.0)", "ans_b1 = 0.5");
+    expect(broken).not.toBe(good);
+    const t0 = Date.now();
+    writeFileSync(src(), broken);
+    const err = await waitFor((m) => m.type === "error" && m.at >= t0);
+    expect(err.error).toMatch(/reference solution does not earn full marks/);
+    expect(err.error).toContain("s43-b1");
+    expect(err.cell).toBeGreaterThan(0);
+    expect(broken.split("\n").slice(err.line - 1, err.line + 20).join("\n")).toContain("ans_b1 = 0.5"); // in the cell it names
+    const t1 = Date.now();
+    expect(received.some((m) => m.type === "reload" && m.at >= t0 && m.at < t1)).toBe(false);
+    writeFileSync(src(), good);
+    await waitFor((m) => m.type === "fixed" && m.at >= t1);
   }, 30_000);
 });
