@@ -24,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from build_wheel import build_wheel  # noqa: E402
-from lessons import LessonError, build_lessons, check_lessons  # noqa: E402
+from lessons import LessonError, build_lessons, check_lessons, reference_summary  # noqa: E402
 from rlf.grading.metadata import MetadataError  # noqa: E402  (tools/lessons.py puts py/ on the path)
 from pyodide_dist import BuildError, assemble, sha256_of  # noqa: E402
 import kernel_prewarm  # noqa: E402
@@ -147,7 +147,9 @@ def main() -> int:
     try:
         t = step("lessons: check sources, grading metadata and reference solutions")
         checked = check_lessons(ROOT / "lessons", cache=BUILD / "reference-check.json")
-        print(f"[build]   {len(checked)} lessons checked in {time.perf_counter() - t:.1f} s", flush=True)
+        print(f"[build]   {len(checked)} lessons checked in {time.perf_counter() - t:.1f} s; graded in CPython:", flush=True)
+        for line in reference_summary(checked):
+            print(f"[build]     {line}", flush=True)
         if LITE_SRC.exists():
             shutil.rmtree(LITE_SRC)  # rebuilds keep stale files otherwise
         LITE_SRC.mkdir(parents=True)

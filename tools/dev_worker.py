@@ -28,7 +28,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from lessons import LessonError, check_lessons, content_hash, hide_key_cells, is_graded, lesson_ids, search_entry  # noqa: E402
+from lessons import LessonError, check_lessons, content_hash, hide_key_cells, lesson_ids, manifest_entry, search_entry  # noqa: E402
 import rlf.grading.assign  # noqa: E402,F401  (imported once, not per edit)
 import rlf.grading.buildcheck  # noqa: E402,F401
 
@@ -128,9 +128,7 @@ def build_lesson(src: Path, site: Site) -> dict:
     manifest_src = site.read("lessons.json")
     if manifest_src.exists():
         manifest = json.loads(manifest_src.read_text())
-        meta = {k: v for k, v in nb["metadata"]["rlf"].items() if k in ("title", "section", "minutes", "bloom")}
-        entry = {"id": src.stem, "path": f"lessons/{src.stem}.ipynb", "graded": is_graded(nb),
-                 "content_hash": digest, **meta}
+        entry = manifest_entry(src.stem, nb, digest)
         old = next((l for l in manifest["lessons"] if l["id"] == src.stem), None)
         if old is not None:
             old.update(entry)

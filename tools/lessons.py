@@ -235,6 +235,17 @@ def hide_key_cells(nb: dict) -> None:
             cell["metadata"].setdefault("jupyter", {})["source_hidden"] = True
 
 
+def manifest_entry(lesson_id: str, nb: dict, digest: str, exercises: list[str] | None = None) -> dict:
+    """A lesson's entry in the site's lessons.json (rlf.lessons/1): the build writes them all,
+    the dev loop one at a time. ``exercises`` None leaves that key out (the dev loop keeps the
+    last build's list)."""
+    meta = {k: v for k, v in nb["metadata"]["rlf"].items() if k in ("title", "section", "minutes", "bloom")}
+    entry = {"id": lesson_id, "path": f"lessons/{lesson_id}.ipynb", "graded": is_graded(nb), "content_hash": digest}
+    if exercises is not None:
+        entry["exercises"] = exercises
+    return {**entry, **meta}
+
+
 def _write(path: Path, nb: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
@@ -303,6 +314,27 @@ def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None
     return out
 
 
+def reference_summary(checked: list) -> list[str]:
+    """One line per graded lesson of what :func:`check_lessons` graded, for the build's log:
+    its auto-graded items and the points the reference earned on them (all of them, or the check
+    would have stopped the build), what the untouched student version earned (nothing), and the
+    rubric items left to a person."""
+    out = []
+    for path, _nb, result in checked:
+        if result is None:
+            continue
+        ex = result.master.get("exercises", {})
+        auto = [e for e in ex.values() if e.get("kind") != "rubric"]
+        rubric = [e for e in ex.values() if e.get("kind") == "rubric"]
+        pts = sum(float(e.get("points") or 0) for e in auto)
+        line = (f"{path.stem} ({result.master.get('lesson')}): {len(auto)} auto-graded items; the reference earned "
+                f"{pts:g}/{pts:g} points, the untouched version 0")
+        if rubric:
+            line += f"; {len(rubric)} rubric items ({sum(float(e.get('points') or 0) for e in rubric):g} points) for a person"
+        out.append(line)
+    return out
+
+
 HEADER_LESSON = re.compile(r"^\s+lesson:\s*['\"]?([A-Za-z0-9_.-]+)", re.M)
 
 
@@ -361,9 +393,7 @@ def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path, 
         student["metadata"]["rlf"]["content_hash"] = digest
         _write(out / f"{path.stem}.ipynb", student)
         _write(instructor_dir / f"{path.stem}.ipynb", instructor)
-        meta = {k: v for k, v in nb["metadata"]["rlf"].items() if k in ("title", "section", "minutes", "bloom")}
-        lessons.append({"id": path.stem, "path": f"lessons/{path.stem}.ipynb", "graded": graded,
-                        "content_hash": digest, "exercises": exercises, **meta})
+        lessons.append(manifest_entry(path.stem, nb, digest, exercises))
         search[path.stem] = search_entry(student)
     return {"schema": "rlf.lessons/1", "lessons": lessons,
             "search": {"schema": "rlf.search/1", "lessons": search}}
@@ -388,8 +418,10 @@ def main(argv=None) -> int:
     except LessonError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    graded = sum(1 for path, _nb, r in checked if r is not None and (not given or path in given))
-    print(f"ok: {len(checked)} lessons checked; {graded} graded lessons' reference solutions earn full marks, their untouched versions nothing")
+    graded = [(path, nb, r) for path, nb, r in checked if r is not None and (not given or path in given)]
+    for line in reference_summary(graded):
+        print(f"  {line}")
+    print(f"ok: {len(checked)} lessons checked; {len(graded)} graded lessons' reference solutions earn full marks, their untouched versions nothing")
     return 0
 
 

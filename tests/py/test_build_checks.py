@@ -14,7 +14,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
-from lessons import LessonError, check_lessons, scan_cells  # noqa: E402
+from lessons import LessonError, check_lessons, lesson_ids, reference_summary, scan_cells  # noqa: E402
 
 LESSON = ROOT / "lessons" / "03-intuition.md"
 TEXT = LESSON.read_text(encoding="utf-8")
@@ -40,8 +40,32 @@ def _error(d, **kw):
 
 
 def test_the_unchanged_lesson_passes_every_check(tmp_path):
-    [(path, nb, result)] = check_lessons(_lesson_dir(tmp_path))
+    checked = check_lessons(_lesson_dir(tmp_path))
+    [(path, nb, result)] = checked
     assert result is not None and result.master["total_points"] == 2.0
+    # the build's log says what it graded and what the reference earned, lesson by lesson
+    assert reference_summary(checked) == [
+        "03-intuition (s3): 2 auto-graded items; the reference earned 2/2 points, the untouched version 0"]
+
+
+def test_errors_carry_their_places_as_data(tmp_path):
+    """LessonError.where: what the dev server's error box points at, the same file:line as the text."""
+    bad = TEXT.replace("grade_id: s3-b1", "grade_id: BAD s3-b1", 1)
+    d = _lesson_dir(tmp_path, bad)
+    with pytest.raises(LessonError) as e:
+        check_lessons(d)
+    w = e.value.where[0]  # two problems, one place
+    assert all(x == w for x in e.value.where)
+    assert f"{w['file']}:{w['line']}: cell {w['cell']} " in str(e.value)
+    assert "BAD s3-b1" in "\n".join(bad.split("\n")[w["line"] - 1:w["line"] + 5])
+
+
+def test_the_dev_loops_clash_check_sees_the_other_lessons_ids(tmp_path):
+    other = TEXT.replace("title:", "title: Other", 1)
+    d = _lesson_dir(tmp_path, extra=[("03b-other.md", other)])
+    assert lesson_ids(d, skip=d / "03-intuition.md") == {"s3": d / "03b-other.md"}
+    with pytest.raises(LessonError, match="lesson id 's3' is also the id of 03b-other.md"):
+        check_lessons(d, paths=[d / "03-intuition.md"], known_ids=lesson_ids(d, skip=d / "03-intuition.md"))
 
 
 def _hidden_tests_lesson(marker, graded=False):
