@@ -330,7 +330,7 @@ def reference_summary(checked: list) -> list[str]:
         line = (f"{path.stem} ({result.master.get('lesson')}): {len(auto)} auto-graded items; the reference earned "
                 f"{pts:g}/{pts:g} points, the untouched version 0")
         if rubric:
-            line += f"; {len(rubric)} rubric items ({sum(float(e.get('points') or 0) for e in rubric):g} points) for a person"
+            line += f"; {len(rubric)} rubric item{'s' if len(rubric) != 1 else ''} ({sum(float(e.get('points') or 0) for e in rubric):g} points) for a person"
         out.append(line)
     return out
 

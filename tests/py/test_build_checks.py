@@ -215,3 +215,26 @@ def test_every_lesson_error_counts_cells_from_one(tmp_path):
     number = next(n for n, c in enumerate(cells, 1) if c["line"] == start)
     second = start + text.split("\n")[start:].index("# BEGIN SOLUTION") + 2  # the nested (second) marker
     assert f"03-intuition.md:{second}: cell {number} (s3-b1): nested 'SOLUTION' markers" in msg, msg
+
+
+EXAMPLE = ROOT / "lessons" / "examples" / "99-graded-example.md"
+EXAMPLE_TEXT = EXAMPLE.read_text(encoding="utf-8")
+
+
+def test_a_tests_cell_that_never_calls_the_students_function_stops_the_build(tmp_path):
+    assert check_lessons(_lesson_dir(tmp_path, EXAMPLE_TEXT, "99-graded-example.md"), reference_check=False)
+    bad = EXAMPLE_TEXT.replace("out = td0_update(np.zeros(3), 0, 1.0, 1, 0.5, 0.9)", "out = np.array([0.5, 0.0, 0.0])")
+    assert bad != EXAMPLE_TEXT
+    (tmp_path / "b").mkdir()
+    msg = _error(_lesson_dir(tmp_path / "b", bad, "99-graded-example.md"), reference_check=False)
+    line = _line_of(bad, "out = np.array([0.5, 0.0, 0.0])")  # the cell's first source line
+    assert re.search(rf"99-graded-example\.md:{line}: cell \d+ \(s99-c1-tests\): this tests cell never calls td0_update\(\)", msg), msg
+
+
+def test_a_code_solution_cell_whose_markers_were_deleted_stops_the_build(tmp_path):
+    bad = EXAMPLE_TEXT.replace("    # BEGIN SOLUTION\n    V = np.array(V, dtype=float)", "    V = np.array(V, dtype=float)").replace(
+        "    return V\n    # END SOLUTION\n", "    return V\n")
+    assert bad.count("BEGIN SOLUTION") == EXAMPLE_TEXT.count("BEGIN SOLUTION") - 1
+    msg = _error(_lesson_dir(tmp_path, bad, "99-graded-example.md"), reference_check=False)
+    line = _line_of(bad, "def td0_update(")  # the cell's first source line
+    assert re.search(rf"99-graded-example\.md:{line}: cell \d+ \(s99-c1\): a code solution cell without '# BEGIN SOLUTION'", msg), msg

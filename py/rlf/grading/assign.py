@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .exercises import CODE_PLACEHOLDER, EXERCISE_KINDS, SECRET_KEYS, TEXT_PLACEHOLDER, Exercise, default_variable
+from .ids import exercise_of
 from .keys import build_key
 from .replay import is_demo
 from .metadata import (
@@ -236,7 +237,40 @@ def validate_metadata(nb, ctx):
             _err(ctx, i, info["grade_id"], "HIDDEN TESTS markers outside a tests cell", hid_line + 1)
         _regions(lines, BEGIN_SOLUTION, END_SOLUTION, ctx, i, info["grade_id"], "SOLUTION")
         _regions(lines, BEGIN_HIDDEN, END_HIDDEN, ctx, i, info["grade_id"], "HIDDEN TESTS")
+        if info["solution"] and info["cell_type"] == "code" and sol_line is None and src.strip():
+            _err(ctx, i, info["grade_id"], "a code solution cell without '# BEGIN SOLUTION' / '# END SOLUTION' "
+                 "markers: the student build would replace the whole cell, its def line too, with the "
+                 "placeholder; mark the lines the student writes", 1)
+    _check_tests_call_their_function(nb, ctx)
     return nb
+
+
+def _check_tests_call_their_function(nb, ctx):
+    """A tests cell of a coding exercise must use the function it tests: one that never names it
+    (a copy-paste from another exercise, a renamed function) passes for any submission."""
+    functions = {}
+    for cell in _cells(nb):
+        info = cell_info(cell)
+        fn = (_md(cell).get("rlf") or {}).get("function")
+        if info["kind"] == "code" and info["solution"] and isinstance(fn, str):
+            functions[info["grade_id"]] = fn
+    for i, cell in enumerate(_cells(nb)):
+        if cell_role(cell) != "tests" or cell["cell_type"] != "code":
+            continue
+        info = cell_info(cell)
+        ex = (_md(cell).get("rlf") or {}).get("exercise") or exercise_of(info["grade_id"] or "")
+        fn = functions.get(ex)
+        if fn is None:
+            continue
+        try:
+            tree = ast.parse(source_text(cell))
+        except SyntaxError:
+            continue  # not plain Python (a magic): left to the person who wrote it
+        names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+        names |= {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
+        if fn not in names:
+            _err(ctx, i, info["grade_id"], f"this tests cell never calls {fn}(), the function of {ex}: "
+                 "it would pass whatever the student wrote", 1)
 
 
 def normalise(nb, ctx):
