@@ -1,4 +1,5 @@
-"""No graded exercise is answered by one call of a function the student wheel ships, on the
+"""No graded exercise is answered by shipped code unless it is marked open_book: one call of a
+function, class or method the student wheel ships, or a short composition of one, on the
 exercise's own inputs (what the scan does not cover is in its docstring).
 
 The scan (``library_solver_scan.py``) runs in a subprocess, in a scratch directory: it calls
@@ -26,16 +27,42 @@ def _scan(*extra: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def test_no_shipped_function_answers_a_graded_exercise() -> None:
+def test_only_open_book_exercises_are_answered_by_shipped_code() -> None:
     res = _scan()
-    # the scan did look: every randomised or coding exercise of the course, hundreds of functions
+    # the scan did look: every randomised or coding exercise of the course, hundreds of functions,
+    # classes and methods
     assert {"s12-b1", "s12-b4", "s12-c1", "s12-c2", "s63-c1"} <= set(res["ids"])
-    assert res["functions"] > 200 and res["calls"] > 100 and res["unimported"] == []
-    assert res["hits"] == [], f"exercises a student answers with one library call: {res['hits']}"
+    assert res["functions"] > 400 and res["calls"] > 1000 and res["unimported"] == []
+    hit = {ex for ex, _ in res["hits"]}
+    assert hit <= set(res["open_book"]), f"exercises shipped code answers, not marked open_book: {sorted(hit - set(res['open_book']))}"
+    # and it finds the short compositions it is meant to find (zero-filled inputs, first element)
+    assert ["s12-b1", "rlf.agents.advantages:compute_gae"] in res["hits"]
+    assert ["s63-c1", "rlf.agents.advantages:compute_gae"] in res["hits"]
+    assert {"s10-c1", "s12-b6", "s12-c4"} <= set(res["open_book"])  # found by hand, marked the same way
 
 
 @pytest.mark.parametrize("planted", ["s12-b4", "s12-c1", "s12-c2:renamed", "s12-b1:renamed"])
 def test_the_scan_finds_a_planted_solver(planted: str) -> None:
     exercise, _, how = planted.partition(":")
-    res = _scan("--plant", exercise, *(["--renamed"] if how else []))
+    # a planted solver is found by one call: the compositions are left out here (they cost the
+    # scan half its time and the test above runs them)
+    res = _scan("--plant", exercise, "--no-compositions", *(["--renamed"] if how else []))
     assert [exercise, "rlf.tabular:_planted"] in res["hits"]
+
+
+def test_an_open_book_exercise_says_so_in_the_master_and_in_every_result() -> None:
+    """The sentence reaches the judge through the master, and each of its results carries it."""
+    sys.path[:0] = [str(SCAN.parents[2] / "tools"), str(SCAN.parents[2] / "py")]
+    from lessons import load_lesson
+    from rlf.grading.assign import assign_all
+    from rlf.grading.judge import grade_submission
+
+    nb = load_lesson(SCAN.parents[2] / "lessons" / "10-interview-prep.md")
+    result = assign_all(nb, name="10-interview-prep.md")
+    why = result.master["exercises"]["s10-c1"]["open_book"]
+    assert "rlf.bandits.UCB1" in why
+    assert not any("open_book" in e for k, e in result.master["exercises"].items() if k != "s10-c1")
+    report = grade_submission(result.master, result.instructor, "s0000001")
+    [r] = [r for r in report.results if r.exercise == "s10-c1"]
+    assert r.points == r.max_points == 3 and r.details["open_book"] == why
+    assert all("open_book" not in x.details for x in report.results if x.exercise != "s10-c1")

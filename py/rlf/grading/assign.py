@@ -590,6 +590,7 @@ def build_master(instructor: dict, student: dict, *, name: str = "<notebook>") -
         eid: {k: spec[k] for k in ("kind", "points", "grade_id") if k in spec}
         | ({"variable": spec["variable"]} if "variable" in spec else {})
         | ({"function": spec["function"]} if "function" in spec else {})
+        | ({"open_book": spec["open_book"]} if "open_book" in spec else {})
         for eid, spec in exercises.items()
     }
     total = sum(c["points"] for c in cells)

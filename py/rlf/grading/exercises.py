@@ -180,7 +180,7 @@ CODE_PLACEHOLDER = "# YOUR CODE HERE\nraise NotImplementedError()"
 TEXT_PLACEHOLDER = "YOUR ANSWER HERE"
 
 #: rlf keys every exercise kind accepts (AUTHORING.md)
-COMMON_SPEC_KEYS = frozenset({"kind", "exercise", "schema_version", "title"})
+COMMON_SPEC_KEYS = frozenset({"kind", "exercise", "schema_version", "title", "open_book"})
 _TOL_KEYS = frozenset({"comparison", "rtol", "atol", "digits"})
 _RAND_KEYS = frozenset({"generator", "solver", "array_args"})
 
@@ -212,7 +212,8 @@ class Exercise:
 
     def __init__(self, id: str, points: float = 1.0, *, generator=None, solver=None,
                  title: str | None = None, grade_id: str | None = None,
-                 array_args=(), variable: str | None = None, feedback: str = "on-submit"):
+                 array_args=(), variable: str | None = None, feedback: str = "on-submit",
+                 open_book: str | None = None):
         if not is_exercise_id(id):
             raise ValueError(f"bad exercise id {id!r}; expected e.g. 's12-b4'")
         if solver is not None and generator is None and self.kind != "code":
@@ -232,6 +233,12 @@ class Exercise:
         # authoritative; "instant": a digest of the key ships for check(), and the points
         # are advisory (a student can search the digest).
         self.feedback = feedback
+        # Shipped course code answers this exercise (the library scan, tests/py/library_solver_scan.py,
+        # or a composition an author found): why, in a sentence. The gradebook marks its points
+        # open-book, so an instructor knows a student may have reached them by reading the library.
+        if open_book is not None and (not isinstance(open_book, str) or not open_book.strip()):
+            raise ValueError(f"{id}: open_book must say, in a sentence, what shipped code answers it")
+        self.open_book = open_book
 
     # ---------------------------------------------------------------- randomisation
     @property
@@ -385,6 +392,8 @@ class Exercise:
             spec["variable"] = self.variable
         if self.feedback != "on-submit":
             spec["feedback"] = self.feedback
+        if self.open_book:
+            spec["open_book"] = self.open_book
         spec.update(self._spec_extra(include_key))
         return spec
 
@@ -406,7 +415,7 @@ class Exercise:
             generator=spec.get("generator"), solver=spec.get("solver"),
             title=spec.get("title"), grade_id=spec.get("grade_id"),
             array_args=spec.get("array_args", ()), variable=spec.get("variable"),
-            feedback=spec.get("feedback", "on-submit"),
+            feedback=spec.get("feedback", "on-submit"), open_book=spec.get("open_book"),
         )
 
     def __repr__(self):

@@ -202,6 +202,8 @@ def _grade_one(ex, eid, a, plan, run, cells, student) -> CheckResult:
     res.grade_id = a["grade_id"]
     if ex.feedback == "instant":
         res.details["advisory"] = True  # its digest shipped to the student (rlf.grading.keys)
+    if ex.open_book:
+        res.details["open_book"] = ex.open_book  # shipped code answers it (AUTHORING.md)
     err = _answer_error(cells, a)
     if err and res.points == 0 and res.status in ("unanswered", "incorrect", "error"):
         res.feedback = [err[:300]] + res.feedback
