@@ -88,9 +88,16 @@ def test_a_near_miss_marker_stops_the_build_naming_file_line_and_cell(tmp_path, 
     cells = [c for c in scan_cells(text) if c["type"] != "header"]
     assert f"03-intuition.md:{line}: cell {len(cells)} (s3-b1-tests): {marker!r} is not a marker" in msg
     assert "### BEGIN HIDDEN TESTS" in msg
-    # the same lesson with the exact marker builds, and its hidden test stays out of the student build
-    [(_, _, result)] = check_lessons(_lesson_dir(tmp_path, _hidden_tests_lesson("### BEGIN HIDDEN TESTS")))
-    assert "3.543" not in str(result.student["cells"])
+
+
+def test_a_hidden_tests_block_stops_the_build_since_nothing_would_grade_it(tmp_path):
+    """Before, the exact marker built: the block left the student build and the master kept the
+    tests cell without points, so its checks were graded nowhere, silently."""
+    text = _hidden_tests_lesson("### BEGIN HIDDEN TESTS")
+    msg = _error(_lesson_dir(tmp_path, text), reference_check=False)
+    line = _line_of(text, "### BEGIN HIDDEN TESTS")
+    assert f"03-intuition.md:{line}: cell " in msg and "(s3-b1-tests): a HIDDEN TESTS block is never graded" in msg, msg
+    assert "hidden_cases" in msg
 
 
 def test_a_tests_cell_with_points_or_a_hidden_tests_cell_stops_the_build(tmp_path):

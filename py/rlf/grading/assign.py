@@ -16,7 +16,8 @@ Pipeline (in this order; :data:`PIPELINE`)
  4    insert_key_cell        both      needs the answer keys (before they are stripped)
                                        and must exist before locking and checksums
  5    strip_solutions        student   ``# BEGIN/END SOLUTION`` -> placeholders
- 6    strip_hidden_tests     student   drops hidden-tests cells and HIDDEN TESTS blocks
+ 6    strip_hidden_tests     student   drops hidden-tests cells and HIDDEN TESTS blocks (a net:
+                                       validate_metadata refuses both, since neither is graded)
  7    strip_answer_keys      student   drops ``rlf.answer`` / ``rlf.hidden_cases``; after 5
                                        (placeholders use metadata such as ``variable``)
  7b   guard_public_tests     student   public tests cells run ``with public_tests(id):`` so
@@ -235,6 +236,11 @@ def validate_metadata(nb, ctx):
         hid_line = next((j for j, x in enumerate(lines) if BEGIN_HIDDEN.match(x)), None)
         if cell_role(cell) != "tests" and hid_line is not None:
             _err(ctx, i, info["grade_id"], "HIDDEN TESTS markers outside a tests cell", hid_line + 1)
+        elif hid_line is not None:
+            # A tests cell carries no points and runs where the student's code can read it; its
+            # hidden block would be stripped from the student build and graded nowhere.
+            _err(ctx, i, info["grade_id"], "a HIDDEN TESTS block is never graded (tests cells carry no "
+                 "points): put these checks in the exercise's hidden_cases, which the judge runs", hid_line + 1)
         _regions(lines, BEGIN_SOLUTION, END_SOLUTION, ctx, i, info["grade_id"], "SOLUTION")
         _regions(lines, BEGIN_HIDDEN, END_HIDDEN, ctx, i, info["grade_id"], "HIDDEN TESTS")
         if info["solution"] and info["cell_type"] == "code" and sol_line is None and src.strip():
