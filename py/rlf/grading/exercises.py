@@ -533,6 +533,13 @@ class MultipleChoice(Exercise):
         return self.score_selection(chosen, problems)
 
     def score_selection(self, chosen: list[int], problems=()) -> CheckResult:
+        res = self._score_selection(chosen, problems)
+        if chosen and not problems:
+            # what was picked, in the author's words, for the class report's common wrong answers
+            res.details["answer"] = [self.options[i][:80] for i in sorted(chosen)]
+        return res
+
+    def _score_selection(self, chosen: list[int], problems=()) -> CheckResult:
         fb = list(problems)
         if problems:
             return CheckResult(self.id, self.kind, 0, self.points, "incorrect", fb)
@@ -677,10 +684,15 @@ class Numeric(Exercise):
         return self.compare(float(sub.reshape(())), float(self.expected(student_id)))
 
     def compare(self, sub: float, true: float) -> CheckResult:
+        # the answer (and, when the key differs per student, its ratio to the key) for the class
+        # report's common wrong answers; never shown to the student
+        seen = {"answer": sub} if math.isfinite(sub) else {}
+        if seen and true != 0 and math.isfinite(true):
+            seen["ratio"] = sub / true
         if self.tolerance.ok(sub, true):
-            return CheckResult(self.id, self.kind, self.points, self.points, "correct", [])
+            return CheckResult(self.id, self.kind, self.points, self.points, "correct", [], details=seen)
         return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
-                           self.hints(sub, true))
+                           self.hints(sub, true), details=seen)
 
     def hints(self, sub: float, true: float) -> list[str]:
         fb = [f"Not {self.tolerance.describe()} of the expected value."]
