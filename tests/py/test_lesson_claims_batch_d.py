@@ -10,8 +10,10 @@
 
 from __future__ import annotations
 
+import ast
 import copy
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -57,6 +59,20 @@ def _specs(stem: str) -> dict:
     return {s["id"]: s for _, s in exercise_specs(_lesson(stem))}
 
 
+def _text(stem: str) -> str:
+    return (ROOT / "lessons" / f"{stem}.md").read_text(encoding="utf-8")
+
+
+def _flat(text: str) -> str:
+    return re.sub(r"\s+", " ", text)
+
+
+def _q_row() -> list[float]:
+    """The Q row of exercise A4, as lesson 12's cell defines it."""
+    m = re.search(r"^q_row = (\[[^\]]*\])$", _cell_source("12-exercises", "q_row = ["), re.M)
+    return [float(x) for x in ast.literal_eval(m.group(1))]
+
+
 def _cell_source(stem: str, needle: str) -> str:
     for c in _lesson(stem)["cells"]:
         src = "".join(c["source"])
@@ -70,8 +86,13 @@ def test_fixed_answers_match_the_kernels() -> None:
     import gymnasium as gym
 
     spec = _specs("12-exercises")
-    # A4b: Boltzmann with tau = 1 on Q = (2.0, 1.8, -3.0), probability of action 1
-    assert spec["s12-a4b"]["answer"] == pytest.approx(softmax_probs([2.0, 1.8, -3.0], 1.0)[1], abs=5e-4)
+    # A4b: Boltzmann with tau = 1 on the lesson's Q row, probability of action 1. The key is the
+    # exact value: the rounded 0.449 let 0.4485 pass with only 1.4e-5 to spare under 3-figure sigfig.
+    q_row = _q_row()
+    assert q_row == [2.0, 1.8, -3.0]
+    assert "temperature τ = 1.0, what is the probability that Boltzmann exploration picks action 1" in _flat(
+        _text("12-exercises"))
+    assert spec["s12-a4b"]["answer"] == pytest.approx(softmax_probs(q_row, 1.0)[1], rel=1e-12)
     # B3: Q_pi(14, RIGHT) of the uniform policy on FrozenLake, gamma 0.9
     lake = gym.make("FrozenLake-v1").unwrapped
     m = tabular_model(lake)
@@ -162,10 +183,22 @@ def test_c2_cases_are_double_dqn_targets() -> None:
 
 # ── lesson 12: prose numbers ─────────────────────────────────────────────────
 def test_exercises_prose_numbers() -> None:
-    # A4: epsilon-greedy with eps 0.1 over 3 actions tries the bad one "once in 30 steps"
-    assert 0.1 / 3 == pytest.approx(1 / 30)
-    # A5: effective horizon 1/(1 - 0.99) = 100
-    assert 1 / (1 - 0.99) == pytest.approx(100)
+    text = _flat(_text("12-exercises"))
+    # A4: the prose's "once in N steps" is 1 / P(bad action) under the cell's epsilon and Q row
+    src = _cell_source("12-exercises", "q_row = [")
+    eps = float(re.search(r"^eps = ([0-9.]+)$", src, re.M).group(1))
+    q_row = _q_row()
+    p_bad = eps / len(q_row)  # the random pick is over all actions; the bad one is never greedy
+    assert int(np.argmax(q_row)) != int(np.argmin(q_row))
+    once_in = int(re.search(r"ε-greedy tries the terrible action 2 once in (\d+) steps", text).group(1))
+    assert once_in == pytest.approx(1 / p_bad)
+    # A5: the option, the model answer and the prose all give 1/(1 - gamma) for gamma = 0.99
+    a5 = _specs("12-exercises")["s12-a5"]
+    option = next(o for o in a5["options"] if "roughly cares about" in o)
+    g, steps = map(float, re.search(r"gamma = ([0-9.]+) the agent roughly cares about the next (\d+) steps", option).groups())
+    assert a5["options"].index(option) in a5["answer"]
+    assert steps == pytest.approx(1 / (1 - g))
+    assert f"({steps:.0f} steps for gamma = {g})" in text
     # C2: the max of 6 independent N(0, 1) has mean "about 1.27"
     x = np.linspace(-10, 10, 200_001)
     phi = np.exp(-x * x / 2) / math.sqrt(2 * math.pi)
