@@ -46,7 +46,7 @@ from pathlib import Path
 
 import pytest
 
-from training_claims import CLAIMS, spread_phrase, summary
+from training_claims import CLAIMS, distinct_runs, spread_phrase, summary
 
 ROOT = Path(__file__).resolve().parents[2]
 SPREAD = ROOT / "tests" / "fixtures" / "training-spread.jsonl"
@@ -114,14 +114,8 @@ def false_failure(p: float, n: int, k: int) -> float:
 
 
 def spread_of(claim: str) -> list[int | None]:
-    """Steps to 475 of every measured run of ``claim``; a seed that two CPU kernels took along
-    the very same path (same step count) is one sample, not two."""
-    seen, out = set(), []
-    for r in _spread():
-        if r["claim"] == claim and (r["seed"], r["steps_to_475"], "pyodide" in r["source"]) not in seen:
-            seen.add((r["seed"], r["steps_to_475"], "pyodide" in r["source"]))
-            out.append(r["steps_to_475"])
-    return out
+    """Steps to 475 of every distinct measured run of ``claim`` (``distinct_runs``)."""
+    return distinct_runs(_spread(), claim)
 
 
 @pytest.mark.parametrize("claim", sorted(PLAN))

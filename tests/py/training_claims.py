@@ -104,10 +104,23 @@ def _k(steps: int) -> str:
     return f"{round(steps / 1000):,}k"
 
 
+def distinct_runs(rows: list[dict], claim: str) -> list[int | None]:
+    """Steps to 475 of every measured run of ``claim``; a seed that two CPU kernels took along
+    the very same path (same step count) is one run, not two."""
+    seen, out = set(), []
+    for r in rows:
+        key = (r["seed"], r["steps_to_475"], "pyodide" in r["source"])
+        if r["claim"] == claim and key not in seen:
+            seen.add(key)
+            out.append(r["steps_to_475"])
+    return out
+
+
 def spread_phrase(rows: list[dict], claim: str) -> str:
     """How a lesson quotes a claim's measured spread, e.g. "in 14 measured runs it needed
-    68k–134k steps (median 101k)"; the lessons carry this exact text (a test checks it)."""
-    steps = [r["steps_to_475"] for r in rows if r["claim"] == claim]
+    68k–134k steps (median 101k)"; the lessons carry this exact text (a test checks it). Runs
+    are counted as ``distinct_runs`` counts them."""
+    steps = distinct_runs(rows, claim)
     solved = sorted(s for s in steps if s is not None)
     never = len(steps) - len(solved)
     med = solved[len(solved) // 2] if len(solved) % 2 else (solved[len(solved) // 2 - 1] + solved[len(solved) // 2]) // 2
