@@ -247,3 +247,100 @@ def test_spread_phrases_count_distinct_runs() -> None:
     assert spread_phrase(rows, "dqn-browser").startswith("in 20 measured runs")
     assert "in 20 measured runs it needed" in _flat(_text("06b-dqn-cartpole"))
     assert "in 30 measured runs it needed 84k" not in _flat(_text("06b-dqn-cartpole"))
+
+
+# ── 04d: the update is a semi-gradient step, in the text as in exercise B6 ──────────────────
+def test_04d_calls_the_network_update_a_semi_gradient_step() -> None:
+    from rlf.nn import mlp, numerical_gradient  # noqa: F401  (the B6 cell's tools)
+
+    text = _flat(_text("04d-dqn"))
+    assert "is a gradient step on the squared TD error" not in text
+    assert "That is a **semi-gradient** step on $\\delta^2$" in text
+    # the claim itself: with the target built from the same theta, delta * dQ/dtheta is not the
+    # gradient of -delta^2 / 2 (a linear Q on one transition, gamma 0.9)
+    rng = np.random.default_rng(0)
+    phi_s, phi_s2 = rng.normal(size=3), rng.normal(size=3)
+    theta, r, gamma = rng.normal(size=3), 1.0, 0.9
+
+    def half_sq(th):
+        return 0.5 * (r + gamma * phi_s2 @ th - phi_s @ th) ** 2
+
+    delta = r + gamma * phi_s2 @ theta - phi_s @ theta
+    semi = -delta * phi_s  # descent direction's negative: d/dtheta with the target held still
+    h = 1e-6
+    full = np.array([(half_sq(theta + h * e) - half_sq(theta - h * e)) / (2 * h) for e in np.eye(3)])
+    assert np.allclose(full, delta * (gamma * phi_s2 - phi_s), atol=1e-6)
+    assert not np.allclose(full, semi, atol=1e-3)
+
+
+# ── 11: how often to learn, stated as what the settings do ──────────────────────────────────
+def test_11_train_every_claims_are_what_the_settings_do() -> None:
+    text = _flat(_text("11-lab-lander"))
+    assert "roughly a third of the time" not in text
+    assert "learned no worse" not in text
+    src = next(_src(c) for c in _cells("11-lab-lander") if "SETTINGS = dict(" in _src(c))
+    (call,) = [n.value for n in ast.parse(src).body if isinstance(n, ast.Assign) and n.targets[0].id == "SETTINGS"]
+    settings = {kw.arg: kw.value for kw in call.keywords}
+    train_every = ast.literal_eval(settings["train_every"])
+    batch = ast.literal_eval(settings["batch_size"])
+    assert f"This page takes one every {train_every} steps (`train_every={train_every}`)" in text
+    assert f"replays {batch // train_every} sampled transitions per environment step (a batch of {batch} every {train_every} steps)" in text
+    assert {4: "a quarter"}[train_every] + " of the gradient steps" in text
+    assert "is not something this course has measured on the lander" in text
+
+
+# ── nits: 12 B3b, 07's corridor return, 04c's algorithm switch ──────────────────────────────
+def test_12_b3b_says_how_each_action_reaches_state_1() -> None:
+    import gymnasium as gym
+
+    lake = gym.make("FrozenLake-v1").unwrapped
+    LEFT, DOWN, RIGHT, UP = range(4)
+    into_1 = {a: [(p, s2) for p, s2, _, _ in lake.P[0][a] if s2 == 1] for a in range(4)}
+    assert into_1[LEFT] == []
+    for a in (DOWN, RIGHT, UP):
+        assert sum(p for p, _ in into_1[a]) == pytest.approx(1 / 3)
+    # RIGHT reaches 1 when it goes as pressed; DOWN and UP when they slip to the right (the
+    # middle entry of P[s][a] is the intended move, the others the two at right angles)
+    assert lake.P[0][RIGHT][1][1] == 1
+    assert lake.P[0][DOWN][1][1] == 4 and lake.P[0][UP][1][1] == 0
+    text = _flat(_text("12-exercises"))
+    assert "DOWN, RIGHT and UP can each slide RIGHT into state 1" not in text
+    assert ("Every other action reaches state 1 one time in three: RIGHT when it goes the way it was "
+            "pressed, DOWN and UP when they slip to the right") in text
+
+
+def test_07_corridor_return_climbs_from_the_starting_policys_value() -> None:
+    ns: dict = {"np": np}
+    for cell in _cells("07-visual-diagrams"):
+        if "corridor_P = {" in _src(cell):
+            src = _src(cell)
+            exec(compile(src[: src.index("grid = np.linspace")], "07:corridor", "exec"), ns)  # noqa: S102
+            break
+    start = ns["value_of"](0.05)
+    assert start == pytest.approx(-82.1, abs=0.01)
+    text = _flat(_text("07-visual-diagrams"))
+    assert "climbs from tens of steps" not in text
+    assert f"climbs from the starting policy's expected ${round(start)}$ ($p = 0.05$, printed above)" in text
+    assert "p(right) = 0.05, value {value_of(0.05):.2f}" in src
+
+
+def test_04c_algorithm_switch_keeps_seed_and_count_not_episodes() -> None:
+    from rlf.viz.widgets import GridWorldCore
+
+    core = GridWorldCore(seed=3)
+    core.train(1000)
+    q_returns, q_steps, q_table = list(core.returns), core.steps, core.q.copy()
+    first_goal = q_returns.index(1.0)
+    core.configure(algorithm="sarsa")
+    assert core.episodes == 1000 and core.chunks == [1000] and core.seed == 3
+    # identical up to the first reward (all Q-values 0), different afterwards
+    assert core.returns[: first_goal + 1] == q_returns[: first_goal + 1]
+    a, b = GridWorldCore(seed=3), GridWorldCore(seed=3, algorithm="sarsa")
+    a.train(first_goal + 1)
+    b.train(first_goal + 1)
+    assert a.steps == b.steps and np.array_equal(a.q, b.q)
+    assert core.steps != q_steps and not np.allclose(core.q, q_table)
+    text = _flat(_text("04c-q-learning"))
+    assert "see how the same episodes fill the table" not in text
+    assert ("The widget retrains from the same seed for the same number of episodes. Until the goal is "
+            "first reached every Q-value is 0 and both learners make the very same moves") in text

@@ -171,3 +171,19 @@ def test_lessons_quote_the_measured_spread(lesson):
     for claim in LESSON_QUOTES[lesson]:
         phrase = spread_phrase(_spread(), claim)
         assert phrase in flat, f"{lesson} should say: {phrase}"
+
+
+def test_04f_qualifies_ppo_with_the_statistic_the_test_uses():
+    """04f states PPO's solve with the per-seed miss chance and the k of n the test asks for
+    (it once said "150k reaches 475" unqualified, while the test needs 1 seed of 4)."""
+    flat = re.sub(r"\s+", " ", (ROOT / "lessons" / "04f-ppo-rlhf.md").read_text(encoding="utf-8"))
+    m = re.search(r"All (\w+) got there, but .*? leaves about a (\d+) % chance that a given seed needs more "
+                  r"than (\d+)k steps, so the test asks only that (\d+) seeds? of (\d+) reaches 475", flat)
+    assert m, "04f should qualify PPO's 150k solve with the tested statistic"
+    everyone, percent, budget_k, k, n = m.groups()
+    steps = spread_of("ppo")
+    assert None not in steps and everyone == {10: "ten"}[len(steps)]
+    assert int(budget_k) * 1000 == _budget("ppo")
+    assert int(percent) == round(100 * miss_probability(steps, _budget("ppo")))
+    assert (int(n), int(k)) == PLAN["ppo"]
+    assert "PPO reaches a 100-episode mean of 475, the fastest" not in flat
