@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import sys
 from pathlib import Path
 
+import lesson_text
 import numpy as np
 import pytest
 
@@ -139,22 +141,63 @@ def test_ucb1_wrong_solutions_fail_hidden_cases() -> None:
 
 # ── lesson 09: numbers stated in the prose ───────────────────────────────────
 def test_gate_corner_prose_numbers() -> None:
-    # "if the move into the goal also costs -1 (+9 in total) the answer would be 5.39"
-    v_nine = value_iteration(tabular_model(corridor(3, goal_reward=9.0)), 0.9).v[0]
-    assert v_nine == pytest.approx(5.39)
-    assert -1 - 0.9 + 0.81 * 9 == pytest.approx(5.39)
-    # the numeric exercise: a state 5 moves away is worth 3.122
-    assert value_iteration(tabular_model(corridor(5)), 0.9).v[0] == pytest.approx(3.122)
-    # distractors: 10 - 3 = 7 and 0.9^3 * 10 = 7.29
-    assert 0.9**3 * 10 == pytest.approx(7.29)
+    specs = {s["id"]: s for _, s in exercise_specs(_lesson("09-gate-corner"))}
+    # every option of question 2 evaluates to the number it prints (the chapter's did not)
+    opts = specs["s9-a2"]["options"]
+    for option in opts:
+        value, printed = lesson_text.printed(option)
+        assert value == pytest.approx(printed, abs=0.005), option
+    # the keyed option is the kernels' value of a state 3 moves out; the others are what the
+    # prose says they are: 4 moves out, no discounting, the goal discounted once too often
+    v = {k: value_iteration(tabular_model(corridor(k)), 0.9).v[0] for k in (3, 4, 5)}
+    (key,) = specs["s9-a2"]["answer"]
+    assert lesson_text.printed(opts[key])[0] == pytest.approx(v[3])
+    assert lesson_text.printed(opts[1])[0] == pytest.approx(v[4])
+    text = lesson_text.flat("09-gate-corner")
+    assert "4.58 is, with rewards on moves, the value of a state one move further out" in text
+    assert lesson_text.printed(opts[2])[0] == 10 - 3 and lesson_text.printed(opts[3])[0] == pytest.approx(0.9**3 * 10)
+    # the numeric exercise: the key is the kernels' value of a state 5 moves out
+    assert "what is $V^*$ of a state **5 moves** from the goal" in text
+    assert specs["s9-b1"]["answer"] == pytest.approx(v[5], rel=1e-4)
+    # "if the move into the goal also costs -1 (+9 in total) three moves out is worth 5.39"
+    m = re.search(r"so it pays \+(\d+) in total\), three moves out is worth \$(.*?) = ([0-9.]+)\$", text)
+    assert m, "09 should state the +9 variant"
+    v_nine = value_iteration(tabular_model(corridor(3, goal_reward=float(m.group(1)))), 0.9).v[0]
+    assert v_nine == pytest.approx(float(m.group(3)), abs=0.005)
+    assert lesson_text.arith(m.group(2)) == pytest.approx(v_nine)
 
 
 # ── lesson 08: numbers stated in the prose ───────────────────────────────────
 def test_misconceptions_prose_numbers() -> None:
-    # potential-based shaping with phi = 0.3 on X and gamma = 0.9: +0.27 on, -0.3 off
-    assert 0.9 * 0.3 - 0 == pytest.approx(0.27)
-    assert 0.9 * 0 - 0.3 == pytest.approx(-0.3)
-    # "a tenth of its moves are random, a quarter of those point down": eps = 0.1, 4 actions
-    assert 0.1 / 4 == pytest.approx(0.025)
-    # the near/far goal switch: gamma^4 = 0.1
-    assert 0.1**0.25 == pytest.approx(0.5623, abs=1e-4)
+    import gymnasium as gym
+
+    from rlf.envs import GridWorld
+
+    text = lesson_text.flat("08-misconceptions")
+    # potential-based shaping: F = gamma * phi(s') - phi(s), with the lesson's gamma and phi
+    gamma = float(re.search(r"^gamma = ([0-9.]+)$", lesson_text.cell_with("08-misconceptions", "honest = GridWorld("), re.M).group(1))
+    phi = float(re.search(r"^phi\[5\] = ([0-9.]+)", lesson_text.cell_with("08-misconceptions", "phi[5] ="), re.M).group(1))
+    m = re.search(r"With \$\\Phi = ([0-9.]+)\$ on the checkpoint, stepping on pays \$\+([0-9.]+)\$ and stepping "
+                  r"off costs \$-([0-9.]+)\$", text)
+    assert m, "08 should state the shaping bonus on and off the checkpoint"
+    assert float(m.group(1)) == phi
+    assert float(m.group(2)) == pytest.approx(gamma * phi - 0.0)
+    assert -float(m.group(3)) == pytest.approx(gamma * 0.0 - phi)
+    # "a tenth of its moves are random, a quarter of those random moves point down": the
+    # experiment's epsilon, and one of CliffWalking's four actions
+    settings = lesson_text.cell_with("08-misconceptions", "settings = dict(")
+    eps = float(re.search(r"settings = dict\(.*epsilon=([0-9.]+)", settings).group(1))
+    n_actions = int(gym.make("CliffWalking-v1").action_space.n)
+    words = {"a tenth": 1 / 10, "a quarter": 1 / 4}
+    m = re.search(r"(a \w+) of its moves are random, and from the edge row (a \w+) of those random moves point "
+                  r"down", text)
+    assert words[m.group(1)] == pytest.approx(eps) and words[m.group(2)] == pytest.approx(1 / n_actions)
+    # the near/far goal switch: the prose's gamma is where gamma * 1 = gamma^5 * 10, and value
+    # iteration on the lesson's grid changes its mind there
+    switch = float(re.search(r"Below γ ≈ ([0-9.]+) the agent settles for the small nearby reward", text).group(1))
+    assert switch == round(0.1**0.25, 2)
+    assert 'GridWorld(["G.S.....G"], cell_rewards={(0, 0): 1.0}, goal_reward=10.0)' in lesson_text.cell_with(
+        "08-misconceptions", "two_goals = GridWorld(")
+    model = tabular_model(GridWorld(["G.S.....G"], cell_rewards={(0, 0): 1.0}, goal_reward=10.0))
+    first = {g: int(value_iteration(model, g).pi[2]) for g in (switch - 0.01, switch + 0.01)}
+    assert first[switch - 0.01] != first[switch + 0.01]

@@ -6,7 +6,11 @@ Where the chapter's printed value differs from the correct one, the comment says
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import gymnasium as gym
+import lesson_text
 import numpy as np
 import pytest
 
@@ -19,6 +23,9 @@ from rlf.tabular import (
     success_probability,
     value_iteration,
 )
+
+
+CHAPTER = Path("/work/shared/reference/chapter19.txt")  # the reference chapter, where at hand
 
 
 def _step_and_update(env, q, action, alpha, gamma):
@@ -95,23 +102,40 @@ def test_formula_sheet_return_needs_gamma_to_the_k() -> None:
 
 # ── GATE-style question (the chapter labels it "GATE DA 2023"): 5x5 grid, +10 goal, -1 per step, gamma 0.9, "3 steps away" ──
 def test_gate_state_three_steps_from_goal() -> None:
-    # The chapter's answer expression: -1 + 0.9 * (-1 + 0.9 * (-1 + 0.9 * 10)).
-    chapter_expression = -1 + 0.9 * (-1 + 0.9 * (-1 + 0.9 * 10))
-    assert chapter_expression == pytest.approx(4.58)
-    # CHAPTER STATES: option B "= 4.411" (the explanation then gets 4.58 and calls the
-    # gap "rounding"; 4.411 vs 4.58 is not rounding).
-    # Option A's expression 10 * 0.9^3 - 1 - 0.9 - 0.81 is the *same* number:
-    assert 10 * 0.9**3 - 1 - 0.9 - 0.81 == pytest.approx(4.58)
-    # CHAPTER STATES: option A "= 4.559"; so A and B are both 4.58 (two right answers).
-    assert 0.9**3 * 10 == pytest.approx(7.29)  # option D as printed (correct arithmetic)
-    # With the kernels: value iteration on a corridor with -1 per move and +10 on the
-    # move *into* the goal.  A start 3 moves from the goal is worth 6.2; the chapter's
-    # expression (three -1 rewards, then +10 discounted by 0.9^3) is the value of a
-    # start 4 moves away under this convention.
+    # Lesson 09 quotes the chapter's options A and B as printed; read them from the lesson (and
+    # from the chapter, where it is at hand) and evaluate their expressions.
+    quoted = dict(re.findall(r"^\* ([AB])\. \$(.+?)\$$", lesson_text.text("09-gate-corner"), re.M))
+    assert set(quoted) == {"A", "B"}
+    a_value, a_printed = lesson_text.printed(quoted["A"])
+    b_value, b_printed = lesson_text.printed(quoted["B"])
+    # CHAPTER STATES: option A "= 4.559" and option B "= 4.411" (the explanation then gets 4.58
+    # and calls the gap "rounding"; 4.411 vs 4.58 is not rounding).
+    assert (a_printed, b_printed) == (4.559, 4.411)
+    # Both expressions are 4.58: the same number written two ways, so two right answers.
+    assert a_value == pytest.approx(4.58, abs=5e-3) and b_value == pytest.approx(a_value)
+    chapter = CHAPTER.read_text(encoding="utf-8") if CHAPTER.exists() else None
+    if chapter is not None:
+        assert "V* = +10 × 0.9³ − 1 − 0.9 − 0.81 = 4.559" in chapter
+        assert "V* = −1 + 0.9 × (−1 + 0.9 × (−1 + 0.9 × 10)) = 4.411" in chapter
+        assert "V* = 0.9³ × 10 = 7.29" in chapter  # option D as printed (correct arithmetic)
+    # The lesson's own options of the corrected question print what they evaluate to.
+    options = dict(lesson_text.printed(o)[::-1] for o in _s9_a2_options())
+    assert options[7.29] == pytest.approx(0.9**3 * 10)
+    # With the kernels: value iteration on a corridor with -1 per move and +10 on the move
+    # *into* the goal. A start 3 moves from the goal is worth 6.2; the chapter's expression
+    # (three -1 rewards, then +10 discounted by 0.9^3) is the value of a start 4 moves away
+    # under this convention (and of a start 3 moves away when the goal *state* is worth 10).
     v3 = value_iteration(tabular_model(corridor(3)), gamma=0.9).v[0]
     v4 = value_iteration(tabular_model(corridor(4)), gamma=0.9).v[0]
-    assert v3 == pytest.approx(-1 - 0.9 + 0.81 * 10) and v3 == pytest.approx(6.2)
-    assert v4 == pytest.approx(chapter_expression)
+    assert v3 == pytest.approx(options[6.2]) and v3 == pytest.approx(6.2)
+    assert v4 == pytest.approx(b_value) == pytest.approx(options[4.58])
+
+
+def _s9_a2_options() -> list[str]:
+    from rlf.grading.metadata import exercise_specs
+
+    nb = lesson_text.load_lesson(lesson_text.ROOT / "lessons" / "09-gate-corner.md")
+    return {s["id"]: s for _, s in exercise_specs(nb)}["s9-a2"]["options"]
 
 
 # ── Implementation 1: the chapter's printed FrozenLake result ──
