@@ -46,7 +46,7 @@ from pathlib import Path
 
 import pytest
 
-from training_claims import CLAIMS, spread_phrase, summary
+from training_claims import CLAIMS, distinct_runs, spread_phrase, summary
 
 ROOT = Path(__file__).resolve().parents[2]
 SPREAD = ROOT / "tests" / "fixtures" / "training-spread.jsonl"
@@ -114,14 +114,8 @@ def false_failure(p: float, n: int, k: int) -> float:
 
 
 def spread_of(claim: str) -> list[int | None]:
-    """Steps to 475 of every measured run of ``claim``; a seed that two CPU kernels took along
-    the very same path (same step count) is one sample, not two."""
-    seen, out = set(), []
-    for r in _spread():
-        if r["claim"] == claim and (r["seed"], r["steps_to_475"], "pyodide" in r["source"]) not in seen:
-            seen.add((r["seed"], r["steps_to_475"], "pyodide" in r["source"]))
-            out.append(r["steps_to_475"])
-    return out
+    """Steps to 475 of every distinct measured run of ``claim`` (``distinct_runs``)."""
+    return distinct_runs(_spread(), claim)
 
 
 @pytest.mark.parametrize("claim", sorted(PLAN))
@@ -177,3 +171,19 @@ def test_lessons_quote_the_measured_spread(lesson):
     for claim in LESSON_QUOTES[lesson]:
         phrase = spread_phrase(_spread(), claim)
         assert phrase in flat, f"{lesson} should say: {phrase}"
+
+
+def test_04f_qualifies_ppo_with_the_statistic_the_test_uses():
+    """04f states PPO's solve with the per-seed miss chance and the k of n the test asks for
+    (it once said "150k reaches 475" unqualified, while the test needs 1 seed of 4)."""
+    flat = re.sub(r"\s+", " ", (ROOT / "lessons" / "04f-ppo-rlhf.md").read_text(encoding="utf-8"))
+    m = re.search(r"All (\w+) got there, but .*? leaves about a (\d+) % chance that a given seed needs more "
+                  r"than (\d+)k steps, so the test asks only that (\d+) seeds? of (\d+) reaches 475", flat)
+    assert m, "04f should qualify PPO's 150k solve with the tested statistic"
+    everyone, percent, budget_k, k, n = m.groups()
+    steps = spread_of("ppo")
+    assert None not in steps and everyone == {10: "ten"}[len(steps)]
+    assert int(budget_k) * 1000 == _budget("ppo")
+    assert int(percent) == round(100 * miss_probability(steps, _budget("ppo")))
+    assert (int(n), int(k)) == PLAN["ppo"]
+    assert "PPO reaches a 100-episode mean of 475, the fastest" not in flat
