@@ -9,6 +9,7 @@ reason grading failed, plus what the browser runner itself observed) and writes
                        (--lms-points authoritative: without the advisory instant-feedback points)
   OUT_DIR/feedback/<student>__<lesson>.txt   what the student is told
   OUT_DIR/manual/<lesson>__<exercise>.csv    every rubric answer, to mark (rlf.grading.marks)
+  OUT_DIR/report.html, report.json   the class report: item analysis (tools/class_report.py)
   OUT_DIR/marks.json   the instructor's marks merged so far (--marks FILE adds to it); applied
                        on every run, so marks survive re-grading into the same OUT_DIR
 A missing or disagreeing student id (the runner's `identity` problems) is an error verdict, so
@@ -26,6 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
 from rlf.grading.gradebook import LMS_POINTS, lms_csv, write_csv, write_json  # noqa: E402
 from rlf.grading.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
 from rlf.grading.results import GradeReport, Verdict, clean_data  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from class_report import write_class_report  # noqa: E402
 
 
 def identity_verdicts(rec: dict) -> list[Verdict]:
@@ -105,6 +109,8 @@ def main(out: Path, marks_files=(), lms_points: str = "all") -> int:
             path = fb / f"{name}-{n}.txt"
         used.add(path)
         path.write_text(rep.text() + f"\n(file: {rec.get('file')})\n", encoding="utf-8", errors="replace")
+    report = write_class_report(reports, out)
+    print(f"[grade] class report (item analysis): {report}", flush=True)
     return 0
 
 

@@ -687,7 +687,7 @@ class Numeric(Exercise):
         # the answer (and, when the key differs per student, its ratio to the key) for the class
         # report's common wrong answers; never shown to the student
         seen = {"answer": sub} if math.isfinite(sub) else {}
-        if seen and true != 0 and math.isfinite(true):
+        if seen and self.randomised and true != 0 and math.isfinite(true):
             seen["ratio"] = sub / true
         if self.tolerance.ok(sub, true):
             return CheckResult(self.id, self.kind, self.points, self.points, "correct", [], details=seen)
