@@ -12,6 +12,8 @@ of the batch:
 * **common wrong answers**: an mcq's wrong picks by option text, a number binned to 3
   significant figures (or, where each student has their own key, as a ratio to that key: "×0.9"
   is a rounding, "×10" a power of ten), a function's passed cases;
+* **named mistakes**: how many students made each mistake the exercise lists (``mistakes:`` in
+  its metadata, AUTHORING.md), which their feedback files name;
 * **to mark**: rubric answers still awaiting a person's mark.
 
 Exercises are sorted by how much they need attention (:func:`attention`), and every student's
@@ -82,6 +84,10 @@ def attention(item: dict) -> tuple[float, list[str]]:
     if item["difficulty"] is not None and item["difficulty"] < 0.4:
         score += 1 + (0.4 - item["difficulty"])
         why.append(f"hard: mean {item['difficulty']:.0%}")
+    for mid, count in item.get("mistakes") or []:
+        if count >= max(2, 0.25 * item["n"]):
+            score += count / max(item["n"], 1)
+            why.append(f"{count} students made the mistake '{mid}'")
     if item["unanswered"] >= 0.25:
         score += item["unanswered"]
         why.append(f"{item['unanswered']:.0%} left it unanswered")
@@ -124,12 +130,15 @@ def class_stats(reports) -> dict:
             rest = [totals[s] - p for s, p, _ in marked]
             wrong = Counter(lab for _, (p, mx, res) in rows if p < mx - 1e-9 and res.get("status") not in UNANSWERED
                             for lab in [_answer_label(res)] if lab)
+            named = Counter((res.get("details") or {}).get("mistake") for _, (_, _, res) in rows)
+            named.pop(None, None)
             item = {
                 "lesson": lesson, "exercise": ex, "kind": m["kind"], "max_points": m["max_points"], "n": len(rows),
                 "difficulty": (sum(frac) / len(frac)) if frac else None,
                 "discrimination": _r(frac, rest) if len(scores) > 1 else None,
                 "unanswered": sum(res.get("status") in UNANSWERED for _, (_, _, res) in rows) / len(rows),
                 "wrong_answers": wrong.most_common(3),
+                "mistakes": named.most_common(),
                 "to_mark": 0 if auto else sum(res.get("status") == "manual" for _, (_, _, res) in rows),
                 "advisory": m["advisory"], "open_book": m["open_book"],
             }
@@ -203,7 +212,8 @@ def render_html(stats: dict, plotly_js: str | None = None, *, title: str = "Clas
                                                              "to mark", "why it is listed here"))
                + "</tr></thead><tbody>")
     for it in items:
-        wrong = "; ".join(f"{_e(lab)} ({c})" for lab, c in it["wrong_answers"]) or "–"
+        wrong = "; ".join([f"mistake <b>{_e(mid)}</b>: {c} students" for mid, c in it.get("mistakes") or []]
+                          + [f"{_e(lab)} ({c})" for lab, c in it["wrong_answers"]]) or "–"
         tags = (" (advisory)" if it["advisory"] else "") + (" (open book)" if it["open_book"] else "")
         out.append(f"<tr><td>{_e(it['lesson'])}</td><th scope=\"row\">{_e(it['exercise'])}{_e(tags)}</th>"
                    f"<td>{_e(it['kind'])}</td><td class=\"n\">{it['n']}</td>"

@@ -26,7 +26,7 @@ def _class():
             CheckResult("sL-a1", "mcq", 1.0 if strong else 0.0, 1.0, "correct" if strong else "incorrect",
                         details={} if strong else {"answer": ["the discount"]}),
             CheckResult("sL-b1", "numeric", 2.0 if strong else 0.0, 2.0, "correct" if strong else "incorrect",
-                        details={"answer": 9.0 if strong else (0.9 if i < 7 else 90.0)}),
+                        details={"answer": 9.0} if strong else {"answer": 0.9, "mistake": "no-alpha"} if i < 7 else {"answer": 90.0}),
             CheckResult("sL-b2", "numeric", 0.0 if strong else 1.0, 1.0, "incorrect" if strong else "correct",
                         details={"answer": 1.5}),
             CheckResult("sL-b3", "numeric", 1.0 if i == 0 else 0.0, 1.0, "correct" if i == 0 else ("unanswered" if i > 4 else "incorrect")),
@@ -48,6 +48,7 @@ def test_difficulty_discrimination_blanks_and_wrong_answers():
     assert hard["unanswered"] == 3 / 8
     # wrong numbers binned to 3 significant figures, commonest first: 0.9 three times, 90 once
     assert items["sL-b1"]["wrong_answers"] == [("0.9", 3), ("90", 1)]
+    assert items["sL-b1"]["mistakes"] == [("no-alpha", 3)] and "3 students made the mistake 'no-alpha'" in items["sL-b1"]["why"]
     assert good["wrong_answers"] == [("the discount", 4)]
     assert items["sL-r1"]["to_mark"] == 2
     # rubric answers awaiting a mark come first, then the exercise whose discrimination is negative

@@ -33,6 +33,7 @@ from __future__ import annotations
 import copy
 import importlib
 import math
+import re
 import string
 from dataclasses import dataclass, field
 
@@ -72,7 +73,7 @@ class _Missing:
 MISSING = _Missing()
 
 #: spec keys that are answer keys: stripped from the student build, kept in the master.
-SECRET_KEYS = ("answer", "hidden_cases", "solver")
+SECRET_KEYS = ("answer", "hidden_cases", "solver", "mistakes")
 
 #: when a student learns whether an answer is right (see Exercise.feedback)
 FEEDBACK_MODES = ("on-submit", "instant")
@@ -180,7 +181,7 @@ CODE_PLACEHOLDER = "# YOUR CODE HERE\nraise NotImplementedError()"
 TEXT_PLACEHOLDER = "YOUR ANSWER HERE"
 
 #: rlf keys every exercise kind accepts (AUTHORING.md)
-COMMON_SPEC_KEYS = frozenset({"kind", "exercise", "schema_version", "title", "open_book"})
+COMMON_SPEC_KEYS = frozenset({"kind", "exercise", "schema_version", "title", "open_book", "mistakes"})
 _TOL_KEYS = frozenset({"comparison", "rtol", "atol", "digits"})
 _RAND_KEYS = frozenset({"generator", "solver", "array_args"})
 
@@ -213,7 +214,7 @@ class Exercise:
     def __init__(self, id: str, points: float = 1.0, *, generator=None, solver=None,
                  title: str | None = None, grade_id: str | None = None,
                  array_args=(), variable: str | None = None, feedback: str = "on-submit",
-                 open_book: str | None = None):
+                 open_book: str | None = None, mistakes=None):
         if not is_exercise_id(id):
             raise ValueError(f"bad exercise id {id!r}; expected e.g. 's12-b4'")
         if solver is not None and generator is None and self.kind != "code":
@@ -239,6 +240,68 @@ class Exercise:
         if open_book is not None and (not isinstance(open_book, str) or not open_book.strip()):
             raise ValueError(f"{id}: open_book must say, in a sentence, what shipped code answers it")
         self.open_book = open_book
+        # Known wrong answers with what they suggest went wrong (AUTHORING.md, "Mistakes"): judge
+        # side only, like the key (SECRET_KEYS), so a student never sees the list.
+        self.mistakes = [dict(m) for m in mistakes or []]
+
+    # ---------------------------------------------------------------- mistakes
+    MISTAKE_KINDS = ("mcq", "numeric", "array")
+
+    def mistake_value(self, m: dict, student_id: str):
+        """The wrong answer mistake ``m`` gives this student: its ``value``, or its ``rule``
+        called with the student's parameters (as the solver is)."""
+        if "rule" in m:
+            return resolve(m["rule"])(**self.params(student_id))
+        return m["value"]
+
+    def _matches(self, m: dict, answer, student_id: str) -> bool:  # per kind
+        return False
+
+    def match_mistake(self, answer, student_id: str = "") -> dict | None:
+        """The first listed mistake this (wrong) answer matches, or None."""
+        for m in self.mistakes:
+            try:
+                if self._matches(m, answer, student_id):
+                    return m
+            except Exception:  # noqa: BLE001 - an answer a rule cannot compare with matches nothing
+                continue
+        return None
+
+    @classmethod
+    def mistake_problems(cls, spec: dict) -> list[str]:
+        ms = spec.get("mistakes")
+        if ms is None:
+            return []
+        if spec.get("kind") not in cls.MISTAKE_KINDS:
+            return [f"mistakes are for {', '.join(cls.MISTAKE_KINDS)} exercises"]
+        if not isinstance(ms, list) or not ms:
+            return ["mistakes must be a non-empty list of {id, message, value|rule|option}"]
+        out, seen = [], set()
+        for k, m in enumerate(ms):
+            where = f"mistakes[{k}]"
+            if not isinstance(m, dict):
+                out.append(f"{where} must be a mapping")
+                continue
+            mid = m.get("id")
+            if not isinstance(mid, str) or not re.fullmatch(r"[a-z0-9][a-z0-9-]{0,39}", mid):
+                out.append(f"{where}: id must be a short slug like 'no-discount'")
+            elif mid in seen:
+                out.append(f"{where}: id {mid!r} is listed twice")
+            seen.add(mid)
+            if not isinstance(m.get("message"), str) or not m["message"].strip():
+                out.append(f"{where} ({mid}): needs a message for the student")
+            how = [x for x in ("value", "rule", "option") if x in m]
+            want = ("option",) if spec.get("kind") == "mcq" else ("value", "rule")
+            if len(how) != 1 or how[0] not in want:
+                out.append(f"{where} ({mid}): give exactly one of {' or '.join(want)}")
+            elif how[0] == "rule" and spec.get("generator") is None:
+                out.append(f"{where} ({mid}): a rule needs a randomised exercise (a generator); use value")
+            elif how[0] == "value" and spec.get("generator") is not None:
+                out.append(f"{where} ({mid}): a randomised exercise needs a rule (each student has other numbers)")
+            unknown = set(m) - {"id", "message", "value", "rule", "option"}
+            if unknown:
+                out.append(f"{where} ({mid}): unknown keys {sorted(unknown)}")
+        return out
 
     # ---------------------------------------------------------------- randomisation
     @property
@@ -283,6 +346,11 @@ class Exercise:
         except (TypeError, ValueError, OverflowError) as e:
             res = self._unreadable(e)
         res.grade_id = self.grade_id
+        if self.mistakes and res.points < res.max_points - 1e-9 and res.status != "unanswered":
+            m = self.match_mistake(answer, student_id)
+            if m is not None:
+                res.feedback.append(m["message"])
+                res.details["mistake"] = m["id"]
         return res
 
     def _unreadable(self, e: Exception) -> CheckResult:
@@ -302,7 +370,7 @@ class Exercise:
     def spec_problems(cls, spec: dict, *, source: bool, graded: bool) -> list[str]:
         """What is wrong with a spec of this kind (``source``: an instructor source, which
         must carry its key; ``graded``: the answer cell earns points)."""
-        out = []
+        out = cls.mistake_problems(spec)
         if spec.get("feedback") == "instant" and spec.get("generator") is not None:
             out.append("a randomised exercise cannot have feedback: instant (its check would need the solver, "
                        "which stays with the grader); leave feedback on-submit")
@@ -394,6 +462,8 @@ class Exercise:
             spec["feedback"] = self.feedback
         if self.open_book:
             spec["open_book"] = self.open_book
+        if include_key and self.mistakes:
+            spec["mistakes"] = [dict(m) for m in self.mistakes]
         spec.update(self._spec_extra(include_key))
         return spec
 
@@ -416,6 +486,7 @@ class Exercise:
             title=spec.get("title"), grade_id=spec.get("grade_id"),
             array_args=spec.get("array_args", ()), variable=spec.get("variable"),
             feedback=spec.get("feedback", "on-submit"), open_book=spec.get("open_book"),
+            mistakes=spec.get("mistakes"),
         )
 
     def __repr__(self):
@@ -584,12 +655,26 @@ class MultipleChoice(Exercise):
         out = super().spec_problems(spec, source=source, graded=graded)
         if source and spec.get("answer") is None:
             out.append("mcq exercise needs 'answer' (indices or texts of the correct options)")
+        for m in spec.get("mistakes") or []:
+            if isinstance(m, dict) and "option" in m and source and spec.get("answer") is not None:
+                try:
+                    ex = cls._from_spec({**spec, "id": spec.get("id", "s0-a0"), "mistakes": None})
+                    (idx,) = ex._indices(m["option"])
+                    if idx in ex.answer:
+                        out.append(f"mistake {m.get('id')!r} names a correct option")
+                except (ValueError, TypeError, KeyError) as e:
+                    out.append(f"mistake {m.get('id')!r}: {e}")
         return out
 
     def digest_key(self, salt):
         if self.answer is None:
             return None
         return {"salt": salt, "digest": digest(salt, self.id, "mcq", ",".join(map(str, self.answer)))}
+
+    def _matches(self, m, answer, student_id):
+        (idx,) = self._indices(m["option"])
+        chosen, problems = self.selection(answer, student_id)
+        return not problems and idx in chosen and idx not in set(self.answer or ())
 
     def _readable_selection(self, answer, student_id):
         """(chosen, None) or (None, the CheckResult for an answer that cannot be read)."""
@@ -644,6 +729,18 @@ def _key_problems(cls, spec, source) -> list[str]:
         out.append(f"{cls.kind} exercise needs 'answer' or 'generator' + 'solver'")
     if source and has_gen and spec.get("solver") is None:
         out.append(f"a randomised {cls.kind} exercise needs a 'solver' (it computes each student's answer)")
+    if source and not has_gen and spec.get("answer") is not None and not out:
+        # a listed mistake that the key accepts would tell a right answer it is wrong
+        try:
+            ex = cls._from_spec({**spec, "id": spec.get("id", "s0-a0"), "mistakes": None})
+            key = np.asarray(ex.answer, dtype=np.float64)
+            for m in spec.get("mistakes") or []:
+                if isinstance(m, dict) and "value" in m:
+                    v = np.asarray(m["value"], dtype=np.float64)
+                    if v.shape == key.shape and bool(np.all(ex.tolerance.ok_array(v, key))):
+                        out.append(f"mistake {m.get('id')!r}: its value is within the tolerance of the key")
+        except (ValueError, TypeError, KeyError) as e:
+            out.append(f"mistakes: {e}")
     return out
 
 
@@ -682,6 +779,10 @@ class Numeric(Exercise):
             return CheckResult(self.id, self.kind, 0, self.points, "incorrect",
                                [f"Expected a single number, got an array of shape {_fmt_shape(sub.shape)}."])
         return self.compare(float(sub.reshape(())), float(self.expected(student_id)))
+
+    def _matches(self, m, answer, student_id):
+        sub = _to_float_array(answer)
+        return sub.size == 1 and self.tolerance.ok(float(sub.reshape(())), float(self.mistake_value(m, student_id)))
 
     def compare(self, sub: float, true: float) -> CheckResult:
         # the answer (and, when the key differs per student, its ratio to the key) for the class
@@ -791,6 +892,11 @@ class ArrayAnswer(Exercise):
         sub = _to_float_array(answer)
         true = np.asarray(self.expected(student_id), dtype=np.float64)
         return self.compare(sub, true)
+
+    def _matches(self, m, answer, student_id):
+        sub = _to_float_array(answer)
+        wrong = np.asarray(self.mistake_value(m, student_id), dtype=np.float64)
+        return sub.shape == wrong.shape and bool(np.all(self.tolerance.ok_array(sub, wrong)))
 
     def compare(self, sub: np.ndarray, true: np.ndarray) -> CheckResult:
         if sub.shape != true.shape:
