@@ -374,3 +374,22 @@ def test_a_rule_mistake_is_named_per_student_and_a_near_miss_is_not(exercise_id,
             continue
         _assert_not_named(ex.grade(near.tolist() if mine.ndim else float(near[0]), sid))
     assert tested >= 15, f"only {tested} of {len(STUDENTS)} students had a distinct {mistake_id} answer"
+
+
+def test_the_judge_writes_the_named_mistake_into_the_students_feedback():
+    """End to end: a submission of 04c whose s43-b1 cell leaves the step size out is run and
+    judged; the report (what the student's feedback file holds) names the mistake."""
+    import copy
+
+    from rlf.grading.judge import grade_submission
+
+    result = _assigned("04c-q-learning.md")
+    nb = copy.deepcopy(result.instructor)
+    [cell] = [c for c in nb["cells"] if c["metadata"].get("nbgrader", {}).get("grade_id") == "s43-b1"]
+    cell["source"] = 'ans_b1 = 0.0 + 0.9 * 0.1   # Q(B, down) <- the target\ncheck("s43-b1", ans_b1)\n'
+    report = grade_submission(result.master, nb, "s0000001")
+    [r] = [r for r in report.results if r.exercise == "s43-b1"]
+    assert r.points == 0 and r.details["mistake"] == "no-alpha"
+    assert _message("s43-b1", "no-alpha") in report.text()
+    others = [x for x in report.results if x.exercise != "s43-b1"]
+    assert others and all(x.points == x.max_points and "mistake" not in x.details for x in others)
