@@ -77,8 +77,9 @@ def test_double_dqn_online_chooses_target_evaluates():
     assert agent.targets(batch).tolist() == [1.0 + 0.5 * 1.0, 1.0]  # Q^-(s', argmax Q) = 1
     agent.cfg = DQNConfig(double=False, gamma=0.5)
     assert agent.targets(batch).tolist() == [1.0 + 0.5 * 5.0, 1.0]  # vanilla: max Q^- = 5
-    agent.bugs = {"online_target"}
-    assert agent.targets(batch).tolist() == [1.0 + 0.5 * 2.0, 1.0]  # chapter bug: max Q = 2
+    buggy = DQNAgent(DQNConfig(double=True, gamma=0.5, bug="online_target"), 1, 2, np.random.default_rng(0))
+    buggy.q, buggy.q_target = agent.q, agent.q_target
+    assert buggy.targets(batch).tolist() == [1.0 + 0.5 * 2.0, 1.0]  # chapter bug: max Q = 2
 
 
 def test_dqn_targets_terminated_vs_truncated():

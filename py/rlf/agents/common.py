@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from .fast import gym_make_step
+
 __all__ = [
     "StopFlag",
     "TrainResult",
@@ -156,7 +158,7 @@ class EnvPool:
         self.ep_returns = [0.0] * num_envs
         self.ep_lengths = [0] * num_envs
         self.finished: list[tuple[int, float, int]] = []
-        self._fast: tuple | bool | None = None  # see _fast_path
+        self._fast: tuple | bool | None = None  # step1's speed path: see fast.gym_make_step
 
     def reset(self) -> np.ndarray:
         """Reset all envs with their seeds; returns stacked observations ``(n, obs_dim)``."""
@@ -189,38 +191,14 @@ class EnvPool:
                 np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool),
                 np.asarray(final, dtype=np.float64).reshape(n, -1))
 
-    def _fast_path(self, env: Any) -> tuple | bool:
-        """``(unwrapped.step, max_episode_steps)`` when ``env`` is wrapped in exactly what
-        ``gymnasium.make`` adds (TimeLimit, OrderEnforcing, PassiveEnvChecker), else False.
-
-        Those three are pass-throughs once the env has been reset and stepped once: a step
-        limit, a reset-before-step check and a first-step check. In Pyodide each layer costs
-        tens of microseconds per step, so :meth:`step1` keeps the step count itself (the
-        episode length it tracks anyway) and calls the env's own ``step``. Any other wrapper
-        (a student's reward shaping, a recorder) keeps the ordinary path.
-        """
-        self._fast = False
-        try:
-            from gymnasium.wrappers.common import OrderEnforcing, PassiveEnvChecker, TimeLimit
-        except ImportError:
-            return False
-        chain, w = [], env
-        while hasattr(w, "env"):
-            chain.append(type(w))
-            w = w.env
-        if chain != [TimeLimit, OrderEnforcing, PassiveEnvChecker] or not env.env.env.checked_step:
-            if chain == [TimeLimit, OrderEnforcing, PassiveEnvChecker]:
-                self._fast = None  # decide again after the checker's first step
-            return False
-        self._fast = (w.step, int(env._max_episode_steps))
-        return self._fast
-
     def step1(self, action: int) -> tuple[np.ndarray, float, bool, bool, np.ndarray]:
         """:meth:`step` for a pool of one env, with Python scalars: ``(obs, r, term, trunc, final_obs)``.
 
         Same env calls, same values (``obs``/``final_obs`` of shape ``(1, obs_dim)``), without
         the four small arrays :meth:`step` builds per step: each costs microseconds in Pyodide,
-        which DQN's one-env loop pays at every step.
+        which DQN's one-env loop pays at every step. When only ``gymnasium.make``'s own wrappers
+        wrap the env, it steps the env itself and counts the time limit here
+        (:func:`rlf.agents.fast.gym_make_step`).
 
         Example:
             >>> pool = EnvPool(make_env_fn("CartPole-v1"), 1, seed=0); _ = pool.reset()
@@ -228,7 +206,10 @@ class EnvPool:
             ((1, 4), 1.0, False, True)
         """
         env = self.envs[0]
-        fast = self._fast if self._fast is not None else self._fast_path(env)
+        if self._fast is None:
+            self._fast = fast = gym_make_step(env)
+        else:
+            fast = self._fast
         if fast:  # gym.make's own three wrappers only: their bookkeeping here, the same values
             o, r, te, tr, _ = fast[0](action)
             tr = tr or self.ep_lengths[0] + 1 >= fast[1]

@@ -7,10 +7,13 @@ Variants are flags of :class:`DQNConfig`:
 * ``dueling=True`` -- dueling head ``Q = V + A - mean(A)`` (Wang et al. 2016).
 * ``prioritized=True`` -- proportional prioritized replay (Schaul et al. 2016).
 * ``tau < 1`` -- Polyak-averaged target network instead of a hard copy every C steps.
-* ``bug=...`` -- re-creates the textbook's "find the bug" DQN (see :data:`BUGS`).
+* ``bug=...`` -- re-creates the textbook's "find the bug" DQN (see :data:`BUGS`); those agents
+  live in :mod:`rlf.agents.dqn_bugs`, away from the correct rule.
 
 Layout follows CleanRL's ``dqn.py``: a config dataclass, the agent (networks + update rule,
-unit-testable) and a ``train_dqn`` loop.
+unit-testable) and a ``train_dqn`` loop. The speed paths (flat parameter vectors, one-env
+acting, gymnasium's wrappers skipped) are in :mod:`rlf.agents.fast`, each tested equal to the
+plain code.
 """
 
 from __future__ import annotations
@@ -22,8 +25,9 @@ from typing import Any
 import numpy as np
 
 from ..nn import Adam, Linear, Module, clip_grad_norm, hard_update, huber_loss, mlp, mse_loss, polyak_update
-from ..nn.layers import ReLU, Sequential
+from ..nn.layers import ReLU
 from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
+from .fast import act1, flatten, params_of
 from .replay import Batch, PrioritizedReplayBuffer, ReplayBuffer
 
 __all__ = ["DQNConfig", "DQN_CARTPOLE", "DQN_CARTPOLE_TUNING_SEEDS", "DuelingQNet", "DQNAgent", "train_dqn", "BUGS"]
@@ -31,13 +35,15 @@ __all__ = ["DQNConfig", "DQN_CARTPOLE", "DQN_CARTPOLE_TUNING_SEEDS", "DuelingQNe
 BUGS = {
     "online_target": "next-state values come from the online net instead of the target net",
     "grad_through_target": "the target is not treated as a constant: the gradient also flows "
-    "through max_a' Q(s', a') (PyTorch: missing torch.no_grad())",
+    "through max_a' Q(s', a') (PyTorch: missing torch.no_grad()). Needs online_target: with a "
+    "separate target net the gradient would reach only theta^-, which no optimiser steps",
     "no_zero_grad": "gradients are never reset, so they accumulate over all past updates",
     "broadcast": "Q(s,a) of shape (B, 1) is compared with targets of shape (B,): the loss "
     "broadcasts to (B, B) and every Q-value is pulled to the mean target",
 }
 """Bugs that ``DQNConfig.bug`` can switch on (comma-separated). ``"chapter"`` means the three
-the textbook's answer names: ``online_target,grad_through_target,no_zero_grad``."""
+the textbook's answer names: ``online_target,grad_through_target,no_zero_grad``. An agent with
+any of them is a :class:`rlf.agents.dqn_bugs.BuggyDQNAgent` (the correct rule stays free of them)."""
 
 
 @dataclass
@@ -118,6 +124,11 @@ class DQNConfig:
         unknown = keys - set(BUGS)
         if unknown:
             raise ValueError(f"unknown bug(s) {sorted(unknown)}; choose from {sorted(BUGS)}")
+        if "grad_through_target" in keys and "online_target" not in keys:
+            raise ValueError(
+                "bug 'grad_through_target' needs 'online_target' too (bug='online_target,grad_through_target'): "
+                "with a separate target net the gradient through the target would reach only the target "
+                "net, which no optimiser steps, so alone it would change nothing")
         return keys
 
 
@@ -220,75 +231,41 @@ class DuelingQNet(Module):
         return self.trunk.backward(gh)
 
 
-def _modules(module: Module) -> list[Module]:
-    out = [module]
-    for _, child in module.children():
-        out += _modules(child)
-    return out
-
-
-def _flatten_parameters(module: Module) -> tuple[np.ndarray, np.ndarray]:
-    """Re-home every parameter and gradient of ``module`` as a view into one flat vector.
-
-    Values are unchanged; layers keep updating their (view) arrays in place, so the flat
-    vectors always hold the current parameters and accumulated gradients. Returns
-    ``(theta, grad)`` and remembers them on the module (see :func:`_flat_views`).
-    """
-    mods = _modules(module)
-    arrays = [p for m in mods for p in m.params.values()]
-    dtype = np.result_type(*arrays)
-    theta = np.empty(sum(p.size for p in arrays), dtype)
-    grad = np.zeros_like(theta)
-    off = 0
-    for m in mods:
-        for k, p in list(m.params.items()):
-            n = p.size
-            theta[off:off + n] = p.ravel()
-            m.params[k] = theta[off:off + n].reshape(p.shape)
-            grad[off:off + n] = m.grads[k].ravel()
-            m.grads[k] = grad[off:off + n].reshape(p.shape)
-            off += n
-    module._flat = (theta, grad)
-    return theta, grad
-
-
-def _flat_views(module: Module) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """``(theta, grad)`` of a flattened module, or ``(None, None)``."""
-    return getattr(module, "_flat", (None, None))
-
-
-class _FlatParams(Module):
-    """A parameter-less view of a flattened net as one ``theta`` tensor, for the optimiser."""
-
-    def __init__(self, theta: np.ndarray, grad: np.ndarray) -> None:
-        super().__init__()
-        self.params = {"theta": theta}
-        self.grads = {"theta": grad}
-
-
 class DQNAgent:
     """Online and target Q-networks, the replay buffer and the DQN update rule.
+
+    With ``cfg.bug`` set, ``DQNAgent(cfg, ...)`` builds a :class:`rlf.agents.dqn_bugs.BuggyDQNAgent`,
+    which overrides :meth:`targets` and :meth:`update`; the rule below is the correct one.
 
     Args:
         cfg: hyperparameters.
         obs_dim: observation size.
         n_actions: number of discrete actions.
         rng: generator for initial weights, exploration and replay sampling.
+        flat: keep each net's parameters in one flat vector (a speed path, the same numbers:
+            :func:`rlf.agents.fast.flatten`); False keeps one array per layer.
     """
 
-    def __init__(self, cfg: DQNConfig, obs_dim: int, n_actions: int, rng: np.random.Generator) -> None:
+    def __new__(cls, cfg: DQNConfig, *args: Any, **kwargs: Any):
+        if cls is DQNAgent and cfg.bugs():
+            from .dqn_bugs import BuggyDQNAgent
+
+            cls = BuggyDQNAgent
+        return super().__new__(cls)
+
+    def __init__(self, cfg: DQNConfig, obs_dim: int, n_actions: int, rng: np.random.Generator,
+                 *, flat: bool = True) -> None:
         self.cfg = cfg
         self.n_actions = n_actions
         self.rng = rng
         self.bugs = cfg.bugs()
         self.q = self._make_net(obs_dim, n_actions)
         self.q_target = self._make_net(obs_dim, n_actions)
-        # One contiguous parameter (and gradient) vector per net: Adam, the target copy and
-        # the Polyak step are then a handful of numpy calls instead of a handful per tensor.
-        self._theta, _ = _flatten_parameters(self.q)
-        self._theta_target, _ = _flatten_parameters(self.q_target)
-        self._theta_target[...] = self._theta
-        self.opt = Adam(_FlatParams(*_flat_views(self.q)), lr=cfg.learning_rate)
+        if flat:
+            flatten(self.q), flatten(self.q_target)
+        hard_update(self.q_target, self.q)
+        self.opt = Adam(params_of(self.q), lr=cfg.learning_rate)
+        self.loss_fn = huber_loss if cfg.loss == "huber" else mse_loss
         if cfg.prioritized:
             self.buffer: ReplayBuffer = PrioritizedReplayBuffer(cfg.buffer_size, obs_dim, alpha=cfg.per_alpha)
         else:
@@ -302,94 +279,59 @@ class DQNAgent:
 
     def act(self, obs: np.ndarray, epsilon: float) -> np.ndarray:
         """Epsilon-greedy actions for a batch of observations ``(n, obs_dim)``."""
-        # One uniform draw per env decides "explore?", a second picks the random action (one
-        # generator call instead of two: rng.integers alone costs ~25 us in Pyodide).
-        if len(obs) == 1:  # one env (train_dqn): the same draws, as Python scalars
-            return np.array([self.act1(obs, epsilon)])
-        u = self.rng.random((2, len(obs)))
-        explore = u[0] < epsilon
-        random_actions = (u[1] * self.n_actions).astype(np.int64)
-        if explore.all():  # same random draws as always; the forward pass is skipped
-            return random_actions
+        u = self.rng.random((2, len(obs)))  # per env: explore? and which random action
         greedy = self.q.forward(obs).argmax(axis=1)
-        return np.where(explore, random_actions, greedy)
-
-    def act1(self, obs: np.ndarray, epsilon: float) -> int:
-        """:meth:`act` for one observation ``(1, obs_dim)``: the same draws, a Python int."""
-        u0, u1 = self.rng.random(2).tolist()
-        return int(u1 * self.n_actions) if u0 < epsilon else int(self.q.forward(obs)[0].argmax())
+        return np.where(u[0] < epsilon, (u[1] * self.n_actions).astype(np.int64), greedy)
 
     # ALGO LOGIC: the TD target -------------------------------------------------------------
     def targets(self, batch: Batch) -> np.ndarray:
-        """TD targets for a batch, honouring ``double`` and the ``online_target`` bug."""
-        gamma = self.cfg.gamma ** self.cfg.n_step  # stored rewards are n-step discounted sums
-        # y = r + gamma (1 - terminated) Q^-(s', a*): the target net evaluates a*, which the
-        # online net chooses (Double DQN) or the target net does (a* = its own argmax)
-        evaluator = self.q if "online_target" in self.bugs else self.q_target
-        q_next = evaluator.forward(batch.next_obs)
-        if self.cfg.double and "online_target" not in self.bugs:
+        """``y = r + gamma^n (1 - terminated) Q^-(s', a*)``, with a* the target net's argmax or,
+        for Double DQN, the online net's (stored rewards are n-step discounted sums)."""
+        q_next = self.q_target.forward(batch.next_obs)
+        if self.cfg.double:
             a_star = self.q.forward(batch.next_obs).argmax(axis=1)
-            next_v = q_next[np.arange(len(a_star)), a_star]
         else:
-            next_v = q_next.max(axis=1)
-        return batch.rewards + gamma * (1.0 - batch.terminated) * next_v
+            a_star = q_next.argmax(axis=1)
+        next_v = q_next[np.arange(len(a_star)), a_star]
+        return batch.rewards + self.discount * (1.0 - batch.terminated) * next_v
+
+    @property
+    def discount(self) -> float:
+        """``gamma ** n_step``: the discount of the bootstrap term."""
+        return self.cfg.gamma ** self.cfg.n_step
 
     # ALGO LOGIC: one gradient step on the TD error -----------------------------------------
     def update(self, batch: Batch) -> float:
-        """One gradient step on ``L = mean loss(Q(s, a) - y)``; returns the loss."""
-        cfg, bugs = self.cfg, self.bugs
-        b = len(batch.actions)
-        rows = np.arange(b)
+        """One gradient step on ``L = mean loss(Q(s, a) - y)``, y held constant; returns the loss."""
         y = self.targets(batch)
-        through = "grad_through_target" in bugs and "online_target" in bugs
-        if through:
-            # One forward over [s; s'] so that both halves are cached for backward.
-            q_all = self.q.forward(np.concatenate([batch.obs, batch.next_obs]))
-            q_all_s = q_all[:b]
-        else:
-            q_all_s = self.q.forward(batch.obs)
-        q_sa = q_all_s[rows, batch.actions]
-        loss_fn = huber_loss if cfg.loss == "huber" else mse_loss
-        if "broadcast" in bugs:
-            # (B, 1) - (B,) -> (B, B): every prediction regressed on every target.
-            pred, targ = np.broadcast_arrays(q_sa[:, None], y[None, :])
-            loss, g2 = loss_fn(pred, targ)
-            g = g2.sum(axis=1)
-        else:
-            loss, g = loss_fn(q_sa, y, weights=batch.weights)
-        if "no_zero_grad" not in bugs:
-            self.opt.zero_grad()
-        if through:
-            # dL/dy flows into max_a' Q(s', a'; theta) with factor gamma * (1 - terminated)
-            grad_q = np.zeros_like(q_all)
-            grad_q[rows, batch.actions] = g
-            a_star = q_all[b:].argmax(axis=1)
-            grad_q[b + rows, a_star] = -g * cfg.gamma * (1.0 - batch.terminated)
-        else:
-            grad_q = np.zeros_like(q_all_s)
-            grad_q[rows, batch.actions] = g
+        q = self.q.forward(batch.obs)
+        rows = np.arange(len(batch.actions))
+        q_sa = q[rows, batch.actions]
+        loss, g = self.loss_fn(q_sa, y, weights=batch.weights)  # g = dL/dQ(s, a)
+        grad_q = np.zeros_like(q)
+        grad_q[rows, batch.actions] = g  # the actions not taken get no gradient
+        self.opt.zero_grad()
         self.q.backward(grad_q)
-        if cfg.max_grad_norm is not None:
-            clip_grad_norm(self.opt.grads, cfg.max_grad_norm)
+        if self.cfg.max_grad_norm is not None:
+            clip_grad_norm(self.opt.grads, self.cfg.max_grad_norm)
         self.opt.step()
-        if cfg.prioritized:
+        if self.cfg.prioritized:
             self.buffer.update_priorities(batch.indices, y - q_sa)
         self.updates += 1
         return loss
 
     def update_target(self) -> None:
-        """Hard copy (tau = 1) or Polyak step of the target network."""
-        theta, target = _flat_views(self.q)[0], _flat_views(self.q_target)[0]
-        if theta is None or target is None:  # nets replaced after construction (tests)
-            if self.cfg.tau >= 1.0:
-                hard_update(self.q_target, self.q)
-            else:
-                polyak_update(self.q_target, self.q, self.cfg.tau)
-        elif self.cfg.tau >= 1.0:
-            target[...] = theta
+        """theta^- <- theta (tau = 1, every C steps) or theta^- <- tau theta + (1 - tau) theta^-."""
+        target, online = params_of(self.q_target), params_of(self.q)
+        if self.cfg.tau >= 1.0:
+            hard_update(target, online)
         else:
-            target *= 1.0 - self.cfg.tau
-            target += self.cfg.tau * theta
+            polyak_update(target, online, self.cfg.tau)
+
+    # SPEED PATH (rlf.agents.fast; tests/py/test_agents_speed_paths.py: equal to act) -----
+    def act1(self, obs: np.ndarray, epsilon: float) -> int:
+        """:meth:`act` for one observation ``(1, obs_dim)``: the same draws, a Python int."""
+        return act1(self.q, self.rng, self.n_actions, obs, epsilon)
 
 
 def _add_n_step(
