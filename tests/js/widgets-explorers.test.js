@@ -7,7 +7,7 @@ import { renderBackupWidget } from "../../site/src/widgets/backup.js";
 import { renderBanditWidget } from "../../site/src/widgets/bandit.js";
 import { createDocument, createFakePlotly } from "./viz/fake-dom.js";
 import { fixture } from "./viz/fixtures.js";
-import { fakeModel } from "./widget-model.js";
+import { fakeModel, WIDGET_SPECS } from "./widget-model.js";
 
 function doc() {
   const d = createDocument();
@@ -25,7 +25,7 @@ describe("BackupWidget view", () => {
     const model = fakeModel({
       _rlf_view: "backup", info: JSON.stringify(info), payload: JSON.stringify(payload), v: Array(16).fill(0).map((_, s) => s / 100),
       sweeps: 2, state: payload.state, kind: "v", action: 0, mode: "expectation", policy: "uniform", status: "V after 2 value-iteration sweeps", ack: 0, ...extra,
-    });
+    }, "backup");
     const destroy = render({ model, el: d.body });
     return { d, model, destroy, root: d.body.byTestId("backup-widget") };
   }
@@ -83,14 +83,15 @@ describe("BackupWidget view", () => {
 
 describe("BanditWidget view", () => {
   const payload = { ...fixture("bandit-ucb"), interactive: true }; // the widget always sends interactive payloads
-  const strategies = [{ id: "eps", title: "ε-greedy", param: "epsilon", default: 0.1 }, { id: "ucb", title: "UCB1", param: "c", default: Math.SQRT2 }, { id: "thompson", title: "Thompson sampling", param: null, default: null }];
+  const limits = WIDGET_SPECS.bandit.limits; // the kernel's strategy list carries each parameter's range
+  const strategies = [{ id: "eps", title: "ε-greedy", param: "epsilon", default: 0.1, ...limits.eps }, { id: "ucb", title: "UCB1", param: "c", default: Math.SQRT2, ...limits.ucb }, { id: "thompson", title: "Thompson sampling", param: null, default: null }];
   function setup(extra = {}, plotly = null) {
     const d = doc();
     if (plotly) d.defaultView.Plotly = plotly;
     const model = fakeModel({
       _rlf_view: "bandit", payload: JSON.stringify(payload), curves: "", summary: "[]", strategies: JSON.stringify(strategies),
       strategy: "ucb", param: -1, kind: "bernoulli", revealed: false, t: payload.t, running: false, status: `t = ${payload.t}`, ack: 0, ...extra,
-    });
+    }, "bandit");
     const destroy = render({ model, el: d.body });
     return { d, model, destroy, root: d.body.byTestId("bandit-widget") };
   }
@@ -177,7 +178,7 @@ describe("LearningCurveWidget view", () => {
     const model = fakeModel({
       _rlf_view: "curve", payload: JSON.stringify(payload), last: "{}", episodes: payload.streams[0].y.length, window: payload.window,
       chunk: 100, running: false, finished: false, can_reset: true, status: "40 episodes", ack: 0, ...extra,
-    });
+    }, "curve");
     const destroy = render({ model, el: d.body });
     return { d, model, destroy, root: d.body.byTestId("curve-widget") };
   }

@@ -15,7 +15,7 @@ function setup(extra = {}) {
   const model = fakeModel({
     payload: JSON.stringify(q), detail: "{}", episodes: 400, alpha: 0.1, epsilon: 0.1, gamma: 0.99,
     selected: -1, running: false, status: "400 episodes, 6,277 steps", chunk: 200, ack: 0, ...extra,
-  });
+  }, "gridworld");
   const destroy = renderGridWorldWidget({ model, el: doc.body });
   return { doc, model, q, backup, destroy, root: doc.body.byTestId("gridworld-widget") };
 }

@@ -196,7 +196,12 @@ def strategy_list() -> list[dict]:
     >>> [s["id"] for s in strategy_list()]
     ['eps', 'ucb', 'boltzmann', 'thompson']
     """
-    return [{"id": k, "title": t, "param": p, "default": d} for k, (t, p, d) in BANDIT_STRATEGIES.items()]
+    from .widget_spec import VIEWS
+
+    limits = VIEWS["bandit"].limits  # the parameter's range: the view's input takes it from here
+    return [{"id": k, "title": t, "param": p, "default": d,
+             **({"min": limits[k].min, "max": limits[k].max, "step": limits[k].step} if k in limits else {})}
+            for k, (t, p, d) in BANDIT_STRATEGIES.items()]
 
 
 def make_bandit_agent(strategy: str, param: float | None, kind: str):
@@ -206,12 +211,11 @@ def make_bandit_agent(strategy: str, param: float | None, kind: str):
     if strategy not in BANDIT_STRATEGIES:
         raise ValueError(f"unknown strategy {strategy!r}: one of {list(BANDIT_STRATEGIES)}")
     title, name, default = BANDIT_STRATEGIES[strategy]
+    from .widget_spec import VIEWS
+
     value = default if param is None else float(param)
-    ranges = {"eps": (0.0, 1.0), "ucb": (0.0, 100.0), "boltzmann": (1e-3, 100.0)}
-    if strategy in ranges:
-        lo, hi = ranges[strategy]
-        if not lo <= value <= hi:  # also refuses nan
-            raise ValueError(f"{title}'s {name} must be in [{lo:g}, {hi:g}], got {value:g}")
+    if strategy in VIEWS["bandit"].limits:
+        value = VIEWS["bandit"].limits[strategy].check(f"{title}'s {name}", value)
     if strategy == "eps":
         return EpsilonGreedyBandit(value)
     if strategy == "ucb":

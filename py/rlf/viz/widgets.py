@@ -26,7 +26,8 @@ traitlets), so it works wherever Jupyter widgets do. Its model state is the payl
 static visualisers take (``rlf.viz.q-table/1``, ``rlf.viz.backup/1``) plus the controls; the
 front end is the site's own renderer, bundled from ``site/src/widgets/`` into
 ``rlf/viz/static/widget.js`` by the build. Without anywidget (plain CPython, nbconvert) the
-same class still trains and answers, and displays as the static visual (text or PNG).
+same class still trains and answers, and displays as the static visual (text or PNG). Every
+synced trait and every setting's range is declared once, in :mod:`rlf.viz.widget_spec`.
 
 The learner's state is its run history: the seed, the settings and the episodes trained in
 each chunk. :meth:`GridWorldCore.replay` rebuilds the table from it, which is how a
@@ -58,6 +59,7 @@ import numpy as np
 from .backup import backup_payload
 from .display import mime_bundle
 from .q_table import q_table_payload
+from .widget_spec import VIEWS, Trait, spec_payload
 
 __all__ = ["GridWorldCore", "GridWorldWidget", "BackupWidget", "BanditWidget", "LearningCurveWidget",
            "widget_esm", "HAVE_ANYWIDGET"]
@@ -106,7 +108,9 @@ class GridWorldCore:
             raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
         self.slippery = bool(slippery)
         self.algorithm = algorithm
-        self.alpha, self.epsilon, self.gamma = float(alpha), float(epsilon), float(gamma)
+        limits = VIEWS["gridworld"].limits
+        self.alpha, self.epsilon, self.gamma = (limits[k].check(k, v) for k, v in
+                                                (("alpha", alpha), ("epsilon", epsilon), ("gamma", gamma)))
         self.seed = int(seed)
         self.env = FastFrozenLake(desc=desc, is_slippery=self.slippery)
         self.desc = ["".join(c.decode() for c in row) for row in self.env.desc.tolist()]
@@ -161,13 +165,9 @@ class GridWorldCore:
             if algorithm not in ALGORITHMS:
                 raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
             new["algorithm"] = algorithm
-        for name in ("alpha", "epsilon", "gamma"):
+        for name, limit in VIEWS["gridworld"].limits.items():  # alpha, epsilon, gamma
             if settings.get(name) is not None:
-                value = float(settings[name])
-                lo, hi = (1e-4, 1.0) if name == "alpha" else (0.0, 1.0)
-                if not lo <= value <= hi:
-                    raise ValueError(f"{name} must be in [{lo}, {hi}], got {value}")
-                new[name] = value
+                new[name] = limit.check(name, settings[name])
         changed = {k: v for k, v in new.items() if getattr(self, k) != v}
         for k, v in changed.items():
             setattr(self, k, v)
@@ -292,6 +292,9 @@ class _Base:
 
     def _push(self) -> None:
         state = self._state()
+        unknown = state.keys() - VIEWS[self.VIEW].traits.keys()
+        if unknown:  # every synced trait is declared once, in rlf.viz.widget_spec.VIEWS
+            raise AttributeError(f"{type(self).__name__}._state() sets undeclared traits {sorted(unknown)}")
         state["ack"] = self.interactions
         with self._hold():
             for k, v in state.items():
@@ -643,7 +646,6 @@ class _CurveControls(_Player, _Base):
                 "configure": "_cmd_configure"}
     NO_LOOP = "call step(n) instead"
     PLAY_CHUNK = 5
-    MAX_WINDOW = 1000
     #: points per stream the view gets (the running mean is computed on all of them first)
     MAX_POINTS = 800
 
@@ -670,9 +672,9 @@ class _CurveControls(_Player, _Base):
         return super().play()
 
     def _check_window(self, window) -> int:
-        w = int(window)
-        if not 1 <= w <= self.MAX_WINDOW:
-            raise ValueError(f"the smoothing window must be 1 to {self.MAX_WINDOW} episodes, got {window}")
+        w, limit = int(window), VIEWS["curve"].limits["window"]
+        if not limit.min <= w <= limit.max:
+            raise ValueError(f"the smoothing window must be {limit.min} to {limit.max} episodes, got {window}")
         return w
 
     @property
@@ -803,14 +805,43 @@ class _CurveControls(_Player, _Base):
     def _repr_fallback(self) -> dict:
         return mime_bundle(self.curve())
 
+def _defaults(view: str) -> dict[str, Any]:
+    """The plain attributes of a widget without anywidget: every trait's default, the view's
+    name and its spec (what the traits would be before the first push)."""
+    traits = {k: list(t.default) if isinstance(t.default, list) else t.default for k, t in VIEWS[view].traits.items()}
+    return {**traits, "_rlf_view": view, "_rlf_spec": _compact(spec_payload(view))}
+
+
 if HAVE_ANYWIDGET:
+    _TRAITLETS = {
+        "str": traitlets.Unicode, "int": traitlets.Int, "float": traitlets.Float, "bool": traitlets.Bool,
+        "list-str": lambda d: traitlets.List(traitlets.Unicode(), d),
+        "list-float": lambda d: traitlets.List(traitlets.Float(), d),
+    }
 
-    class _Widget(anywidget.AnyWidget):
+    def _traitlet(t: Trait):
+        return _TRAITLETS[t.kind](t.default).tag(sync=True)
+
+    class _WidgetMeta(type(anywidget.AnyWidget)):
+        """Gives a class with ``VIEW = name`` the synced traits of :data:`VIEWS[name]`, its view's
+        name (``_rlf_view``) and the spec its view reads (``_rlf_spec``)."""
+
+        def __new__(mcls, name, bases, ns, **kw):
+            view = ns.get("VIEW")
+            if view is not None:
+                for k, t in VIEWS[view].traits.items():
+                    ns.setdefault(k, _traitlet(t))
+                ns["_rlf_view"] = traitlets.Unicode(view).tag(sync=True)
+                ns["_rlf_spec"] = traitlets.Unicode(_compact(spec_payload(view))).tag(sync=True)
+            return super().__new__(mcls, name, bases, ns, **kw)
+
+    class _Front(anywidget.AnyWidget, metaclass=_WidgetMeta):
+        """The widget protocol: traits synced with the view, its messages handled one by one."""
+
         _esm = traitlets.Unicode(widget_esm()).tag(sync=True)
-        status = traitlets.Unicode("").tag(sync=True)
-        ack = traitlets.Int(0).tag(sync=True)
 
-        def _listen(self) -> None:
+        def __init__(self) -> None:
+            super().__init__()
             self.on_msg(lambda _w, content, _buffers: self.handle(content))
 
         def _hold(self):
@@ -824,138 +855,73 @@ if HAVE_ANYWIDGET:
             data.update(widget or {})
             return data
 
-    class GridWorldWidget(_GridWorldControls, _Widget):
-        """Q-learning on FrozenLake with a live, clickable Q-table (see the module docstring).
-
-        Args are :class:`GridWorldCore`'s, plus ``chunk``: the episodes one *Train* press runs.
-        """
-
-        _rlf_view = traitlets.Unicode("gridworld").tag(sync=True)
-        payload = traitlets.Unicode("").tag(sync=True)  # rlf.viz.q-table/1, as JSON text
-        detail = traitlets.Unicode("{}").tag(sync=True)  # the selected state (with rlf.viz.backup/1)
-        desc = traitlets.List(traitlets.Unicode()).tag(sync=True)
-        episodes = traitlets.Int(0).tag(sync=True)
-        alpha = traitlets.Float(0.1).tag(sync=True)
-        epsilon = traitlets.Float(0.1).tag(sync=True)
-        gamma = traitlets.Float(0.99).tag(sync=True)
-        algorithm = traitlets.Unicode("q_learning").tag(sync=True)
-        selected = traitlets.Int(-1).tag(sync=True)
-        running = traitlets.Bool(False).tag(sync=True)
-        success = traitlets.Float(-1.0).tag(sync=True)
-        chunk = traitlets.Int(100).tag(sync=True)
-
-        def __init__(self, desc=None, *, chunk: int = 100, **settings: Any) -> None:
-            super().__init__()
-            self._setup(GridWorldCore(desc, **settings), chunk)
-            self._listen()
-
-    class BackupWidget(_BackupControls, _Widget):
-        """One Bellman backup, term by term, on a small MDP (see :class:`rlf.viz.sessions.BackupSession`)."""
-
-        _rlf_view = traitlets.Unicode("backup").tag(sync=True)
-        info = traitlets.Unicode("{}").tag(sync=True)  # the MDP: shape, labels, actions, terminal
-        payload = traitlets.Unicode("").tag(sync=True)  # rlf.viz.backup/1, as JSON text
-        v = traitlets.List(traitlets.Float()).tag(sync=True)
-        sweeps = traitlets.Int(0).tag(sync=True)
-        state = traitlets.Int(0).tag(sync=True)
-        kind = traitlets.Unicode("v").tag(sync=True)
-        action = traitlets.Int(0).tag(sync=True)
-        mode = traitlets.Unicode("expectation").tag(sync=True)
-        policy = traitlets.Unicode("uniform").tag(sync=True)
-
-        def __init__(self, env=None, *, model: str | None = None, gamma: float | None = None,
-                     state: int = 0, kind: str = "v", action: int = 0, mode: str = "expectation",
-                     policy: str = "uniform") -> None:
-            from .sessions import BackupSession
-
-            super().__init__()
-            self._setup(BackupSession(env, model=model, gamma=gamma), state, kind, action, mode, policy)
-            self._listen()
-
-    class BanditWidget(_BanditControls, _Widget):
-        """A k-armed bandit to pull by hand or by a strategy (see :class:`rlf.viz.sessions.BanditSession`)."""
-
-        _rlf_view = traitlets.Unicode("bandit").tag(sync=True)
-        payload = traitlets.Unicode("").tag(sync=True)  # rlf.viz.bandit/1, as JSON text
-        curves = traitlets.Unicode("").tag(sync=True)  # rlf.viz.learning-curve/1 of every strategy
-        summary = traitlets.Unicode("[]").tag(sync=True)
-        strategies = traitlets.Unicode("[]").tag(sync=True)
-        strategy = traitlets.Unicode("ucb").tag(sync=True)
-        param = traitlets.Float(-1.0).tag(sync=True)
-        kind = traitlets.Unicode("bernoulli").tag(sync=True)
-        revealed = traitlets.Bool(False).tag(sync=True)
-        t = traitlets.Int(0).tag(sync=True)
-        running = traitlets.Bool(False).tag(sync=True)
-
-        def __init__(self, strategy: str = "ucb", kind: str = "bernoulli", *, k: int = 4, seed: int = 0,
-                     param: float | None = None, reveal: bool = False, means=None,
-                     compare_runs: int = 200, compare_steps: int = 500) -> None:
-            from .sessions import BanditSession
-
-            super().__init__()
-            self._setup(BanditSession(strategy, kind, k=k, seed=seed, param=param, reveal=reveal, means=means),
-                        compare_runs, compare_steps)
-            self._listen()
-
-    class LearningCurveWidget(_CurveControls, _Widget):
-        """A live learning curve with a smoothing control; plays a run or records a loop's
-        episodes (see :class:`_CurveControls`)."""
-
-        _rlf_view = traitlets.Unicode("curve").tag(sync=True)
-        payload = traitlets.Unicode("").tag(sync=True)  # rlf.viz.learning-curve/1, as JSON text
-        last = traitlets.Unicode("{}").tag(sync=True)
-        episodes = traitlets.Int(0).tag(sync=True)
-        window = traitlets.Int(20).tag(sync=True)
-        chunk = traitlets.Int(10).tag(sync=True)
-        running = traitlets.Bool(False).tag(sync=True)
-        finished = traitlets.Bool(False).tag(sync=True)
-        can_reset = traitlets.Bool(False).tag(sync=True)
-
-        def __init__(self, run=None, *, window: int = 20, smooth=("return", "length"),
-                     title: str = "Learning curve", x_label: str = "episode", chunk: int = 10) -> None:
-            super().__init__()
-            self._setup(run, window, smooth, title, x_label, chunk)
-            self._listen()
-
 else:
 
-    class _Plain:
+    class _Front:  # type: ignore[no-redef]
+        """Without anywidget: the traits are plain attributes; displays as the static visual."""
+
+        VIEW = ""
+
+        def __init__(self) -> None:
+            self.__dict__.update(_defaults(self.VIEW))
+
+        def _hold(self):
+            return contextlib.nullcontext()
+
         def _repr_mimebundle_(self, **kwargs):
             return self._repr_fallback()
 
-    class GridWorldWidget(_GridWorldControls, _Plain):  # type: ignore[no-redef]
-        """Without anywidget: the same learner and commands; displays as the static Q-table."""
 
-        def __init__(self, desc=None, *, chunk: int = 100, **settings: Any) -> None:
-            self.selected, self.running = -1, False
-            self._setup(GridWorldCore(desc, **settings), chunk)
+# The front comes first: its _hold (one sync message per push) wins over the controls' default.
+class GridWorldWidget(_Front, _GridWorldControls):
+    """Q-learning on FrozenLake with a live, clickable Q-table (see the module docstring).
 
-    class BackupWidget(_BackupControls, _Plain):  # type: ignore[no-redef]
-        """Without anywidget: the same session and commands; displays as the static backup."""
+    Args are :class:`GridWorldCore`'s, plus ``chunk``: the episodes one *Train* press runs.
+    """
 
-        def __init__(self, env=None, *, model: str | None = None, gamma: float | None = None,
-                     state: int = 0, kind: str = "v", action: int = 0, mode: str = "expectation",
-                     policy: str = "uniform") -> None:
-            from .sessions import BackupSession
+    VIEW = "gridworld"
 
-            self._setup(BackupSession(env, model=model, gamma=gamma), state, kind, action, mode, policy)
+    def __init__(self, desc=None, *, chunk: int = 100, **settings: Any) -> None:
+        super().__init__()
+        self._setup(GridWorldCore(desc, **settings), chunk)
 
-    class BanditWidget(_BanditControls, _Plain):  # type: ignore[no-redef]
-        """Without anywidget: the same session and commands; displays as the static arms."""
 
-        def __init__(self, strategy: str = "ucb", kind: str = "bernoulli", *, k: int = 4, seed: int = 0,
-                     param: float | None = None, reveal: bool = False, means=None,
-                     compare_runs: int = 200, compare_steps: int = 500) -> None:
-            from .sessions import BanditSession
+class BackupWidget(_Front, _BackupControls):
+    """One Bellman backup, term by term, on a small MDP (see :class:`rlf.viz.sessions.BackupSession`)."""
 
-            self.running = False
-            self._setup(BanditSession(strategy, kind, k=k, seed=seed, param=param, reveal=reveal, means=means),
-                        compare_runs, compare_steps)
+    VIEW = "backup"
 
-    class LearningCurveWidget(_CurveControls, _Plain):  # type: ignore[no-redef]
-        """Without anywidget: the same recorder and commands; displays as the static curve."""
+    def __init__(self, env=None, *, model: str | None = None, gamma: float | None = None,
+                 state: int = 0, kind: str = "v", action: int = 0, mode: str = "expectation",
+                 policy: str = "uniform") -> None:
+        from .sessions import BackupSession
 
-        def __init__(self, run=None, *, window: int = 20, smooth=("return", "length"),
-                     title: str = "Learning curve", x_label: str = "episode", chunk: int = 10) -> None:
-            self.running = False
-            self._setup(run, window, smooth, title, x_label, chunk)
+        super().__init__()
+        self._setup(BackupSession(env, model=model, gamma=gamma), state, kind, action, mode, policy)
+
+
+class BanditWidget(_Front, _BanditControls):
+    """A k-armed bandit to pull by hand or by a strategy (see :class:`rlf.viz.sessions.BanditSession`)."""
+
+    VIEW = "bandit"
+
+    def __init__(self, strategy: str = "ucb", kind: str = "bernoulli", *, k: int = 4, seed: int = 0,
+                 param: float | None = None, reveal: bool = False, means=None,
+                 compare_runs: int = 200, compare_steps: int = 500) -> None:
+        from .sessions import BanditSession
+
+        super().__init__()
+        self._setup(BanditSession(strategy, kind, k=k, seed=seed, param=param, reveal=reveal, means=means),
+                    compare_runs, compare_steps)
+
+
+class LearningCurveWidget(_Front, _CurveControls):
+    """A live learning curve with a smoothing control; plays a run or records a loop's
+    episodes (see :class:`_CurveControls`)."""
+
+    VIEW = "curve"
+
+    def __init__(self, run=None, *, window: int = 20, smooth=("return", "length"),
+                 title: str = "Learning curve", x_label: str = "episode", chunk: int = 10) -> None:
+        super().__init__()
+        self._setup(run, window, smooth, title, x_label, chunk)

@@ -8,12 +8,13 @@ import { renderBackupDiagram } from "../viz/backup-diagram/backup-diagram.js";
 import { formatNumber } from "../viz/shared/format.js";
 import { cividis, ROLE_COLORS } from "../viz/shared/palette.js";
 import { validatePayload } from "../viz/shared/schema.js";
-import { channel, make, parseJSON, showStatus, statusLines, toolbar, widgetRoot, wireView } from "./common.js";
+import { channel, make, parseJSON, showStatus, statusLines, toolbar, viewSpec, widgetRoot, wireView } from "./common.js";
 
 const POLICIES = [["uniform", "uniform random"], ["greedy", "greedy w.r.t. the current V"]];
 
 export function renderBackupWidget({ model, el }) {
   const doc = el.ownerDocument;
+  const spec = viewSpec(model, "backup");
   const { root, id } = widgetRoot(doc, { kind: "backup", testid: "backup-widget", label: "Bellman backup explorer" });
 
   const { status, error } = statusLines(doc, "bw");
@@ -140,7 +141,7 @@ export function renderBackupWidget({ model, el }) {
 
   return wireView({
     model, root, link,
-    parts: { picker: ["v", "state", "info"], diagram: ["payload", "mode"], controls: ["ack", "kind", "action", "policy", "status", "sweeps", "info"] },
+    parts: spec.parts,
     draw: { picker: drawPicker, diagram: drawDiagram, controls: drawControls },
     teardown: () => diagram?.destroy(),
   });

@@ -8,7 +8,7 @@ import { renderLearningCurve } from "../viz/learning-curve/learning-curve.js";
 import { emit } from "../viz/shared/dom.js";
 import { formatNumber } from "../viz/shared/format.js";
 import { validatePayload } from "../viz/shared/schema.js";
-import { button, channel, findPlotly, latestDraw, make, parseJSON, showStatus, statusLines, toolbar, widgetRoot, wireView } from "./common.js";
+import { button, channel, findPlotly, latestDraw, make, parseJSON, showStatus, statusLines, toolbar, viewSpec, widgetRoot, wireView } from "./common.js";
 
 // Without Plotly (a Jupyter front end off the course site): the same numbers, as a table with
 // one pull button per arm. Keeps the handle shape of renderBanditArms.
@@ -49,6 +49,7 @@ function renderArmsTable(el, payload) {
 
 export function renderBanditWidget({ model, el }) {
   const doc = el.ownerDocument;
+  const spec = viewSpec(model, "bandit");
   const { root, id } = widgetRoot(doc, { kind: "bandit", testid: "bandit-widget", label: "A multi-armed bandit to pull by hand or by a strategy" });
 
   const { status, error } = statusLines(doc, "bd");
@@ -61,8 +62,18 @@ export function renderBanditWidget({ model, el }) {
   });
   const settings = make(doc, "div", { style: "display:flex;flex-wrap:wrap;gap:6px 16px;align-items:center;margin:0 0 6px" });
   const strategySel = make(doc, "select", { id: `${id}-strategy`, "data-testid": "bd-strategy" });
-  const param = make(doc, "input", { type: "number", id: `${id}-param`, step: "0.05", min: "0", style: "width:5em", "data-testid": "bd-param" });
+  const param = make(doc, "input", { type: "number", id: `${id}-param`, style: "width:5em", "data-testid": "bd-param" });
   const paramLabel = make(doc, "label", { for: `${id}-param` }, "parameter");
+  // a strategy's parameter: its name and range come with the kernel's strategy list
+  const showParam = (s) => {
+    param.disabled = !s?.param;
+    param.hidden = !s?.param;
+    paramLabel.textContent = s?.param ?? "no parameter";
+    for (const k of ["min", "max", "step"]) {
+      if (s?.[k] === undefined) param.removeAttribute(k);
+      else param.setAttribute(k, String(s[k]));
+    }
+  };
   const apply = button(doc, "Use this strategy", "bd-apply");
   apply.addEventListener("click", () => {
     const p = param.disabled || param.value === "" ? null : Number(param.value);
@@ -70,9 +81,7 @@ export function renderBanditWidget({ model, el }) {
   });
   strategySel.addEventListener("change", () => {
     const s = strategies().find((x) => x.id === strategySel.value);
-    param.disabled = !s?.param;
-    param.hidden = !s?.param;
-    paramLabel.textContent = s?.param ?? "no parameter";
+    showParam(s);
     param.value = s?.default == null ? "" : String(Number(s.default.toFixed(3)));
   });
   const reveal = make(doc, "input", { type: "checkbox", id: `${id}-reveal`, "data-testid": "bd-reveal" });
@@ -174,9 +183,7 @@ export function renderBanditWidget({ model, el }) {
     if (doc.activeElement !== strategySel) strategySel.value = model.get("strategy");
     if (doc.activeElement !== param) {
       const p = model.get("param");
-      param.disabled = !current?.param;
-      param.hidden = !current?.param;
-      paramLabel.textContent = current?.param ?? "no parameter";
+      showParam(current);
       param.value = current?.param ? String(Number((p >= 0 ? p : current.default).toFixed(3))) : "";
     }
     reveal.checked = Boolean(model.get("revealed"));
@@ -190,7 +197,7 @@ export function renderBanditWidget({ model, el }) {
 
   return wireView({
     model, root, link,
-    parts: { arms: ["payload"], curves: ["curves", "summary"], controls: ["ack", "strategy", "param", "strategies", "revealed", "running", "status", "t"] },
+    parts: spec.parts,
     draw: { arms: drawArms, curves: drawCurves, controls: drawControls },
     settled: () => Promise.all([drawArms.settled(), drawCurveChart.settled()]),
     teardown: () => {

@@ -2,6 +2,7 @@
 // animation frame, and the command channel to the kernel (one message per control; `ack`
 // counts the messages the kernel has handled, so a view knows when nobody answers).
 import { FONT } from "../viz/shared/dom.js";
+import { validateWidgetSpec } from "../viz/shared/schema.js";
 
 // JupyterLab's command-mode shortcuts (arrows, Enter, A, B, ...) match the focused element
 // unless it carries data-lm-suppress-shortcuts: every control of a widget keeps its own keys.
@@ -145,10 +146,25 @@ export function latestDraw(fn, onError) {
   return schedule;
 }
 
+// The view's spec from the kernel (rlf.viz.widget/1 in the _rlf_spec trait, declared once in
+// py/rlf/viz/widget_spec.py): { parts: {part: [traits]}, limits: {setting: {min, max, step}} }.
+// Throws a SchemaError that says what is wrong when it is missing or is another view's.
+export function viewSpec(model, view) {
+  return validateWidgetSpec(parseJSON(model.get("_rlf_spec"), null), view);
+}
+
+// The range of a setting, from the spec: a view has no limits of its own.
+export function limitOf(spec, name) {
+  const lim = spec.limits[name];
+  if (!lim) throw new Error(`the widget spec of "${spec.view}" has no limits for "${name}"`);
+  return lim;
+}
+
 // Wires a view to its model: one redraw per frame for the traits of each part (draw[part]()),
 // the counters tests and the bench read (data-updates, __rlfLatencies), and one teardown.
 // settled() (optional) resolves once async draws have finished. Returns the view's cleanup.
 export function wireView({ model, root, link, parts, draw, settled = null, teardown = () => {} }) {
+  for (const part of Object.keys(parts)) if (!draw[part]) throw new Error(`the widget spec names a part "${part}" this view does not draw`);
   const counted = () => {
     link.drawn();
     root.setAttribute("data-updates", String(Number(root.getAttribute("data-updates") || 0) + 1));

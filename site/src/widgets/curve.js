@@ -6,7 +6,7 @@
 import { renderLearningCurve } from "../viz/learning-curve/learning-curve.js";
 import { buildLearningCurveSummary } from "../viz/learning-curve/learning-curve-spec.js";
 import { validatePayload } from "../viz/shared/schema.js";
-import { channel, findPlotly, latestDraw, make, showStatus, statusLines, toolbar, widgetRoot, wireView } from "./common.js";
+import { channel, findPlotly, latestDraw, limitOf, make, showStatus, statusLines, toolbar, viewSpec, widgetRoot, wireView } from "./common.js";
 
 // Without Plotly (a Jupyter front end off the course site): the curve's text summary, visible.
 function renderCurveText(el, payload) {
@@ -23,6 +23,7 @@ function renderCurveText(el, payload) {
 
 export function renderCurveWidget({ model, el }) {
   const doc = el.ownerDocument;
+  const spec = viewSpec(model, "curve");
   const { root, id } = widgetRoot(doc, { kind: "curve", testid: "curve-widget", label: "Live learning curve" });
 
   const { status, error } = statusLines(doc, "lc");
@@ -34,7 +35,8 @@ export function renderCurveWidget({ model, el }) {
     items: [["play", "Play", null], ["step", "More episodes", { cmd: "step" }], ["reset", "Start again", { cmd: "reset" }]],
   });
   const smoothWrap = make(doc, "span", { style: "display:flex;align-items:center;gap:6px;margin-left:8px" });
-  const slider = make(doc, "input", { type: "range", id: `${id}-window`, min: "1", max: "200", step: "1", "data-testid": "lc-window" });
+  const windowLimit = limitOf(spec, "window"); // the kernel's range of the smoothing window
+  const slider = make(doc, "input", { type: "range", id: `${id}-window`, min: windowLimit.min, max: windowLimit.max, step: windowLimit.step, "data-testid": "lc-window" });
   const out = make(doc, "output", { for: `${id}-window`, "data-testid": "lc-window-value", style: "min-width:2.5em;font-variant-numeric:tabular-nums" });
   slider.addEventListener("input", () => (out.textContent = slider.value));
   // "change": once the student lets go (or per key press), one re-smoothing in the kernel
@@ -69,7 +71,7 @@ export function renderCurveWidget({ model, el }) {
 
   function drawControls() {
     const w = model.get("window");
-    if (doc.activeElement !== slider) slider.value = String(Math.min(200, w));
+    if (doc.activeElement !== slider) slider.value = String(w);
     out.textContent = String(w);
     const running = model.get("running");
     buttons.play.textContent = running ? "Pause" : "Play";
@@ -85,7 +87,7 @@ export function renderCurveWidget({ model, el }) {
 
   return wireView({
     model, root, link,
-    parts: { chart: ["payload"], controls: ["ack", "window", "running", "status", "episodes", "chunk", "finished", "can_reset", "last"] },
+    parts: spec.parts,
     draw: { chart: drawChart, controls: drawControls },
     settled: drawChart.settled,
     teardown: () => chart?.destroy(),

@@ -7,7 +7,7 @@ import { renderBackupDiagram } from "../viz/backup-diagram/backup-diagram.js";
 import { renderQTable } from "../viz/q-table/q-table.js";
 import { formatNumber } from "../viz/shared/format.js";
 import { validatePayload } from "../viz/shared/schema.js";
-import { channel, make, showStatus, statusLines, toolbar, widgetRoot, wireView } from "./common.js";
+import { channel, limitOf, make, showStatus, statusLines, toolbar, viewSpec, widgetRoot, wireView } from "./common.js";
 
 const ACTIONS = ["left", "down", "right", "up"];
 const ALGORITHMS = [["q_learning", "Q-learning"], ["sarsa", "SARSA"], ["expected_sarsa", "Expected SARSA"]];
@@ -17,15 +17,17 @@ const TOOLS = [
   { value: "F", label: "Paint ice" },
   { value: "G", label: "Paint a goal" },
 ];
+// the sliders' ranges are the kernel's (the widget spec), like every other number here
 const SLIDERS = [
-  { name: "alpha", label: "α (step size)", min: 0.01, max: 1, step: 0.01 },
-  { name: "epsilon", label: "ε (exploration)", min: 0, max: 1, step: 0.01 },
-  { name: "gamma", label: "γ (discount)", min: 0.5, max: 1, step: 0.01 },
+  { name: "alpha", label: "α (step size)" },
+  { name: "epsilon", label: "ε (exploration)" },
+  { name: "gamma", label: "γ (discount)" },
 ];
 const fmt = (x) => formatNumber(x, 3); // never "-0.000"
 
 export function renderGridWorldWidget({ model, el }) {
   const doc = el.ownerDocument;
+  const spec = viewSpec(model, "gridworld");
   const { root, id } = widgetRoot(doc, { kind: "gridworld", testid: "gridworld-widget", label: "Tabular learning on a FrozenLake map" });
 
   // controls
@@ -40,7 +42,8 @@ export function renderGridWorldWidget({ model, el }) {
   const inputs = {};
   for (const s of SLIDERS) {
     const wrap = make(doc, "div", { style: "display:flex;align-items:center;gap:6px" });
-    const input = make(doc, "input", { type: "range", id: `${id}-${s.name}`, min: s.min, max: s.max, step: s.step, "data-testid": `gw-${s.name}` });
+    const { min, max, step } = limitOf(spec, s.name);
+    const input = make(doc, "input", { type: "range", id: `${id}-${s.name}`, min, max, step, "data-testid": `gw-${s.name}` });
     const label = make(doc, "label", { for: `${id}-${s.name}` }, s.label);
     const out = make(doc, "output", { for: `${id}-${s.name}`, "data-testid": `gw-${s.name}-value`, style: "min-width:3em;font-variant-numeric:tabular-nums" });
     input.addEventListener("input", () => (out.textContent = formatNumber(Number(input.value), 2)));
@@ -142,11 +145,7 @@ export function renderGridWorldWidget({ model, el }) {
   // for tests and the benchmark: data-updates and the interaction-to-redraw times in ms
   return wireView({
     model, root, link,
-    parts: {
-      table: ["payload", "selected"],
-      detail: ["detail"],
-      controls: ["ack", "alpha", "epsilon", "gamma", "algorithm", "running", "status", "episodes", "chunk"],
-    },
+    parts: spec.parts,
     draw: { table: drawTable, detail: drawDetail, controls: drawControls },
     teardown: () => {
       table?.destroy();

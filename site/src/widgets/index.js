@@ -15,7 +15,14 @@ export function render({ model, el }) {
     el.textContent = `This widget needs a newer course package: no view named ${JSON.stringify(name)}.`;
     return undefined;
   }
-  return view({ model, el });
+  try {
+    return view({ model, el });
+  } catch (err) {
+    // e.g. a spec (rlf.viz.widget/1) from another build of the course package: say so
+    el.textContent = `This widget cannot be drawn: ${err.message}`;
+    console.error(err);
+    return undefined;
+  }
 }
 
 export { renderBackupWidget, renderBanditWidget, renderCurveWidget, renderGridWorldWidget };

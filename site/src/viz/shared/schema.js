@@ -295,3 +295,29 @@ export function validatePayload(payload, expectedKind = null) {
   VALIDATORS[kind](payload, checker(payload.schema));
   return kind;
 }
+
+// The notebook widgets' spec (py/rlf/viz/widget_spec.py): which traits redraw which part of a
+// view, and the range of every setting. A widget sends it in its _rlf_spec trait; the view
+// takes its redraw parts and slider ranges from it and from nowhere else.
+export const WIDGET_SCHEMA = "rlf.viz.widget/1";
+
+export function validateWidgetSpec(spec, view = null) {
+  const c = checker(WIDGET_SCHEMA);
+  c.obj(spec, "spec");
+  if (spec.schema !== WIDGET_SCHEMA) {
+    c.fail("spec.schema", `must be "${WIDGET_SCHEMA}" (a course package and widget script of the same build), got ${describe(spec.schema)}`);
+  }
+  c.str(c.field(spec, "spec", "view"), "spec.view");
+  if (view !== null && spec.view !== view) c.fail("spec.view", `must be "${view}", got ${describe(spec.view)}`);
+  const parts = c.obj(c.field(spec, "spec", "parts"), "spec.parts");
+  for (const [part, traits] of Object.entries(parts)) c.arr(traits, `spec.parts.${part}`).forEach((t, i) => c.str(t, `spec.parts.${part}[${i}]`));
+  const limits = c.obj(c.field(spec, "spec", "limits"), "spec.limits");
+  for (const [name, lim] of Object.entries(limits)) {
+    const lp = `spec.limits.${name}`;
+    const lo = c.num(c.field(lim, lp, "min"), `${lp}.min`);
+    const hi = c.num(c.field(lim, lp, "max"), `${lp}.max`);
+    const step = c.num(c.field(lim, lp, "step"), `${lp}.step`);
+    if (!(lo <= hi) || !(step > 0)) c.fail(lp, `must have min <= max and step > 0, got ${lo}..${hi} step ${step}`);
+  }
+  return spec;
+}
