@@ -120,3 +120,25 @@ test("a Q-table tooltip stays on a 390 px screen, also for the right-hand column
   }
   await page.close();
 });
+
+// issue 33: on a phone the backup diagram scrolls sideways, and its "γ = 0.9" sat at the far
+// right, out of view until scrolled. Every backup diagram's γ must show without scrolling.
+test("a backup diagram's γ shows without scrolling on a 390 px screen", async ({ browser }) => {
+  const page = await browser.newPage({ viewport: { width: 390, height: 844 } });
+  await page.goto("src/viz/gallery.html");
+  await page.locator('body[data-gallery-ready="true"]').waitFor({ timeout: 60_000 });
+  const labels = await page.getByTestId("backup-gamma").evaluateAll((els) => els.map((el) => {
+    const r = el.getBoundingClientRect();
+    const scroller = el.closest(".rlf-viz-scroll");
+    const s = (scroller ?? document.documentElement).getBoundingClientRect();
+    return { text: el.textContent, left: r.left, right: r.right, visible: [s.left, Math.min(s.right, 390)], wide: scroller ? scroller.scrollWidth > scroller.clientWidth : false };
+  }));
+  expect(labels.length).toBeGreaterThanOrEqual(2);
+  expect(labels.some((l) => l.wide)).toBe(true); // at least one diagram is wider than the phone
+  for (const l of labels) {
+    expect(l.text).toMatch(/^γ = /);
+    expect(l.left).toBeGreaterThanOrEqual(l.visible[0] - 0.5);
+    expect(l.right).toBeLessThanOrEqual(l.visible[1] + 0.5);
+  }
+  await page.close();
+});

@@ -194,7 +194,8 @@ export function buildBackupDiagramSpec(payload, options = {}) {
       "data-mode": mode,
       "font-family": FONT,
     },
-    h("text", { x: width - 8, y: 18, "font-size": 12, "text-anchor": "end", "aria-hidden": "true", "data-testid": "backup-gamma", "data-value": payload.gamma }, `γ = ${formatCompact(payload.gamma)}`),
+    // top left: a diagram wider than a phone scrolls sideways, and its start is what shows
+    h("text", { x: 8, y: 18, "font-size": 12, "text-anchor": "start", "aria-hidden": "true", "data-testid": "backup-gamma", "data-value": payload.gamma }, `γ = ${formatCompact(payload.gamma)}`),
     h("g", { "aria-hidden": "true" }, edgeEls, arcs),
     h("g", {}, nodeEls),
   );
