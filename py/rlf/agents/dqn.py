@@ -261,8 +261,9 @@ class DQNAgent:
         self.bugs = cfg.bugs()
         self.q = self._make_net(obs_dim, n_actions)
         self.q_target = self._make_net(obs_dim, n_actions)
-        if flat:
-            flatten(self.q), flatten(self.q_target)
+        if flat:  # a speed path: one parameter vector per net, the same numbers (fast.py)
+            flatten(self.q)
+            flatten(self.q_target)
         hard_update(self.q_target, self.q)
         self.opt = Adam(params_of(self.q), lr=cfg.learning_rate)
         self.loss_fn = huber_loss if cfg.loss == "huber" else mse_loss
