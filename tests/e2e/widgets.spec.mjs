@@ -63,6 +63,13 @@ print(json.dumps({"q": d["q"], "target": d["target"], "steps": c.steps, "q_all":
 });
 
 test("a slider retrains on the same episodes; the keyboard selects states", async () => {
+  // every slider spans the range the kernel takes (rlf.viz.widget_spec, declared once)
+  const limits = cpython(`from rlf.viz.widget_spec import spec_payload\nprint(json.dumps(spec_payload("gridworld")["limits"]))`);
+  for (const name of ["alpha", "epsilon", "gamma"]) {
+    const el = frame.getByTestId(`gw-${name}`);
+    expect(await Promise.all(["min", "max", "step"].map(async (k) => Number(await el.getAttribute(k))))).toEqual([limits[name].min, limits[name].max, limits[name].step]);
+  }
+  expect(limits.gamma.min).toBe(0); // the view's sliders used to start at 0.5
   const slider = frame.getByTestId("gw-alpha");
   await slider.focus();
   await slider.press("End"); // alpha = 1.0, one change event
