@@ -460,6 +460,49 @@ async function widgetLatency(browser, baseUrl, log) {
 // lesson s3 and 09-gate-corner; honest, blank and partly right), each in a fresh browser context
 // and kernel, judged outside it, `--jobs` at a time (default 2). Reports submissions per minute,
 // the median seconds per submission and per phase, and the load.
+// A cell that prints as fast as it can (issue 33): how long the page takes to answer (a round
+// trip into the page), the Stop click, and Stop to Python ready again (the loop never checks
+// stop_requested(), so Stop restarts Python after its grace; the kernel caps and coalesces the
+// output, site/lite/rlf_output_limit.py). Before that cap the page froze and Stop could not be clicked.
+async function printFlood(browser, baseUrl, log) {
+  const lesson = builtLessons()[0];
+  const context = await browser.newContext();
+  const page = await context.newPage();
+  try {
+    await openLesson(page, baseUrl, lesson.name, log);
+    const frame = page.frames().find((f) => f.url().includes("/lite/notebooks/"));
+    await frame.evaluate(() => {
+      const nb = window.jupyterapp.shell.currentWidget.content;
+      const i = nb.model.cells.length;
+      nb.model.sharedModel.insertCell(i, { cell_type: "code", source: "i = 0\nwhile True:\n    print(i)\n    i += 1", metadata: {}, outputs: [], execution_count: null });
+      nb.activeCellIndex = i;
+      window.jupyterapp.commands.execute("notebook:run-cell");
+    });
+    await page.waitForFunction(() => document.getElementById("kernel-status").dataset.status === "busy", null, { timeout: 60_000 });
+    await new Promise((r) => setTimeout(r, 3000)); // the flood runs
+    const lags = [];
+    for (let k = 0; k < 5; k++) {
+      const t = Date.now();
+      await page.evaluate(() => new Promise((r) => setTimeout(r, 0)));
+      lags.push((Date.now() - t) / 1000);
+    }
+    const t0 = Date.now();
+    await page.click("#stop", { timeout: 120_000 });
+    const tClick = Date.now();
+    await page.waitForFunction(() => document.getElementById("kernel-status").dataset.status === "idle"
+      && !document.getElementById("lesson-alert").hidden, null, { timeout: 120_000, polling: 100 });
+    const tIdle = Date.now();
+    const row = { name: "print-flood", lesson: lesson.name, runtime: "jupyterlite",
+      page_round_trip_median_seconds: median(lags), stop_click_seconds: (tClick - t0) / 1000,
+      stop_to_ready_seconds: (tIdle - t0) / 1000, ok: true };
+    console.log(`[bench]   print flood: page round trip ${row.page_round_trip_median_seconds.toFixed(3)} s, `
+      + `Stop click ${row.stop_click_seconds.toFixed(2)} s, Stop to ready ${row.stop_to_ready_seconds.toFixed(1)} s`);
+    return [row];
+  } finally {
+    await context.close();
+  }
+}
+
 async function gradeThroughput(opts) {
   const { mkdtempSync, copyFileSync } = await import("node:fs");
   const { tmpdir } = await import("node:os");
@@ -582,6 +625,10 @@ export async function runBenchCli(argv) {
     if (browser && (!opts.only || opts.only === "widget")) {
       console.log("[bench] GridWorldWidget in a lesson notebook");
       results.push(...(await widgetLatency(browser, url, log)));
+    }
+    if (browser && (!opts.only || opts.only === "print-flood")) {
+      console.log("[bench] Stop under a print flood");
+      results.push(...(await printFlood(browser, url, log)));
     }
     if (opts.pyodide && (!opts.only || opts.only === "grade")) {
       console.log("[bench] grading throughput (fresh browser context and kernel per submission)");

@@ -16,12 +16,17 @@ nothing from the notebook. This build step lets that boot begin at once, on the 
   options the kernel computes are exactly the ones the worker booted with; otherwise the
   early worker is terminated and the kernel makes its own, as without this step.
 
+It also puts site/lite/rlf_output_limit.py into the worker, run right after ``import
+pyodide_kernel``: the kernel's output is coalesced and capped per cell, so a printing loop cannot
+freeze the page (issue 33; see that file).
+
 The changes are exact string replacements in the pinned jupyterlite-pyodide-kernel 0.6.1
 bundle; the build stops, naming the file, when a string is not there exactly once.
 """
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -42,6 +47,9 @@ _ADOPT = ("initWorker(e){{const w=!crossOriginIsolated&&self.rlfPrewarmedKernel&
 _EXPOSE = re.compile(r"(\w+)=new (\w+);(\$?\w+)\(\1\)\}")
 _BOOT = "await this.initRuntime(e),"
 _BOOT_AWAITED = "await (this._rlfBoot?this._rlfBoot.catch(()=>this.initRuntime(e)):this.initRuntime(e)),"
+# worker side: initKernel's list of Python lines, whose last is the kernel's own import
+_KERNEL_IMPORT = re.compile(r'(\w+)\.push\("import pyodide_kernel"\)')
+OUTPUT_LIMIT = "rlf_output_limit.py"
 _HTML_ANCHOR = '<script\n      id="jupyter-config-data"'
 
 
@@ -66,6 +74,23 @@ def _chunk_url(static: Path, chunk_id: str) -> str:
     return f"{EXTENSION.as_posix()}/{files[0].name}?v={digest}"  # the URL the kernel itself uses
 
 
+def _output_limit_code(script_source: Path) -> str:
+    """Python that runs site/lite/rlf_output_limit.py as a module and installs it; a failure
+    leaves the kernel as it was (and says so on the console)."""
+    source = (script_source.parent / OUTPUT_LIMIT).read_text(encoding="utf-8")
+    return "\n".join([
+        "try:",
+        "    import sys as _s, types as _t",
+        "    _m = _t.ModuleType('rlf_output_limit')",
+        f"    exec(compile({json.dumps(source)}, 'rlf_output_limit.py', 'exec'), _m.__dict__)",
+        "    _s.modules['rlf_output_limit'] = _m",
+        "    _m.install()",
+        "    del _s, _t, _m",
+        "except Exception as _e:",
+        "    print('rlf: output limits not installed:', repr(_e), file=__import__('sys').__stderr__)",
+    ])
+
+
 def apply(lite: Path, script_source: Path) -> dict:
     """Patch the built JupyterLite site at `lite` (dist/lite); return what was changed."""
     static = lite / EXTENSION
@@ -84,6 +109,8 @@ def apply(lite: Path, script_source: Path) -> dict:
     text = worker.read_text(encoding="utf-8")
     _once(text, _BOOT, worker.name)
     text = text.replace(_BOOT, _BOOT_AWAITED)
+    k = _once(text, _KERNEL_IMPORT, worker.name)
+    text = text[:k.start()] + k.group(0) + f",{k.group(1)}.push({json.dumps(_output_limit_code(script_source))})" + text[k.end():]
     e = _once(text, _EXPOSE, worker.name)
     obj = e.group(1)
     # boot, then import what the kernel will import (a failed import only loses the head start)

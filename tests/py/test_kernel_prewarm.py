@@ -1,5 +1,7 @@
 """The build's kernel pre-start patch: exact edits, or a build error naming the file."""
 
+import json
+import re
 import sys
 from pathlib import Path
 
@@ -12,7 +14,8 @@ from pyodide_dist import BuildError  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ('x;initWorker(e){return crossOriginIsolated?new Worker(new URL(n.p+n.u(620),n.b),{type:void 0})'
         ':new Worker(new URL(n.p+n.u(352),n.b),{type:void 0})}initRemote(e){}')
-WORKER = 'async initialize(e){await this.initRuntime(e),await this.initFilesystem(e)}},Fd=new ms;$t(Fd)},476:e=>{}'
+WORKER = ('async initKernel(e){let i=[];i.push("import pyodide_kernel"),await this._pyodide.runPythonAsync(i.join("\\n"))}'
+          'async initialize(e){await this.initRuntime(e),await this.initFilesystem(e)}},Fd=new ms;$t(Fd)},476:e=>{}')
 HTML = '<head>\n    <script\n      id="jupyter-config-data"\n      type="application/json">{}</script></head>'
 
 
@@ -39,6 +42,11 @@ def test_the_patch_makes_the_kernel_adopt_and_the_worker_boot_early(tmp_path):
     assert 'Fd=new ms;addEventListener("message",m=>{const o=m.data&&m.data.rlfPrewarm,q=m.data&&m.data.rlfPreImport;' in worker
     assert "Fd._pyodide.runPythonAsync(q).catch(()=>{})" in worker
     assert worker.endswith("$t(Fd)},476:e=>{}")
+    # the output limits (site/lite/rlf_output_limit.py) run right after the kernel's own import
+    pushed = re.search(r'i\.push\("import pyodide_kernel"\),i\.push\(("(?:[^"\\]|\\.)*")\)', worker)
+    code = json.loads(pushed.group(1))
+    assert "_m.install()" in code and "class OutputLimiter" in code
+    compile(code, "initKernel", "exec")
     script = (lite / kernel_prewarm.SCRIPT).read_text()
     assert out["worker_url"] in script and "__RLF_KERNEL_WORKER__" not in script
     html = (lite / "notebooks" / "index.html").read_text()
@@ -49,6 +57,7 @@ def test_the_patch_makes_the_kernel_adopt_and_the_worker_boot_early(tmp_path):
     ("page", {"page": "initWorker(e){return new Worker(x)}"}, "expected PyodideKernel.initWorker in one chunk, found 0"),
     ("worker boot", {"worker": WORKER.replace("await this.initRuntime(e),", "")}, r"352\..*\.js: expected 'await this\.initRuntime"),
     ("worker expose", {"worker": WORKER.replace("$t(Fd)}", "")}, r"352\..*\.js: expected .* once, found it 0 times"),
+    ("worker kernel import", {"worker": WORKER.replace('i.push("import pyodide_kernel"),', "")}, r"352\..*\.js: expected .*import pyodide_kernel"),
     ("html", {"html": "<head></head>"}, r"index\.html: expected '<script"),
 ])
 def test_a_bundle_that_changed_stops_the_build_naming_the_file(tmp_path, what, kwargs, message):
@@ -66,3 +75,4 @@ def test_the_built_site_carries_the_patch():
     assert sum("self.rlfPrewarmedKernel(this.initRemoteOptions(e))" in t for t in texts.values()) == 1
     assert sum("this._rlfBoot?this._rlfBoot.catch" in t for t in texts.values()) == 1
     assert "__RLF_KERNEL_WORKER__" not in (DIST_LITE / kernel_prewarm.SCRIPT).read_text()
+    assert sum("_m.install()" in t for t in texts.values()) == 1
