@@ -90,6 +90,10 @@ test("a repeat visit fetches only pages and the manifest; a redeployed file is f
 
     await page.goto(`${site.url}index.html`);
     await expect(page.locator("#lessons li")).toHaveCount(lessons.length);
+    // the playgrounds work offline, so the front page lists them (a HEAD request hid them: the
+    // service worker keeps GETs only, issue 33)
+    await expect(page.locator("#playgrounds")).toBeVisible();
+    await expect(page.locator("#playgrounds li:not([hidden])")).toHaveCount(3);
     // really offline: anything not in the cache fails
     expect(await page.evaluate(() => fetch(`./not-cached-${Date.now()}.txt`).then(() => "fetched", () => "failed"))).toBe("failed");
 

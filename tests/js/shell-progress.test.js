@@ -1,5 +1,5 @@
 import { describe, expect, test } from "vitest";
-import { PROGRESS_MIME, eventsFromData, eventsFromHtml, eventsFromIopub } from "../../site/src/shell/progress-events.js";
+import { PROGRESS_MIME, eventsFromData, eventsFromHtml, eventsFromIopub, eventsText } from "../../site/src/shell/progress-events.js";
 import {
   applyEvent, emptyProgress, eventError, exportProgress, lessonSummary, mergeProgress, overallSummary, parseProgress, summaryText,
 } from "../../site/src/shell/progress-store.js";
@@ -28,11 +28,36 @@ describe("progress store", () => {
     s = applyEvent(s, { schema: "rlf.progress/1", type: "visit", lesson: "06a-q" });
     s = applyEvent(s, ev("s6-a1", "correct"));
     s = applyEvent(s, ev("s6-a2", "incorrect"));
-    expect(lessonSummary(s, "06a-q", ["s6-a1", "s6-a2", "s6-a3"])).toEqual({ total: 3, attempted: 2, passed: 1, visited: true });
+    expect(lessonSummary(s, "06a-q", ["s6-a1", "s6-a2", "s6-a3"])).toEqual({ total: 3, attempted: 2, passed: 1, recorded: 0, visited: true });
     expect(summaryText(lessonSummary(s, "06a-q"))).toBe("1 of 2 passed, 1 tried");
     const o = overallSummary(s, [{ id: "06a-q" }, { id: "04a" }]);
     expect(o).toMatchObject({ lessons: 2, visited: 1, total: 2, attempted: 2, passed: 1 });
     expect(summaryText(lessonSummary(s, "04a"))).toBe("");
+  });
+  test("a check run without an answer (Run all) is no attempt; a pass or a real answer stays", () => {
+    let s = emptyProgress();
+    s = applyEvent(s, ev("s6-a1", "unanswered"));
+    s = applyEvent(s, ev("s6-a2", "unanswered"));
+    expect(s.exercises).toEqual({});
+    expect(summaryText(lessonSummary(s, "06a-q", ["s6-a1", "s6-a2"]))).toBe("0 of 2 passed");
+    s = applyEvent(s, ev("s6-a1", "correct"), "t1");
+    s = applyEvent(s, ev("s6-a1", "unanswered"), "t2"); // Run all again later
+    expect(s.exercises["06a-q/s6-a1"]).toMatchObject({ attempts: 1, passed: true, status: "unanswered", last: "t2" });
+    // a record kept before issue 33, where unanswered runs counted as attempts: not "tried"
+    const old = { ...emptyProgress(), exercises: { "12/s12-a1": { lesson: "12", exercise: "s12-a1", attempts: 2, passed: false, status: "unanswered" } } };
+    expect(summaryText(lessonSummary(old, "12", ["s12-a1", "s12-a2"]))).toBe("0 of 2 passed");
+  });
+  test("a graded question's recorded answer reaches the store and is said as recorded, not tried", () => {
+    let s = applyEvent(emptyProgress(), { ...ev("s9-a3", "recorded"), lesson: "09" });
+    s = applyEvent(s, { ...ev("s9-a1", "correct"), lesson: "09" });
+    expect(s.exercises["09/s9-a3"]).toMatchObject({ attempts: 1, passed: false, status: "recorded" });
+    expect(lessonSummary(s, "09", ["s9-a1", "s9-a2", "s9-a3"])).toMatchObject({ attempted: 2, passed: 1, recorded: 1 });
+    expect(summaryText(lessonSummary(s, "09", ["s9-a1", "s9-a2", "s9-a3"]))).toBe("1 of 3 passed, 1 answer recorded for grading");
+    const html = '<div class="rlf-check rlf-recorded" role="status"><strong style="color:#0969da">● s9-a3: recorded</strong> <span>(1 point, judged on submission)</span></div>';
+    expect(eventsFromHtml(html, "09")).toEqual([{ schema: "rlf.progress/1", type: "attempt", lesson: "09", exercise: "s9-a3", status: "recorded" }]);
+    // the header says what happened ("Recorded: s9-a3 unanswered" said the opposite)
+    expect(eventsText([...eventsFromHtml(html, "09"), ev("s9-a2", "unanswered")]))
+      .toBe("Checked: s9-a3 answer recorded, graded on submission; s9-a2 no answer yet.");
   });
   test("export then import round-trips; a foreign file is refused with a reason", () => {
     let s = applyEvent(emptyProgress(), ev("s6-a1", "correct", { points: 1, max_points: 1 }));

@@ -54,7 +54,8 @@ function renderSummary(el, lessons, progress) {
   const o = overallSummary(progress, lessons);
   el.textContent = o.attempted || o.visited
     ? `${o.visited} of ${o.lessons} lessons opened; ${o.passed} exercise${o.passed === 1 ? "" : "s"} passed`
-      + (o.total ? ` of ${o.total}` : "") + (o.attempted > o.passed ? ` (${o.attempted - o.passed} more tried)` : "") + "."
+      + (o.total ? ` of ${o.total}` : "") + (o.recorded ? `, ${o.recorded} answer${o.recorded === 1 ? "" : "s"} recorded for grading` : "")
+      + (o.attempted - o.passed - o.recorded > 0 ? ` (${o.attempted - o.passed - o.recorded} more tried)` : "") + "."
     : "No lesson opened yet.";
 }
 
@@ -63,7 +64,9 @@ async function showPlaygrounds() {
   let any = false;
   await Promise.all([...section.querySelectorAll("[data-playground]")].map(async (li) => {
     try {
-      const res = await fetch(li.dataset.playground, { method: "HEAD" });
+      // a GET, not a HEAD: offline, the service worker answers GETs from its copy (a HEAD hid
+      // the playgrounds though they work offline)
+      const res = await fetch(li.dataset.playground);
       if (res.ok) {
         li.hidden = false;
         any = true;
@@ -168,6 +171,7 @@ async function main() {
       if (studentId && !getStudentId()) {
         setStudentId(studentId);
         idInput.value = studentId;
+        document.getElementById("student-current").textContent = studentId;
         said.push(`student id ${studentId}`);
       } else if (studentId && studentId !== getStudentId()) {
         said.push(`(the file's student id ${studentId} differs from this browser's ${getStudentId()}; this browser's is kept)`);
@@ -195,6 +199,10 @@ async function main() {
   const form = document.getElementById("student-form");
   const idInput = document.getElementById("student-id");
   idInput.value = getStudentId() || "";
+  const shownId = () => {
+    document.getElementById("student-current").textContent = getStudentId() || "not set yet";
+  };
+  shownId();
   form.addEventListener("submit", (e) => {
     e.preventDefault();
     const id = normalizeStudentId(idInput.value);
@@ -203,6 +211,7 @@ async function main() {
       return;
     }
     setStudentId(id);
+    shownId();
     message.textContent = `Student id saved: ${id}.`;
   });
 

@@ -55,3 +55,12 @@ export function eventsFromIopub(msg, lesson) {
   if (type !== "display_data" && type !== "execute_result" && type !== "update_display_data") return [];
   return eventsFromData(msg.content && msg.content.data, lesson);
 }
+
+// What the lesson page says about the events it just kept (one line, in the header).
+const SAID = { correct: "correct", partial: "partly right", incorrect: "not right yet", unanswered: "no answer yet",
+  error: "could not be checked", manual: "marked by hand later", recorded: "answer recorded, graded on submission" };
+
+export function eventsText(events) {
+  const attempts = events.filter((e) => e && e.type === "attempt");
+  return attempts.length ? `Checked: ${attempts.map((e) => `${e.exercise} ${SAID[e.status] || e.status}`).join("; ")}.` : "";
+}

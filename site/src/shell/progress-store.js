@@ -6,7 +6,9 @@ export const EVENT_SCHEMA = "rlf.progress/1";
 export const STORE_SCHEMA = "rlf.progress-store/1";
 export const EXPORT_SCHEMA = "rlf.progress-export/1";
 
-export const STATUSES = ["correct", "partial", "incorrect", "unanswered", "error", "manual"];
+// "recorded": a graded question's answer was read and kept; the course grader judges it on
+// submission. "unanswered": the check ran with no answer yet, which is no attempt (issue 33).
+export const STATUSES = ["correct", "partial", "incorrect", "unanswered", "error", "manual", "recorded"];
 const ID = /^[A-Za-z0-9][A-Za-z0-9._-]{0,79}$/;
 
 export function emptyProgress() {
@@ -43,6 +45,10 @@ export function applyEvent(state, event, now = new Date().toISOString()) {
     return next;
   }
   const k = key(event.lesson, event.exercise);
+  if (event.status === "unanswered") { // a check run without an answer (Run all): no attempt
+    if (state.exercises[k]) next.exercises[k] = { ...state.exercises[k], status: "unanswered", last: time };
+    return next;
+  }
   const old = state.exercises[k] || { lesson: event.lesson, exercise: event.exercise, attempts: 0, passed: false, first: time };
   const points = event.points ?? null;
   next.exercises[k] = {
@@ -62,9 +68,11 @@ export function applyEvent(state, event, now = new Date().toISOString()) {
 export function lessonSummary(state, lessonId, expected = []) {
   const rows = Object.values(state.exercises).filter((x) => x.lesson === lessonId);
   const ids = new Set([...expected, ...rows.map((r) => r.exercise)]);
-  const attempted = rows.filter((r) => r.attempts > 0).length;
+  // answered at least once (a record from before issue 33 may count unanswered runs as attempts)
+  const answered = rows.filter((r) => r.attempts > 0 && (r.passed || r.status !== "unanswered"));
   const passed = rows.filter((r) => r.passed).length;
-  return { total: ids.size, attempted, passed, visited: Boolean(state.visited[lessonId]) };
+  const recorded = answered.filter((r) => !r.passed && r.status === "recorded").length;
+  return { total: ids.size, attempted: answered.length, passed, recorded, visited: Boolean(state.visited[lessonId]) };
 }
 
 export function overallSummary(state, lessons) {
@@ -76,13 +84,17 @@ export function overallSummary(state, lessons) {
     total: sum("total"),
     attempted: sum("attempted"),
     passed: sum("passed"),
+    recorded: sum("recorded"),
     per,
   };
 }
 
 export function summaryText(s) {
   if (!s.total) return s.visited ? "opened" : "";
-  return `${s.passed} of ${s.total} passed` + (s.attempted > s.passed ? `, ${s.attempted - s.passed} tried` : "");
+  const recorded = s.recorded || 0;
+  const tried = s.attempted - s.passed - recorded;
+  return `${s.passed} of ${s.total} passed` + (recorded ? `, ${recorded} answer${recorded === 1 ? "" : "s"} recorded for grading` : "")
+    + (tried > 0 ? `, ${tried} tried` : "");
 }
 
 // A downloadable file of the whole course record: progress, the student id, and the
