@@ -147,3 +147,40 @@ test("with no course id, the id typed in the notebook becomes the course's: no q
   await page.goto("index.html");
   await expect(page.getByLabel("Student id")).toHaveValue("s5550001");
 });
+
+// Issue 33: the page's own fill-in of the id is not the student's edit. Every graded lesson
+// showed "Edited" and "You have edited this lesson" with nothing changed, and "Reset this cell"
+// on the set_student cell blanked the id.
+const saved = (page) => expect.poll(() => notebookFrame(page).evaluate(() => window.jupyterapp.shell.currentWidget.context.model.dirty)).toBe(false);
+
+test("the id the page fills in is no edit: no Edited badge, no panel, nothing in the differences", async ({ page }) => {
+  await openWithSavedId(page, first);
+  await saved(page);
+  await page.reload(); // the filled-in copy is the stored one now
+  await waitForNotebook(page);
+  await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s1112223"\)/);
+  // (the page compares the copies before it opens the notebook)
+  await expect(page.locator("#lesson-badge")).toBeHidden();
+  await expect(page.locator("#update-panel")).toBeHidden();
+});
+
+test("a real edit shows Edited; Keep my version stays hidden; Reset this cell on set_student keeps the id", async ({ page }) => {
+  await openWithSavedId(page, first);
+  await typeIdentity(page, 'set_student("s1112223")  # your course id: the lesson page fills it in, change it on the front page\nprint("mine")');
+  await saved(page);
+  const badge = page.locator("#lesson-badge");
+  await expect(badge).toHaveText("Edited");
+  await badge.click();
+  await expect(page.locator("#update-panel")).toBeVisible();
+  await expect(page.getByRole("button", { name: "Keep my version" })).toBeHidden(); // only for a course update
+  await page.getByRole("button", { name: "Show the differences" }).click();
+  const cells = page.locator("#diff .diff-cell");
+  await expect(cells).toHaveCount(1);
+  await expect(cells.first()).toContainText('print("mine")');
+  await cells.first().getByRole("button", { name: "Reset this cell to the course's" }).click();
+  await expect(page.locator("#lesson-message")).toContainText("Cell reset");
+  // the cell is the course's again, with the course's id in it, and the lesson is not "Edited"
+  await expect.poll(() => identitySource(page)).toMatch(/^set_student\("s1112223"\)  # your course id/);
+  expect(await identitySource(page)).not.toContain("mine");
+  await expect(badge).toBeHidden();
+});

@@ -3,7 +3,7 @@ import { describe, expect, test } from "vitest";
 import { canonicalCells, compareNotebooks, hashNotebook, lessonState, lineDiff, normalizeSource, summarizeChanges } from "../../site/src/shell/notebook-diff.js";
 import { assetsInHtml, deployVersion, formatMegabytes, importsInJs, offlinePlan, precacheBytes, precachePaths } from "../../site/src/shell/offline-list.js";
 import { parseStopText, stopRequestText } from "../../site/src/shell/stop-protocol.js";
-import { idInSource, identityCellIndex, normalizeStudentId, parseSubmissionFileName, reconcileIds, submissionFileName, submissionNotebook, withStudentId } from "../../site/src/shell/submission.js";
+import { idInSource, identityCellIndex, normalizeStudentId, parseSubmissionFileName, reconcileIds, submissionFileName, submissionNotebook, withStudentId, withoutFilledId } from "../../site/src/shell/submission.js";
 import { identityCellId } from "../../tools/submission-id.mjs";
 
 const cell = (id, source, type = "code", extra = {}) => ({ id, cell_type: type, source, metadata: {}, ...extra });
@@ -166,4 +166,18 @@ describe("one student id per course (issue 17)", () => {
     // an id the course would refuse counts as none
     expect(reconcileIds(null, "has space")).toMatchObject({ id: null, conflict: false });
   });
+  it("the id the page fills in is not the student's edit; any other change to that cell is (issue 33)", async () => {
+    const cell = (source) => ({ cell_type: "code", metadata: { rlf: { kind: "identity" } }, source, outputs: [] });
+    const shipped = { cells: [{ cell_type: "markdown", source: "# L", metadata: {} }, cell(placeholder)] };
+    const filled = { cells: [shipped.cells[0], cell(withStudentId(placeholder, "stud-042"))] };
+    const undone = withoutFilledId(filled, shipped);
+    expect(await hashNotebook(undone)).toBe(await hashNotebook(shipped));
+    expect(compareNotebooks(shipped, undone).every((r) => r.status === "same")).toBe(true);
+    expect(filled.cells[1].source).toMatch(/stud-042/); // the live notebook is not changed
+    const edited = { cells: [shipped.cells[0], cell(withStudentId(placeholder, "stud-042") + "\nprint('mine')")] };
+    expect(withoutFilledId(edited, shipped)).toBe(edited);
+    expect(await hashNotebook(withoutFilledId(edited, shipped))).not.toBe(await hashNotebook(shipped));
+    expect(withoutFilledId(shipped, shipped)).toBe(shipped); // no id: nothing to undo
+  });
 });
+

@@ -170,9 +170,11 @@ def test_check_prints_text_without_ipython(hashed, capsys):
     assert F.check("s5-b2", 10.0) is None
     out = capsys.readouterr().out
     assert out.startswith("✔ s5-b2: correct (1/1 points)")
+    assert "these points are advisory; the course grader decides" in out  # issue 33
     F.check("s5-b4", 3.0)
     out = capsys.readouterr().out
     assert out.startswith("● s5-b4: recorded (1 point, judged on submission)") and "submit" in out
+    assert "advisory" not in out  # nothing scored here: the grader judges it
     F.show_choices("s5-a1")
     out = capsys.readouterr().out
     assert "A. " in out and "Answer with one label" in out

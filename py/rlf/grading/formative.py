@@ -181,7 +181,13 @@ def _shell():
     return get_ipython()
 
 
+# Said under every scored instant check: the notebook's points are a hint, not the grade.
+ADVISORY = "Instant feedback: these points are advisory; the course grader decides your grade."
+
+
 def _show(res: CheckResult) -> None:
+    if res.status in ("correct", "partial", "incorrect") and res.max_points:
+        res = CheckResult.from_dict({**res.to_dict(), "feedback": [*res.feedback, ADVISORY]})
     if _shell():
         from IPython.display import HTML, display
 

@@ -4,12 +4,12 @@
 import { findLesson, lessonFacts, lessonLabel, lessonPageUrl, lessonsOf, neighbours, notebookUrl, shippedNotebookUrl } from "./lessons.js";
 import { compareNotebooks, hashNotebook, lessonState, lineDiff, summarizeChanges } from "./notebook-diff.js";
 import { currentOfflinePlan, makeAvailableOffline, registerServiceWorker } from "./offline.js";
-import { PROGRESS_CHANNEL, eventsFromIopub } from "./progress-events.js";
+import { PROGRESS_CHANNEL, eventsFromIopub, eventsText } from "./progress-events.js";
 import { EVENT_SCHEMA } from "./progress-store.js";
-import { RESTART_MESSAGE, STOP_FILE, STOP_GRACE_MS, stopRequestText } from "./stop-protocol.js";
+import { RESTART_MESSAGE, STOP_FILE, STOP_GRACE_MS, STOP_TITLE, stopRequestText } from "./stop-protocol.js";
 import { applyRescue, rescueOf } from "./rescue.js";
 import { clearRescue, deleteStoredFile, downloadText, getBase, getRescue, getStudentId, readJson, readStoredFile, recordEvents, setBase, setRescue, setStudentId, writeJson, writeStoredNotebook } from "./storage.js";
-import { idInSource, identityCellIndex, normalizeStudentId, reconcileIds, submissionFileName, submissionNotebook, withStudentId } from "./submission.js";
+import { idInSource, identityCellIndex, normalizeStudentId, reconcileIds, submissionFileName, submissionNotebook, withStudentId, withoutFilledId } from "./submission.js";
 
 const $ = (id) => document.getElementById(id);
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
@@ -124,7 +124,8 @@ async function checkCopy({ beforeOpen = false } = {}) {
   } else {
     stored = await liveNotebook();
   }
-  if (stored) storedHash = await hashNotebook(stored);
+  // the student id the page filled in is not an edit
+  if (stored) storedHash = await hashNotebook(page.shipped ? withoutFilledId(stored, page.shipped) : stored);
   const base = getBase(lesson.id) || (stored && stored.metadata && stored.metadata.rlf && stored.metadata.rlf.content_hash) || null;
   const state = lessonState({ shipped: page.shippedHash, stored: storedHash, base });
   if (state === "pristine") setBase(lesson.id, page.shippedHash);
@@ -139,7 +140,7 @@ async function checkCopy({ beforeOpen = false } = {}) {
 
 async function renderDiff() {
   const box = $("diff");
-  const rows = compareNotebooks(page.shipped, await liveNotebook()).filter((r) => r.status !== "same");
+  const rows = compareNotebooks(page.shipped, withoutFilledId(await liveNotebook(), page.shipped)).filter((r) => r.status !== "same");
   box.replaceChildren();
   const c = summarizeChanges(rows);
   const head = document.createElement("p");
@@ -213,6 +214,7 @@ async function resetCell(row) {
       if (i === row.studentIndex) cell.sharedModel.setSource(source);
     }
   }
+  syncIdentity(p); // a reset set_student cell gets the course's id again
   await saveLive();
   say(row.status === "removed" ? "Cell restored." : "Cell reset to the course's version.");
   await afterChange();
@@ -222,6 +224,7 @@ async function resetLesson() {
   const p = panel();
   if (!p) return say("The notebook is still loading; try again in a moment.");
   p.context.model.fromJSON(page.shipped);
+  syncIdentity(p);
   await saveLive();
   setBase(page.lesson.id, page.shippedHash);
   say("The lesson was reset to the course's version.");
@@ -342,6 +345,7 @@ async function stop() {
       say("The cell did not stop by itself: restarting Python…");
       await p.sessionContext.restartKernel();
       page.timings.lastStop = { cooperative: false, ms: performance.now() - t0 };
+      say(""); // "restarting Python…" is over: the alert says what happened
       alertText(RESTART_MESSAGE);
     }
   } finally {
@@ -441,7 +445,7 @@ function watch() {
       const events = eventsFromIopub(msg, page.lesson.id);
       if (events.length) {
         recordEvents(events);
-        say(`Recorded: ${events.map((e) => `${e.exercise} ${e.status}`).join(", ")}.`);
+        say(eventsText(events));
       }
     });
     watchSaving(p);
@@ -533,6 +537,7 @@ async function main() {
   page.frame.src = notebookUrl(lesson);
   setInterval(watch, 250);
 
+  $("stop").title = STOP_TITLE;
   $("stop").addEventListener("click", stop);
   $("download").addEventListener("click", downloadSubmission);
   $("update-keep").addEventListener("click", () => {

@@ -15,6 +15,10 @@ export const STOP_FILE = ".rlf-stop";
 // training that was about to stop by itself, so the page waits longer before it restarts.
 export const STOP_GRACE_MS = 8000;
 
+// The Stop button's tooltip, from the same constant the page waits (lesson.html's static title
+// says the same; the page sets this one when it starts).
+export const STOP_TITLE = `Stop the running cell (restarts Python if it does not stop within ${STOP_GRACE_MS / 1000} s)`;
+
 export function stopRequestText(token, now = Date.now()) {
   return JSON.stringify({ schema: STOP_SCHEMA, token, requested: now });
 }

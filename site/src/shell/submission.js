@@ -85,3 +85,22 @@ export function reconcileIds(courseId, notebookId) {
   if (inNb) return { id: inNb, fillCell: false, keepCourse: true, conflict: false };
   return { id: null, fillCell: false, keepCourse: false, conflict: false };
 }
+
+// `nb` with its identity cell as the course ships it (in `shipped`) when the only change there
+// is the id the lesson page filled in: that fill-in is the page's, not the student's edit, so
+// it must not make the lesson "Edited" nor show in the differences (issue 33). Any other change
+// to the cell stays visible. Returns `nb` itself when there is nothing to undo.
+export function withoutFilledId(nb, shipped) {
+  const cells = nb && nb.cells;
+  const i = identityCellIndex(cells);
+  const j = identityCellIndex(shipped && shipped.cells);
+  if (i < 0 || j < 0) return nb;
+  const text = (s) => [].concat(s ?? "").join("");
+  const mine = text(cells[i].source);
+  const course = text(shipped.cells[j].source);
+  const id = idInSource(mine);
+  if (!id || idInSource(course) || withStudentId(course, id).trimEnd() !== mine.trimEnd()) return nb;
+  const copy = { ...nb, cells: cells.slice() };
+  copy.cells[i] = { ...cells[i], source: shipped.cells[j].source };
+  return copy;
+}
