@@ -49,6 +49,18 @@
     }
   }
 
+  // Reflow on phones (WCAG 1.4.10): at 390 px the Run menu's keyboard shortcuts were cut off by
+  // the screen's edge; a phone has no keyboard to use them, so they go, and no menu is wider
+  // than the screen. (Code lines wrap: codeCellConfig.lineWrap in overrides.json.)
+  const reflow = document.createElement("style");
+  reflow.id = "rlf-reflow";
+  reflow.textContent = "@media (max-width: 600px) {"
+    + " .lm-Menu .lm-Menu-itemShortcut { display: none; }"
+    + " .lm-Menu { max-width: calc(100vw - 8px); }"
+    + " .lm-Menu .lm-Menu-itemLabel { white-space: normal; }"
+    + " }";
+  (document.head || document.documentElement).append(reflow);
+
   let queued = false;
   const run = () => {
     queued = false;
