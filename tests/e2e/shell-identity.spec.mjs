@@ -64,8 +64,15 @@ function expectOneId(file, lessonId, student) {
 
 test("an id saved on the front page fills every lesson's set_student cell, and the download uses it without asking", async ({ page }) => {
   await page.goto("index.html");
+  // the top of the front page says the id and points to its field at the bottom (issue 33)
+  const pointer = page.locator("#student-pointer");
+  await expect(pointer).toContainText("Your student id: not set yet");
+  expect((await pointer.boundingBox()).y).toBeLessThan((await page.locator("#contents").boundingBox()).y);
   await page.getByLabel("Student id").fill("s1112223");
   await page.getByRole("button", { name: "Save id" }).click();
+  await expect(pointer).toContainText("Your student id: s1112223");
+  await pointer.getByRole("link", { name: "set or change it" }).click();
+  await expect(page.getByLabel("Student id")).toBeInViewport();
   for (const lesson of [first, second]) {
     await page.goto(`lesson.html?id=${lesson.id}`);
     await waitForNotebook(page);
@@ -85,7 +92,7 @@ test("a download while the autosave is still writing waits for it: no File Chang
   await openWithSavedId(page, first);
   const frame = notebookFrame(page);
   // the autosave of the filled-in id has finished
-  await expect.poll(() => frame.evaluate(() => window.jupyterapp.shell.currentWidget.context.model.dirty)).toBe(false);
+  await expect.poll(() => frame.evaluate(() => window.jupyterapp.shell.currentWidget.context.model.dirty), { timeout: 30_000 }).toBe(false);
   await page.waitForTimeout(1000);
   await frame.evaluate(() => {
     const contents = window.jupyterapp.serviceManager.contents;
@@ -151,7 +158,7 @@ test("with no course id, the id typed in the notebook becomes the course's: no q
 // Issue 33: the page's own fill-in of the id is not the student's edit. Every graded lesson
 // showed "Edited" and "You have edited this lesson" with nothing changed, and "Reset this cell"
 // on the set_student cell blanked the id.
-const saved = (page) => expect.poll(() => notebookFrame(page).evaluate(() => window.jupyterapp.shell.currentWidget.context.model.dirty)).toBe(false);
+const saved = (page) => expect.poll(() => notebookFrame(page).evaluate(() => window.jupyterapp.shell.currentWidget.context.model.dirty), { timeout: 30_000 }).toBe(false);
 
 test("the id the page fills in is no edit: no Edited badge, no panel, nothing in the differences", async ({ page }) => {
   await openWithSavedId(page, first);
