@@ -17,7 +17,7 @@ test("while a cell prints as fast as it can, Stop can be clicked and ends it, an
   await expect.poll(() => cellText(page, index), { timeout: 120_000 }).toContain("[output truncated:");
   const shown = await cellText(page, index);
   expect(shown.startsWith("0\n1\n2\n")).toBe(true);
-  expect(shown).toMatch(/more lines \([\d,]+ characters\) not shown; a cell shows its first 2,000 lines\] \(still running\)/);
+  expect(shown).toMatch(/more lines? \([\d,]+ characters\) not shown; a cell shows its first 2,000 lines\] \(still running\)/);
   // the page still answers, and so does its Stop button (a frozen page never gets the click)
   await page.getByRole("button", { name: /Stop/ }).click({ timeout: 120_000 });
   await expect(page.locator("#lesson-message")).toContainText(/Stopping|restarting Python/);
