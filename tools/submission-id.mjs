@@ -6,8 +6,9 @@
 // means another student's parameters and option order, so it must never pass silently.
 import { basename } from "node:path";
 import { idInSource, parseSubmissionFileName } from "../site/src/shell/submission.js";
+import { studentKey } from "../site/src/shell/student-id.js";
 
-const norm = (s) => String(s).normalize("NFC").trim().toLowerCase();
+const norm = studentKey; // the one id rule (py/rlf/grading/ids.py is its twin)
 const text = (s) => (typeof s === "string" && s.trim() ? s.trim() : null);
 
 // The id in the identity cell's set_student("..."), or null (none, empty, or not a plain string).

@@ -60,7 +60,7 @@ describe("submission", () => {
     const sub = submissionNotebook(original, { studentId: "s1234567", lessonId: "06a-q", contentHash: "abc", now: "T" });
     expect(sub.metadata.rlf).toEqual({ title: "t", student_id: "s1234567", lesson_id: "06a-q", submitted_at: "T", content_hash: "abc" });
     expect(original.metadata.rlf.student_id).toBeUndefined();
-    expect(submissionFileName("06a-q", "a b/c")).toBe("a_b_c__06a-q.ipynb");
+    expect(submissionFileName("06a-q", "a b/c")).toBe("a_b_c~539138d518__06a-q.ipynb"); // slug + hash: student-id.js
   });
   test("the download's file name and the grader's reading of it agree", () => {
     for (const id of ["bob", "s1234567", "a.b@uni-x", "x__y", "Alice-2"]) {

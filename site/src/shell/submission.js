@@ -1,6 +1,7 @@
 // The notebook a student hands in: their copy with their id in metadata.rlf.student_id. Pure.
+import { PLAIN_ID, idFileStem, studentKey } from "./student-id.js";
 
-const STUDENT_ID = /^[A-Za-z0-9][A-Za-z0-9._@-]{0,63}$/;
+const STUDENT_ID = PLAIN_ID; // what the page accepts: ids that are their own file name
 
 export function normalizeStudentId(raw) {
   const id = String(raw ?? "").trim();
@@ -22,8 +23,9 @@ export function submissionNotebook(nb, { studentId, lessonId, contentHash = null
 
 // One file-name convention for the lesson page's download and the grader (tools/grade.mjs,
 // `--student-from filename`): <student id>__<lesson id>.ipynb. Lesson ids never hold "_", so the
-// last "__" splits the two; a valid student id (STUDENT_ID) survives the name unchanged.
-const safe = (s) => String(s).replace(/[^A-Za-z0-9._@-]+/g, "_");
+// last "__" splits the two; a valid student id (STUDENT_ID) survives the name unchanged, any
+// other becomes a bounded slug and hash (idFileStem, the same as the grader's file names).
+const safe = idFileStem;
 
 export function submissionFileName(lessonId, studentId) {
   return `${safe(studentId)}__${safe(lessonId)}.ipynb`;
@@ -69,7 +71,7 @@ export function withStudentId(source, id) {
   return src.replace(SET_STUDENT, (_, indent) => `${indent}set_student(${lit})`).replace(/#\s*YOUR STUDENT ID HERE.*$/m, note);
 }
 
-const sameId = (a, b) => String(a).normalize("NFC").trim().toLowerCase() === String(b).normalize("NFC").trim().toLowerCase();
+const sameId = (a, b) => studentKey(a) === studentKey(b); // the one id rule: student-id.js
 
 // What to do with the course's id and the one in a notebook's identity cell:
 //   id         the id to use (null: ask the student)
