@@ -4,8 +4,8 @@
 //                    [--lesson ID]   (grade every file against lesson ID, e.g. one folder per lesson)
 //                    [--marks FILE]  (merge rubric marks, CSV or JSON; without submissions: only
 //                                     merge them into OUT's gradebook, no re-grading)
-//                    [--lms-points all|authoritative]  (the LMS exports with every point, or
-//                                     without the advisory points of instant-feedback exercises)
+//                    [--lms-points authoritative|all]  (the LMS exports without the advisory points
+//                                     of instant-feedback exercises, the default, or with every point)
 //                    [--ahead N]     (a fresh browser context per attempt, N of them opened ahead of
 //                                     need; default 0: each job its own profile, gradingSlot)
 //                    [--no-scan]     (leave out the static scan of answer cells: for testing that
@@ -42,7 +42,7 @@ const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 export function parseArgs(argv) {
   const opts = { inputs: [], out: resolve("grades"), shard: [1, 1], jobs: 2, graderDir: join(ROOT, "build", "grader"),
     cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata", marks: [], resume: true, scan: true,
-    lmsPoints: "all", ahead: 0 };
+    lmsPoints: "authoritative", ahead: 0 };
   for (let i = 0; i < argv.length; i++) {
     const a = argv[i];
     const next = () => {
@@ -623,13 +623,14 @@ export async function runGradeCli(argv) {
   // The gradebook is made from this batch's records only (an earlier batch in the same folder
   // may have left others).
   writeFileSync(join(opts.out, "batch.json"), JSON.stringify({ records: names }, null, 1));
-  if (!writeGradebook(opts)) {
+  const written = writeGradebook(opts);
+  const summary = { submissions: subs.length, graded_now: graded, grader_failures: failures, seconds,
+    per_minute: graded ? graded / (seconds / 60) : 0, refused_requests: refused.length, gradebook_written: written };
+  writeFileSync(join(opts.out, "summary.json"), JSON.stringify(summary, null, 1)); // whatever the gradebook did
+  if (!written) {
     process.stderr.write("[grade] writing the gradebook failed\n");
     return 2;
   }
-  const summary = { submissions: subs.length, graded_now: graded, grader_failures: failures, seconds,
-    per_minute: graded ? graded / (seconds / 60) : 0, refused_requests: refused.length };
-  writeFileSync(join(opts.out, "summary.json"), JSON.stringify(summary, null, 1));
   console.log(`[grade] ${graded} graded in ${seconds.toFixed(1)} s (${summary.per_minute.toFixed(1)}/min); gradebook in ${opts.out}`);
   if (failures) process.stderr.write(`[grade] grading itself failed for ${failures} submission(s): see gradebook errors\n`);
   // A rerun counts the failures the kept records hold too.

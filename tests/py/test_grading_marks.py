@@ -149,33 +149,38 @@ def test_csv_cells_cannot_be_formulas_and_the_lms_exports_hold_points(tmp_path, 
     canvas = list(csv.reader(io.StringIO((out / "gradebook-canvas.csv").read_text())))
     full = json.loads((out / "gradebook.json").read_text())["totals"]
     alice = next(t for t in full if t["student"] == "alice")
+    auth_max, auth = alice["max_points"] - 3.0, alice["points"] - alice["advisory_points"]  # (authoritative only)
     assert canvas[0][:5] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
-    assert canvas[0][5] == f"s3 ({alice['max_points']:g})" and canvas[1][0] == "Points Possible"
-    assert next(r for r in canvas if r[0] == "alice")[5] == f"{alice['points']:g}"
+    assert canvas[0][5] == f"s3 ({auth_max:g})" and canvas[1][0] == "Points Possible"
+    assert next(r for r in canvas if r[0] == "alice")[5] == f"{auth:g}"
     assert alice["points"] == next(t for t in full if t["student"] != "alice")["points"] + 2  # the mark counts
     moodle = list(csv.reader(io.StringIO((out / "gradebook-moodle.csv").read_text())))
-    assert moodle[0] == ["ID number", "s3"] and ["alice", f"{alice['points']:g}"] in moodle
+    assert moodle[0] == ["ID number", "s3"] and ["alice", f"{auth:g}"] in moodle
     # the exercises whose digest shipped (feedback: instant) are marked advisory, and counted apart
     rows = [r for r in _rows(out) if r["student"] == "alice"]
     assert sorted(r["exercise"] for r in rows if r["advisory"] == "yes") == ["s3-a2", "s3-b2"]
     assert alice["advisory_points"] == 3.0
 
 
-def test_lms_exports_without_the_advisory_points(tmp_path, reports):
-    """--lms-points authoritative: the instant-feedback exercises (s3-a2, s3-b2: 3 points got,
-    3 possible in the reference) leave both the points and the points possible; the default
-    export keeps them."""
+def test_lms_exports_hold_the_authoritative_points_and_the_advisory_ones_apart(tmp_path, reports):
+    """By default the instant-feedback exercises (s3-a2, s3-b2: 3 points got, 3 possible in the
+    reference; their key shipped to the student) leave both the points and the points possible
+    of the LMS exports, and gradebook-advisory.csv lists them apart; --lms-points all puts them
+    back. (On 9cacddc the default export carried them.)"""
     out = tmp_path / "grades"
     _write_records(out, [_rec(reports, "alice")])
     assert GB.main(out) == 0
     full = next(t for t in json.loads((out / "gradebook.json").read_text())["totals"] if t["student"] == "alice")
     advisory_max = sum(float(r["max_points"]) for r in _rows(out) if r["advisory"] == "yes")
     assert full["advisory_points"] == 3.0 and advisory_max == 3.0
-    assert GB.main(out, lms_points="authoritative") == 0
     canvas = list(csv.reader(io.StringIO((out / "gradebook-canvas.csv").read_text())))
     assert canvas[1][5] == f"{full['max_points'] - advisory_max:g}"
     assert next(r for r in canvas if r[0] == "alice")[5] == f"{full['points'] - 3.0:g}"
     moodle = list(csv.reader(io.StringIO((out / "gradebook-moodle.csv").read_text())))
     assert ["alice", f"{full['points'] - 3.0:g}"] in moodle
-    assert GB.main(out) == 0  # and back: every point
-    assert next(r for r in csv.reader(io.StringIO((out / "gradebook-canvas.csv").read_text())) if r[0] == "alice")[5] == f"{full['points']:g}"
+    assert list(csv.reader(io.StringIO((out / "gradebook-advisory.csv").read_text()))) == [
+        ["student", "lesson", "advisory_points", "advisory_max_points"], ["alice", "s3", "3", "3"]]
+    assert GB.main(out, lms_points="all") == 0  # on request: every point
+    canvas = list(csv.reader(io.StringIO((out / "gradebook-canvas.csv").read_text())))
+    assert next(r for r in canvas if r[0] == "alice")[5] == f"{full['points']:g}"
+    assert canvas[1][5] == f"{full['max_points']:g}"

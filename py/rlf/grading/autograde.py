@@ -111,7 +111,7 @@ def plan_submission(master: dict, submission, student_id: str, *, scan: bool = T
         raise ValueError(f"not an {MASTER_SCHEMA} master file")
     try:
         return _plan(master, submission, student_id, scan)
-    except (TypeError, ValueError, KeyError, AttributeError, MemoryError, RecursionError) as e:
+    except Exception as e:  # noqa: BLE001 - whatever the notebook holds, it is this submission's verdict
         base = {"schema": PLAN_SCHEMA, "lesson": master.get("lesson"), "release": master.get("release"),
                 "student": student_id, "ok": False, "cells": [], "answers": {},
                 "verdicts": [_v("malformed-notebook", "error",
@@ -360,13 +360,22 @@ def _checksum_of(sc: dict, mc: dict) -> str:
     return _checksum(probe)
 
 
+def _same_points(claimed, points) -> bool:
+    """Whether a submitted cell's ``points`` metadata says what the master says (any value: a
+    string, 10**400, a list is simply an edit)."""
+    try:
+        return type(claimed) is not bool and float(claimed or 0) == float(points)
+    except (TypeError, ValueError, OverflowError):
+        return False
+
+
 def _meta_check(sc, mc, verdicts, j):
     nbg = _nbg(sc)
     diffs = []
     for k in ("solution", "grade"):
         if bool(nbg.get(k, False)) != bool(mc[k]):
             diffs.append(k)
-    if mc["grade"] and float(nbg.get("points", 0) or 0) != float(mc["points"]):
+    if mc["grade"] and not _same_points(nbg.get("points", 0), mc["points"]):
         diffs.append("points")
     if bool(nbg.get("locked", False)) != bool(mc["locked"]):
         diffs.append("locked")

@@ -14,12 +14,19 @@ have an empty ``advisory``.
 verdicts of severity error/tamper (the same on every row of that report), so a
 spreadsheet filter on ``errors`` finds every submission that needs a human.
 ``status`` is ``awaiting-mark`` for a rubric answer nobody has marked yet, and ``response``
-holds a rubric answer's text (see :mod:`rlf.grading.marks`). Every text cell of a CSV is
-escaped against formula injection (:func:`rlf.grading.marks.csv_safe`).
+holds a rubric answer's text (see :mod:`rlf.grading.marks`). Student text is data: every text
+cell of a CSV has its control characters escaped (:func:`rlf.grading.ids.printable`; a rubric
+answer keeps its line breaks, inside its quoted cell) and is escaped against formula injection
+(:func:`rlf.grading.marks.csv_safe`); the JSON keeps the text and escapes the same characters.
+
+Student ids follow one rule (:func:`rlf.grading.ids.student_key`): :func:`flag_ids` gives an
+error verdict to an empty id or one with control characters, to two submissions of one student
+and lesson, and to different spellings of one id (``roß`` and ``ross``) in one batch.
 
 :func:`lms_csv` writes the totals in the shape an LMS imports: ``canvas`` (``Student, ID,
 SIS User ID, SIS Login ID, Section``, one column per lesson named ``<lesson> (<points>)``, a
-``Points Possible`` row) or ``moodle`` (``ID number``, one column per lesson).
+``Points Possible`` row) or ``moodle`` (``ID number``, one column per lesson), with only the
+authoritative points by default; :func:`advisory_csv` lists the advisory ones apart.
 
 >>> from rlf.grading.results import CheckResult, GradeReport
 >>> rep = GradeReport("s3", "alice", [CheckResult("s3-b1", "numeric", 2, 2, "correct")])
@@ -31,6 +38,8 @@ student,lesson,exercise,grade_id,kind,points,max_points,status,advisory,report_s
 >>> print(lms_csv([rep], "moodle"), end="")
 ID number,s3
 alice,2
+>>> to_csv([{"student": "=cmd|'/c calc'!A1", "feedback": "ok\x1b[2J"}]).splitlines()[1]
+"'=cmd|'/c calc'!A1,,,,,,,,,,ok\\\\x1b[2J,,"
 """
 
 from __future__ import annotations
@@ -40,13 +49,16 @@ import io
 import json
 from pathlib import Path
 
-from .marks import csv_safe
-from .results import GradeReport
+from .ids import printable, student_id_problem, student_key
+from .marks import csv_cell
+from .results import GradeReport, Verdict, json_text
 
 COLUMNS = ["student", "lesson", "exercise", "grade_id", "kind", "points", "max_points", "status",
            "advisory", "report_status", "feedback", "errors", "response"]
 
-__all__ = ["COLUMNS", "gradebook_rows", "totals", "to_csv", "write_csv", "write_json", "lms_csv", "LMS_POINTS", "main"]
+__all__ = ["COLUMNS", "gradebook_rows", "totals", "to_csv", "write_csv", "write_json", "lms_csv", "advisory_csv",
+           "LMS_POINTS", "flag_ids", "csv_cell", "main"]
+
 
 
 def _as_report(r) -> GradeReport:
@@ -94,21 +106,85 @@ def to_csv(rows: list[dict]) -> str:
     w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     for row in rows:
-        w.writerow({k: csv_safe(row.get(k, "")) for k in COLUMNS})
+        w.writerow({k: csv_cell(row.get(k, ""), "\n" if k == "response" else "") for k in COLUMNS})
     return buf.getvalue()
 
 
-LMS_POINTS = ("all", "authoritative")
-"""What the LMS exports may hold: every point, or only the authoritative ones."""
+def flag_ids(reports, files=None) -> list[GradeReport]:
+    """Add an error verdict (in place) to every report whose student id is empty or holds control
+    characters, to every report of a student (:func:`rlf.grading.ids.student_key`) and lesson
+    that appears more than once, and to every report whose id is one of several spellings of
+    one key (``roß``, ``ross``): the LMS exports and marks treat them as one student, so a person
+    must see it. ``files[i]`` names report i's file in the messages."""
+    reports = list(map(_as_report, reports))
+    files = list(files) if files is not None else [None] * len(reports)
+    by_lesson: dict[tuple, list[int]] = {}
+    spellings: dict[str, dict[str, list[int]]] = {}
+    for i, rep in enumerate(reports):
+        key = student_key(rep.student)
+        by_lesson.setdefault((key, rep.lesson), []).append(i)
+        spellings.setdefault(key, {}).setdefault(rep.student, []).append(i)
+        problem = student_id_problem(rep.student)
+        if problem == "empty":
+            rep.verdicts.append(Verdict("student-id", "error", "the student id is empty: say whose submission this is"))
+        elif problem == "control":
+            rep.verdicts.append(Verdict("student-id", "error", f"the student id {printable(rep.student)} holds control "
+                                        "or format characters (shown escaped): check whose submission this is"))
+    for (key, lesson), idx in by_lesson.items():
+        if len(idx) > 1:
+            names = ", ".join(str(files[i]) for i in idx)
+            who = " / ".join(dict.fromkeys(reports[i].student for i in idx))
+            for i in idx:
+                reports[i].verdicts.append(Verdict("duplicate-submission", "error",
+                                                   f"{len(idx)} submissions of {lesson} for {who} in this batch ({names}); "
+                                                   "the exports keep the last one: check which one counts"))
+    for key, spelt in spellings.items():
+        if len(spelt) > 1:
+            ids = ", ".join(sorted(spelt))
+            for idx in spelt.values():
+                for i in idx:
+                    reports[i].verdicts.append(Verdict(
+                        "student-id-collision", "error",
+                        f"the ids {ids} are one student under the grader's id rule (NFKC + casefold): the LMS "
+                        "exports and marks put them together; check that they are one person"))
+    return reports
 
 
-def lms_csv(reports, shape: str = "canvas", points: str = "all") -> str:
-    """Points per student and lesson, in the columns Canvas or Moodle import (the last report of
-    a student and lesson wins, as a resubmission would).
+LMS_POINTS = ("authoritative", "all")
+"""What the LMS exports may hold: only the authoritative points (the default), or every one."""
 
-    ``points="all"`` exports every point the grader gave; ``points="authoritative"`` leaves out
-    the exercises with instant feedback (their key shipped to the student, so their points are
-    advisory): both the points and the points possible drop by those exercises.
+
+def _advisory_max(rep: GradeReport) -> float:
+    return float(sum(r.max_points for r in rep.results if r.details.get("advisory")))
+
+
+def _lms_table(reports, points: str):
+    if points not in LMS_POINTS:
+        raise ValueError(f"unknown points {points!r} (one of {', '.join(LMS_POINTS)})")
+    reports = list(map(_as_report, reports))
+    lessons = sorted({r.lesson for r in reports})
+    worth, table, shown = {}, {}, {}
+    for rep in reports:
+        got, possible = rep.points, rep.max_points
+        if points == "authoritative":
+            got -= rep.advisory_points
+            possible -= _advisory_max(rep)
+        worth[rep.lesson] = max(worth.get(rep.lesson, 0.0), possible)
+        key = student_key(rep.student)  # one row per student (spellings that fold together: flag_ids)
+        table.setdefault(key, {})[rep.lesson] = got
+        shown[key] = rep.student  # the last report's spelling, as its points
+    return lessons, worth, table, shown
+
+
+def lms_csv(reports, shape: str = "canvas", points: str = "authoritative") -> str:
+    """Points per student and lesson, in the columns Canvas or Moodle import (one row per student
+    under :func:`rlf.grading.ids.student_key`; the last report of a student and lesson wins, as a
+    resubmission would).
+
+    ``points="authoritative"`` (the default) leaves out the exercises with instant feedback (their
+    key shipped to the student, so their points are advisory): both the points and the points
+    possible drop by those exercises, which :func:`advisory_csv` lists apart. ``points="all"``
+    exports every point the grader gave.
 
     Example:
         >>> from rlf.grading.results import CheckResult, GradeReport
@@ -117,38 +193,51 @@ def lms_csv(reports, shape: str = "canvas", points: str = "all") -> str:
         ...     CheckResult("s3-b1", "numeric", 1, 3, "partial")])
         >>> print(lms_csv([rep], "moodle"), end="")
         ID number,s3
-        ada,3
-        >>> print(lms_csv([rep], "canvas", points="authoritative").splitlines()[1])
-        Points Possible,,,,,3
+        ada,1
+        >>> print(lms_csv([rep], "canvas", points="all").splitlines()[1])
+        Points Possible,,,,,5
     """
-    if points not in LMS_POINTS:
-        raise ValueError(f"unknown points {points!r} (one of {', '.join(LMS_POINTS)})")
-    reports = list(map(_as_report, reports))
-    lessons = sorted({r.lesson for r in reports})
-    worth, table = {}, {}
-    for rep in reports:
-        got, possible = rep.points, rep.max_points
-        if points == "authoritative":
-            got -= rep.advisory_points
-            possible -= sum(r.max_points for r in rep.results if r.details.get("advisory"))
-        worth[rep.lesson] = max(worth.get(rep.lesson, 0.0), possible)
-        table.setdefault(rep.student, {})[rep.lesson] = got
+    lessons, worth, table, shown = _lms_table(reports, points)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     num = lambda x: f"{x:g}"  # noqa: E731
     if shape == "canvas":
         w.writerow(["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
-                   + [f"{lesson} ({num(worth[lesson])})" for lesson in lessons])
+                   + [f"{csv_cell(lesson)} ({num(worth[lesson])})" for lesson in lessons])
         w.writerow(["Points Possible", "", "", "", ""] + [num(worth[lesson]) for lesson in lessons])
-        for student in sorted(table):
-            w.writerow([csv_safe(student), "", csv_safe(student), "", ""]
-                       + [num(table[student][x]) if x in table[student] else "" for x in lessons])
+        for key in sorted(table):
+            w.writerow([csv_cell(shown[key]), "", csv_cell(shown[key]), "", ""]
+                       + [num(table[key][x]) if x in table[key] else "" for x in lessons])
     elif shape == "moodle":
-        w.writerow(["ID number"] + lessons)
-        for student in sorted(table):
-            w.writerow([csv_safe(student)] + [num(table[student][x]) if x in table[student] else "" for x in lessons])
+        w.writerow(["ID number"] + [csv_cell(x) for x in lessons])
+        for key in sorted(table):
+            w.writerow([csv_cell(shown[key])] + [num(table[key][x]) if x in table[key] else "" for x in lessons])
     else:
         raise ValueError(f"unknown LMS shape {shape!r} (canvas or moodle)")
+    return buf.getvalue()
+
+
+def advisory_csv(reports) -> str:
+    """The advisory points apart (``student, lesson, advisory_points, advisory_max_points``): the
+    instant-feedback exercises, whose key shipped to the student, which the LMS exports leave
+    out by default.
+
+    >>> from rlf.grading.results import CheckResult, GradeReport
+    >>> rep = GradeReport(lesson="s3", student="ada", results=[
+    ...     CheckResult("s3-a1", "mcq", 2, 2, "correct", details={"advisory": True})])
+    >>> print(advisory_csv([rep]), end="")
+    student,lesson,advisory_points,advisory_max_points
+    ada,s3,2,2
+    """
+    last = {}
+    for rep in map(_as_report, reports):
+        if _advisory_max(rep):
+            last[(student_key(rep.student), rep.lesson)] = rep  # the last report wins, as in lms_csv
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["student", "lesson", "advisory_points", "advisory_max_points"])
+    for _, rep in sorted(last.items()):
+        w.writerow([csv_cell(rep.student), csv_cell(rep.lesson), f"{rep.advisory_points:g}", f"{_advisory_max(rep):g}"])
     return buf.getvalue()
 
 
@@ -162,7 +251,7 @@ def write_json(reports, path) -> Path:
     path = Path(path)
     reports = list(map(_as_report, reports))
     data = {"schema": "rlf.gradebook/1", "rows": gradebook_rows(reports), "totals": totals(reports)}
-    path.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8", errors="replace")
+    path.write_text(json_text(data, indent=1) + "\n", encoding="utf-8", errors="replace")
     return path
 
 

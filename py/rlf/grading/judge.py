@@ -76,14 +76,18 @@ def _read_run(text) -> dict:
 
 def _run_verdicts(run) -> list[Verdict]:
     """Verdicts the untrusted side reported: believed only as far as they hurt the
-    submission (a student can suppress them, and gains nothing by adding them)."""
+    submission (a student can suppress them, and gains nothing by adding them), and marked as
+    the submission's own report (``origin="submission"``): the gradebook quotes them as what
+    the run said, never in the grader's voice. A tamper claim is the run's to make against
+    itself, but it is not the grader's finding either."""
     out = []
     for d in run.get("verdicts", [])[:50]:
         if not isinstance(d, dict) or d.get("severity") not in SEVERITIES:
             continue
-        out.append(_v(str(d.get("code", "runtime"))[:40], d["severity"], str(d.get("message", ""))[:300],
-                      d.get("cell_index") if type(d.get("cell_index")) is int else None,
-                      str(d["grade_id"])[:40] if isinstance(d.get("grade_id"), str) else None))
+        out.append(Verdict(str(d.get("code", "runtime"))[:40], d["severity"], str(d.get("message", ""))[:300],
+                           d.get("cell_index") if type(d.get("cell_index")) is int else None,
+                           str(d["grade_id"])[:40] if isinstance(d.get("grade_id"), str) else None,
+                           origin="submission"))
     return out
 
 
@@ -109,9 +113,10 @@ def _cell_records(run) -> dict[int, dict]:
 
 def _answer_error(cells: dict, a) -> str | None:
     rec = cells.get(a.get("k"))
-    if rec and rec.get("status") == "error":
+    if rec and rec.get("status") == "error":  # the run's own words: quoted as its report
         msg = str(rec.get("message", ""))[:200]
-        return f"Your answer cell raised {str(rec.get('error'))[:60]}" + (f": {msg}" if msg else "") + "."
+        return (f"Your answer cell raised an error, as your notebook's run reports: {str(rec.get('error'))[:60]!r}"
+                + (f" ({msg!r})" if msg else "") + ".")
     if rec and rec.get("status") == "timeout":
         return "Your answer cell did not finish in time, or ran out of memory."
     return None
@@ -319,20 +324,52 @@ def needs_run(master: dict, plan: dict) -> bool:
 NOT_RUN = {"schema": RUN_SCHEMA, "answers": {}, "calls": {}, "cells": [], "verdicts": []}
 
 
+def _unjudged(master: dict, plan: dict, student: str, e: BaseException) -> GradeReport:
+    """The report of a submission the judge failed on: every graded exercise at 0 of its points,
+    and a verdict that says so (one submission's failure is that submission's, not the batch's)."""
+    results = []
+    for eid, spec in (master.get("secrets") or {}).get("keys", {}).items():
+        try:
+            ex = Exercise.from_spec(spec)
+            if _counts(type(ex), ex.points):
+                results.append(CheckResult(eid, ex.kind, 0, ex.points, "error",
+                                           ["Not judged: the grader failed on this submission; a person should look at it."],
+                                           grade_id=spec.get("grade_id")))
+        except Exception:  # noqa: BLE001, S112 - a master the judge cannot read: no rows, the verdict stands
+            continue
+    verdict = _v("judge-error", "error", f"the judge failed on this submission ({type(e).__name__}: {str(e)[:200]}); "
+                 "nothing is scored: a person should look at it")
+    return GradeReport(lesson=plan.get("lesson") or master.get("lesson") or "", student=student, results=results,
+                       verdicts=[Verdict.from_dict(v) for v in plan.get("verdicts", [])] + [verdict],
+                       release=master.get("release"), status="rejected")
+
+
 def _answer(masters: _Masters, req: dict) -> dict:
-    master = masters.get(req["lesson"])
+    master = masters.get(req["lesson"])  # (a bad request or a missing master: the grader's failure)
     submission, student = clean_data(req["submission"]), clean_data(req["student"])
-    plan = plan_submission(master, submission, student, scan=req.get("scan", True) is not False)
+    if req["op"] not in ("plan", "judge"):
+        raise ValueError(f"unknown op {req['op']!r}")
+    # From here on, whatever the submission holds ends in an answer about it: an exception is
+    # its verdict (plan_submission rejects what it cannot read; this catches the rest).
+    try:
+        plan = plan_submission(master, submission, student, scan=req.get("scan", True) is not False)
+    except Exception as e:  # noqa: BLE001
+        rep = _unjudged(master, {}, student, e)
+        if req["op"] == "plan":
+            return {"plan": {"ok": False, "cells": [], "verdicts": [v.to_dict() for v in rep.verdicts]},
+                    "n_cells": 0, "ok": False, "needs_run": False}
+        return {"report": clean_data(rep.to_dict())}
     if req["op"] == "plan":
         return {"plan": plan, "n_cells": len(plan["cells"]), "ok": plan["ok"], "needs_run": needs_run(master, plan)}
-    if req["op"] == "judge":
+    try:
         run = req.get("run")
         if run is None and not needs_run(master, plan):
             run = NOT_RUN  # decided here, from the master: a runner cannot skip a run that counts
         rep = judge(master, plan, run or "{}", skip=req.get("skip") or {},
                     snapshots=req.get("snapshots"))
-        return {"report": clean_data(rep.to_dict())}
-    raise ValueError(f"unknown op {req['op']!r}")
+    except Exception as e:  # noqa: BLE001
+        rep = _unjudged(master, plan, student, e)
+    return {"report": clean_data(rep.to_dict())}
 
 
 def serve(grader_dir, stdin=None, stdout=None) -> None:

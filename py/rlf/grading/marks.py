@@ -33,18 +33,17 @@ import hashlib
 import io
 import json
 import math
-import re
 from pathlib import Path
 
-from .ids import normalise_student_id
-from .results import GradeReport, status_for
+from .ids import id_file_stem, normalise_student_id, printable
+from .results import GradeReport, json_text, status_for
 
 MARKS_SCHEMA = "rlf.marks/1"
 EXPORT_COLUMNS = ["student", "lesson", "exercise", "max_points", "points", "comment", "response_sha256", "response"]
 AWAITING = "Awaiting a mark from an instructor."
 
 __all__ = ["MarksError", "MARKS_SCHEMA", "EXPORT_COLUMNS", "AWAITING", "response_sha256", "parse_marks",
-           "load_marks", "merge_marks", "apply_marks", "manual_rows", "write_manual_exports", "csv_safe"]
+           "load_marks", "merge_marks", "apply_marks", "manual_rows", "write_manual_exports", "csv_safe", "csv_cell"]
 
 
 class MarksError(ValueError):
@@ -61,6 +60,16 @@ def csv_safe(value):
     if isinstance(value, str) and value[:1] in ("=", "+", "-", "@", "\t", "\r"):
         return "'" + value
     return value
+
+
+def csv_cell(value, keep: str = ""):
+    """A CSV cell made safe to open: control characters written as visible escapes (but those in
+    ``keep``: a rubric answer's line breaks, inside its quoted cell), then :func:`csv_safe`.
+
+    >>> csv_cell("\\x1b]8;;http://x\\x07=1"), csv_cell("-1"), csv_cell("two\\nlines", keep="\\n"), csv_cell(2.5)
+    ('\\\\x1b]8;;http://x\\\\x07=1', "'-1", 'two\\nlines', 2.5)
+    """
+    return csv_safe(printable(value, keep) if isinstance(value, str) else value)
 
 
 def _unsafe(value: str) -> str:
@@ -151,8 +160,8 @@ def merge_marks(old: dict, new: dict) -> dict:
 
 
 def save_marks(marks: dict, path) -> None:
-    Path(path).write_text(json.dumps({"schema": MARKS_SCHEMA, "marks": marks}, indent=1, sort_keys=True,
-                                     ensure_ascii=False) + "\n", encoding="utf-8")
+    Path(path).write_text(json_text({"schema": MARKS_SCHEMA, "marks": marks}, indent=1, sort_keys=True) + "\n",
+                          encoding="utf-8")
 
 
 def _lesson_names(rep: GradeReport, lesson_file: str | None) -> set[str]:
@@ -224,10 +233,6 @@ def manual_rows(reports) -> list[dict]:
     return rows
 
 
-def _name(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", text)
-
-
 def write_manual_exports(reports, folder) -> list[Path]:
     """``folder/<lesson>__<exercise>.csv``: every student's answer to one rubric item, with the
     columns a marks file needs (fill in ``points``, give the file to ``--marks``)."""
@@ -243,8 +248,8 @@ def write_manual_exports(reports, folder) -> list[Path]:
         w = csv.DictWriter(buf, fieldnames=EXPORT_COLUMNS, lineterminator="\n")
         w.writeheader()
         for row in sorted(rows, key=lambda r: r["student"]):
-            w.writerow({k: csv_safe(row[k]) for k in EXPORT_COLUMNS})
-        path = folder / f"{_name(lesson)}__{_name(exercise)}.csv"
+            w.writerow({k: csv_cell(row[k], "\n" if k == "response" else "") for k in EXPORT_COLUMNS})
+        path = folder / f"{id_file_stem(lesson)}__{id_file_stem(exercise)}.csv"
         path.write_text(buf.getvalue(), encoding="utf-8", errors="replace")
         paths.append(path)
     return paths

@@ -24,7 +24,10 @@ from __future__ import annotations
 import html
 import json
 import math
+import re
 from dataclasses import asdict, dataclass, field
+
+from .ids import HIDDEN_RE, printable
 
 SCHEMA = "rlf.grade/1"
 
@@ -42,7 +45,30 @@ STATUSES = (
 SEVERITIES = ("info", "warning", "error", "tamper")
 
 __all__ = ["SCHEMA", "STATUSES", "SEVERITIES", "CheckResult", "Verdict", "GradeReport",
-           "validate_report", "status_for", "clean_data"]
+           "validate_report", "status_for", "clean_data", "json_text"]
+
+
+_JSON_HIDDEN_RE = re.compile(HIDDEN_RE.pattern.replace("[\\U00000000-\\U0000001f", "[", 1))
+
+
+def _json_escape(m) -> str:
+    c = ord(m.group())
+    if c < 0x10000:
+        return f"\\u{c:04x}"
+    c -= 0x10000
+    return f"\\u{0xD800 + (c >> 10):04x}\\u{0xDC00 + (c & 0x3FF):04x}"
+
+
+def json_text(data, **kw) -> str:
+    """``json.dumps(data, ensure_ascii=False, **kw)`` with every control, format and separator
+    character (not only the C0 ones json escapes) written as a ``\\u`` escape: the same data,
+    but a file no student text can colour, reorder or break into lines when it is shown.
+
+    >>> json_text({"id": "bob\\u202e\\x9b", "ok": "é"})
+    '{"id": "bob\\\\u202e\\\\u009b", "ok": "é"}'
+    """
+    # json.dumps escapes C0 inside strings itself; the raw ones left are its indentation
+    return _JSON_HIDDEN_RE.sub(_json_escape, json.dumps(data, ensure_ascii=False, **kw))
 
 
 def clean_data(x):
@@ -110,14 +136,16 @@ class CheckResult:
     _ICON = {"correct": "✔", "partial": "◐", "manual": "✎", "recorded": "●"}
 
     def text(self) -> str:
+        """One line per feedback line; any text in it that came with the submission (its
+        answers, its errors) has its control characters escaped (rlf.grading.ids.printable)."""
         icon = self._ICON.get(self.status, "✘")
         name = self.exercise
         if self.grade_id and self.grade_id != self.exercise:
             name += f" [{self.grade_id}]"
-        head = f"{icon} {name}: {self.status}"
+        head = printable(f"{icon} {name}: {self.status}")
         if self.max_points:
             head += f" ({self._points_text()})"
-        return "\n".join([head] + [f"  - {line}" for line in self.feedback])
+        return "\n".join([head] + [f"  - {printable(line)}" for line in self.feedback])
 
     def html(self) -> str:
         colour = {"correct": "#1a7f37", "partial": "#9a6700", "manual": "#0969da", "recorded": "#0969da"}.get(
@@ -143,6 +171,11 @@ class CheckResult:
         return self.text()
 
 
+#: where a verdict's words come from: None, the grader; "submission", the submission's own run
+#: (the untrusted kernel), which the gradebook shows as that run's report, never as the grader's
+ORIGINS = (None, "submission")
+
+
 @dataclass
 class Verdict:
     code: str
@@ -150,26 +183,42 @@ class Verdict:
     message: str
     cell_index: int | None = None
     grade_id: str | None = None
+    origin: str | None = None
 
     def __post_init__(self):
         if self.severity not in SEVERITIES:
             raise ValueError(f"unknown severity {self.severity!r}")
+        if self.origin not in ORIGINS:
+            raise ValueError(f"unknown origin {self.origin!r}")
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        if d["origin"] is None:
+            del d["origin"]  # the grader's own (reports as before)
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "Verdict":
-        return cls(d["code"], d["severity"], d["message"], d.get("cell_index"), d.get("grade_id"))
+        return cls(d["code"], d["severity"], d["message"], d.get("cell_index"), d.get("grade_id"), d.get("origin"))
 
     def text(self) -> str:
+        """One line, control characters escaped. A verdict of the submission's own run says so,
+        and quotes its words: they are that run's report, not the grader's finding.
+
+        >>> Verdict("runtime", "error", 'ok | TAMPER x: "y"', 3, origin="submission").text()
+        'ERROR runtime [cell 3]: the submission\\'s run reports: "ok | TAMPER x: \\\\"y\\\\""'
+        """
         where = []
         if self.cell_index is not None:
             where.append(f"cell {self.cell_index}")
         if self.grade_id:
             where.append(self.grade_id)
         loc = f" [{', '.join(where)}]" if where else ""
-        return f"{self.severity.upper()} {self.code}{loc}: {self.message}"
+        message = printable(self.message)
+        if self.origin == "submission":
+            quoted = message.replace("\\", "\\\\").replace('"', '\\"')
+            message = f'the submission\'s run reports: "{quoted}"'
+        return printable(f"{self.severity.upper()} {self.code}{loc}: ") + message
 
 
 @dataclass
@@ -231,7 +280,7 @@ class GradeReport:
     def to_json(self, **kw) -> str:
         kw.setdefault("indent", 1)
         kw.setdefault("sort_keys", False)
-        return json.dumps(self.to_dict(), ensure_ascii=False, allow_nan=False, **kw)
+        return json_text(self.to_dict(), allow_nan=False, **kw)
 
     @classmethod
     def from_dict(cls, d: dict) -> "GradeReport":
@@ -261,7 +310,9 @@ class GradeReport:
         return [v.code for v in self.verdicts]
 
     def text(self) -> str:
-        lines = [f"{self.student} / {self.lesson}: {self.points:g}/{self.max_points:g} "
+        """What a student is told (the feedback file): every line's text escaped, so a line of
+        the submission's own cannot pass for one of the grader's."""
+        lines = [f"{printable(self.student)} / {printable(self.lesson)}: {self.points:g}/{self.max_points:g} "
                  f"[{self.status}]"]
         lines += [r.text() for r in self.results]
         lines += [v.text() for v in self.verdicts]
