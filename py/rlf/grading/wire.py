@@ -130,7 +130,7 @@ def from_wire(x, limits: Limits | None = None):
         raise WireError(f"a {type(v).__name__} is not plain data")
 
     def array(v):
-        if set(v) != {"__nd__", "shape", "data"} or v["__nd__"] not in _DTYPES:
+        if set(v) != {"__nd__", "shape", "data"} or type(v["__nd__"]) is not str or v["__nd__"] not in _DTYPES:
             raise WireError("a malformed array")
         shape, data = v["shape"], v["data"]
         if (type(shape) is not list or len(shape) > 8
