@@ -15,6 +15,7 @@ import { deepSummary, formatSummary, median } from "./bench-summary.mjs";
 import { machine as describeMachine } from "./test-times.mjs";
 import { builtLessons, launchBrowser, waitForKernel } from "./run-lessons.mjs";
 import { precompress, serve } from "./serve.mjs";
+import { lessonStartNetwork } from "./bench-network.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 const PY = join(ROOT, ".venv", "bin", "python");
@@ -526,6 +527,10 @@ export async function runBenchCli(argv) {
     else if (argv[i] === "--grade-n") opts.gradeN = Number(argv[++i]); // grade: copies of each of the 5 kinds
     else if (argv[i] === "--ahead") opts.ahead = Number(argv[++i]); // grade: only this --ahead (default: 0 and --jobs, interleaved)
     else if (argv[i] === "--grade-repeats") opts.gradeRepeats = Number(argv[++i]); // grade: runs of each setting (default 2)
+    else if (argv[i] === "--network") opts.network = argv[++i].split(","); // lesson-start: 10mbit, 3g (tools/bench-network.mjs)
+    else if (argv[i] === "--throttled-repeats") opts.throttledRepeats = Number(argv[++i]); // lesson-start --network: visits per slow link (default 1)
+    else if (argv[i] === "--lesson") opts.lesson = argv[++i]; // lesson-start: which lesson (default the first)
+    else if (argv[i] === "--root") opts.root = resolve(argv[++i]); // serve another built site (a before/after run)
   }
   const dir = join(ROOT, "bench");
   const files = (existsSync(dir) ? readdirSync(dir) : []).filter((f) => f.endsWith(".py") && !f.startsWith("_"))
@@ -533,11 +538,13 @@ export async function runBenchCli(argv) {
   const results = [];
   const peerErrors = [];
   const loadStart = load();
-  const { server, url } = await serve({ root: join(ROOT, "dist"), port: 0 });
+  const siteRoot = opts.root || join(ROOT, "dist");
+  const { server, url } = await serve({ root: siteRoot, port: 0 });
   const log = recordServer(server);
-  await precompress(join(ROOT, "dist")); // the server's gzip and ETags are made before any visit
+  await precompress(siteRoot); // the server's gzip and ETags are made before any visit
   const browser = opts.pyodide ? await launchBrowser() : null;
-  const machine = { ...describeMachine(), load_start: loadStart };
+  const machine = { ...describeMachine(), load_start: loadStart, ...(browser ? { browser: `chromium ${browser.version()}` } : {}),
+    ...(opts.root ? { site: opts.root } : {}) };
   console.log(`[bench] machine: ${machine.cpu}, ${machine.cpus} cpus, ${machine.memory_gb} GB; load average ${loadStart.join(" ")}`);
   const peersDone = new Set();
   try {
@@ -575,7 +582,11 @@ export async function runBenchCli(argv) {
         peerErrors.push({ file: `peers/${name}`, error: err.message });
       }
     }
-    if (browser && (!opts.only || opts.only === "lesson-start")) {
+    if (browser && opts.only === "lesson-start" && opts.network) {
+      results.push(...(await lessonStartNetwork({ browser, upstream: url, networks: opts.network,
+        lesson: opts.lesson || builtLessons()[0].name, repeats: opts.repeats, throttledRepeats: opts.throttledRepeats,
+        openLesson, watchExternal, load })));
+    } else if (browser && (!opts.only || opts.only === "lesson-start")) {
       console.log("[bench] lesson start-up in JupyterLite");
       results.push(...(await lessonStartup(browser, url, log, opts.repeats)));
     }
