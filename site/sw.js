@@ -116,11 +116,43 @@ function bodyHeaders(original) {
   return headers;
 }
 
+// What is arriving, for the lesson page's loading line (site/src/shell/lesson-loading.js): per
+// file, its bytes so far (every quarter second and at the end), or { cached: true } when the cache
+// answered it. Only a count: the page never sees the bodies this way.
+const loading = new BroadcastChannel("rlf-load/1");
+const LOAD_EVERY_MS = 250;
+
+async function readCounting(response, url) {
+  if (!response.body) return response.arrayBuffer();
+  const reader = response.body.getReader();
+  const chunks = [];
+  let bytes = 0;
+  let said = 0;
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    chunks.push(value);
+    bytes += value.length;
+    if (Date.now() - said > LOAD_EVERY_MS) {
+      said = Date.now();
+      loading.postMessage({ url, bytes, done: false });
+    }
+  }
+  loading.postMessage({ url, bytes, done: true });
+  const body = new Uint8Array(bytes);
+  let at = 0;
+  for (const c of chunks) {
+    body.set(c, at);
+    at += c.length;
+  }
+  return body.buffer;
+}
+
 // Keep a copy of a network response, tagged with its sha256 when that is the manifest's. Every
 // copy gets the headers of its decoded body, also one the manifest does not list: served later
 // (cache first for hashed names, or offline) with the wire's length, it would be cut off.
 async function keep(cache, request, response, want) {
-  const body = await response.arrayBuffer();
+  const body = await readCounting(response, typeof request === "string" ? request : request.url);
   const headers = bodyHeaders(response.headers);
   if (want && (await sha256Hex(body)) === want) headers.set(TAG, want);
   return cache.put(request, new Response(body, { status: response.status, statusText: response.statusText, headers }));
@@ -141,7 +173,10 @@ async function fromNetworkOrCache(event, request, url) {
     want = files && url.pathname.startsWith(scope) ? files.get(decodeURIComponent(url.pathname.slice(scope.length))) : null;
     if (want) {
       const hit = await cache.match(request);
-      if (hit && hit.headers.get(TAG) === want) return hit;
+      if (hit && hit.headers.get(TAG) === want) {
+        loading.postMessage({ url: request.url, bytes: null, done: true, cached: true });
+        return hit;
+      }
     }
   }
   try {

@@ -8,6 +8,7 @@ import { PROGRESS_CHANNEL, eventsFromIopub } from "./progress-events.js";
 import { EVENT_SCHEMA } from "./progress-store.js";
 import { RESTART_MESSAGE, STOP_FILE, STOP_GRACE_MS, stopRequestText } from "./stop-protocol.js";
 import { applyRescue, rescueOf } from "./rescue.js";
+import { startTextFirst } from "./lesson-loading.js";
 import { clearRescue, deleteStoredFile, downloadText, getBase, getRescue, getStudentId, readJson, readStoredFile, recordEvents, setBase, setRescue, setStudentId, writeJson, writeStoredNotebook } from "./storage.js";
 import { idInSource, identityCellIndex, normalizeStudentId, reconcileIds, submissionFileName, submissionNotebook, withStudentId } from "./submission.js";
 
@@ -528,6 +529,14 @@ async function main() {
     await checkCopy({ beforeOpen: true });
   } catch (err) {
     say(`Could not compare with the course's version (${err.message}).`);
+  }
+  // text first: the student's copy (or the course's) to read while the notebook app loads
+  try {
+    const stored = await readStoredFile(lesson.path).catch(() => null);
+    const text = (stored && stored.content) || page.shipped;
+    if (text) startTextFirst({ notebook: text, frame: page.frame, status: $("kernel-status") });
+  } catch (err) {
+    console.warn("rlf: no reading copy", err); // the notebook still opens as before
   }
   await swReady; // the lesson's pages must be controlled by our worker (offline, DriveFS)
   page.frame.src = notebookUrl(lesson);
