@@ -16,6 +16,9 @@ nothing from the notebook. This build step lets that boot begin at once, on the 
   options the kernel computes are exactly the ones the worker booted with; otherwise the
   early worker is terminated and the kernel makes its own, as without this step.
 
+It also leaves ssl and jedi out of what the kernel installs at start (a lesson needs neither
+to start; a cell's `import ssl` loads it, and jedi is loaded before the first completion).
+
 The changes are exact string replacements in the pinned jupyterlite-pyodide-kernel 0.6.1
 bundle; the build stops, naming the file, when a string is not there exactly once.
 """
@@ -43,6 +46,16 @@ _EXPOSE = re.compile(r"(\w+)=new (\w+);(\$?\w+)\(\1\)\}")
 _BOOT = "await this.initRuntime(e),"
 _BOOT_AWAITED = "await (this._rlfBoot?this._rlfBoot.catch(()=>this.initRuntime(e)):this.initRuntime(e)),"
 _HTML_ANCHOR = '<script\n      id="jupyter-config-data"'
+# worker side: what the kernel installs at start when jupyter-lite.json does not load it. ssl
+# (with openssl, 2.1 MB) and jedi (with parso, 1.1 MB) are left out: a lesson needs neither to
+# start. `import ssl` in a cell still loads it (the kernel loads what a cell imports, from the
+# lock); jedi is loaded before the first completion (_COMPLETE). sqlite3 stays: IPython's
+# history module imports it unconditionally.
+_START_LIST = '["ssl","sqlite3","ipykernel","comm","pyodide_kernel","jedi","ipython"]'
+_START_LIST_DEFERRED = '["sqlite3","ipykernel","comm","pyodide_kernel","ipython"]'
+_COMPLETE = "async complete(e,t){await this.setup(t);"
+_COMPLETE_JEDI = ("_rlfJedi(){{return this._rlfJediLoad||(this._rlfJediLoad=this._pyodide.loadPackage([\"jedi\"])"
+                  ".catch(()=>{{}}))}}async complete(e,t){{await this.setup(t);await this._rlfJedi();")
 
 
 def _once(text: str, pattern: re.Pattern | str, where: str) -> re.Match | None:
@@ -84,6 +97,10 @@ def apply(lite: Path, script_source: Path) -> dict:
     text = worker.read_text(encoding="utf-8")
     _once(text, _BOOT, worker.name)
     text = text.replace(_BOOT, _BOOT_AWAITED)
+    _once(text, _START_LIST, worker.name)
+    text = text.replace(_START_LIST, _START_LIST_DEFERRED)
+    _once(text, _COMPLETE, worker.name)
+    text = text.replace(_COMPLETE, _COMPLETE_JEDI.format())
     e = _once(text, _EXPOSE, worker.name)
     obj = e.group(1)
     # boot, then import what the kernel will import (a failed import only loses the head start)

@@ -86,6 +86,26 @@ def __getattr__(name):
     raise AttributeError(f"module 'IPython' has no attribute {name!r}")
 """
 #
+# ipython's completer: jedi (with parso, 1.1 MB) is no longer a start package (jupyter-lite.json;
+# tools/kernel_prewarm.py loads it when the notebook first asks for a completion). IPython looks
+# for jedi once, when its completer module is imported, and would then never use it: the
+# completer now imports jedi on its first completion instead, once it is there.
+_COMPLETER_JEDI_AT = """        namespaces = [self.namespace]
+        if self.global_namespace is not None:
+            namespaces.append(self.global_namespace)
+
+        completion_filter = lambda x:x
+"""
+_COMPLETER_JEDI_LAZY = """        global jedi, JEDI_INSTALLED
+        if not JEDI_INSTALLED:
+            # RL Foundations build (tools/pyodide_dist.py): jedi is loaded on first use
+            import jedi
+            jedi.settings.case_insensitive_completion = False
+            import jedi.api.helpers
+            import jedi.api.classes
+            JEDI_INSTALLED = True
+""" + _COMPLETER_JEDI_AT
+#
 # matplotlib: Pyodide's wheel ships a font list (matplotlib/fontlist.json) made by another
 # matplotlib (version 390, 526 TrueType entries) than the one it holds (FontManager 330, 39
 # fonts in mpl-data), so every kernel rebuilt the list on its first `import matplotlib.pyplot`
@@ -105,7 +125,8 @@ CHANGES = {
         "edit": {"matplotlib/fontlist.json": lambda text: MATPLOTLIB_FONTLIST.read_text(encoding="utf-8")},
     },
     "ipython": {
-        "edit": {"IPython/__init__.py": lambda text: _replace_once(text, _IPYTHON_EMBED, "") + _IPYTHON_LAZY_EMBED},
+        "edit": {"IPython/__init__.py": lambda text: _replace_once(text, _IPYTHON_EMBED, "") + _IPYTHON_LAZY_EMBED,
+                 "IPython/core/completer.py": lambda text: _replace_once(text, _COMPLETER_JEDI_AT, _COMPLETER_JEDI_LAZY)},
     },
 }
 

@@ -8,7 +8,8 @@
   // What `import pyodide_kernel` imports, minus pyodide_kernel (it makes the shell, whose
   // state must come from the kernel's own start): importing it while the notebook app is
   // still loading takes that time off the start. Plain imports, no other effect.
-  const PRE_IMPORT = "import micropip, piplite.piplite, comm, ipykernel, jedi, IPython, IPython.display, "
+  // (Not jedi: it is loaded on the first completion, tools/kernel_prewarm.py.)
+  const PRE_IMPORT = "import micropip, piplite.piplite, comm, ipykernel, IPython, IPython.display, "
     + "IPython.core.interactiveshell, IPython.core.completer, IPython.core.magics";
   const state = { started: false, adopted: false, reason: "", at: { script: performance.now() } };
   self.rlfPrewarm = state;

@@ -35,7 +35,8 @@ test("the grader's page runs the students' kernel, with the notebook UI left out
   const notebooks = await probe(browser, baseURL, "notebooks");
   expect(grade.report).toEqual(notebooks.report);
   expect(grade.report.read_back).toBe("written");
-  expect(grade.report.modules).toEqual(["IPython", "comm", "ipykernel", "jedi", "pyodide_kernel"]);
+  // jedi is loaded on the first completion, not at start (tools/kernel_prewarm.py)
+  expect(grade.report.modules).toEqual(["IPython", "comm", "ipykernel", "pyodide_kernel"]);
   for (const p of ["@jupyterlite/pyodide-kernel-extension:kernel", "@jupyterlite/services-extension:kernel-manager",
     "@jupyterlite/application-extension:service-worker-manager"]) {
     expect(grade.plugins, p).toContain(p);

@@ -50,3 +50,21 @@ test("a worker booted with other options is ended and the kernel starts its own"
     rmSync(dir, { recursive: true, force: true });
   }
 });
+
+// What a lesson does not need to start is not loaded at start, and comes when used: jedi on the
+// notebook's first completion (the worker loads it first), ssl when a cell imports it.
+test("ssl and jedi are not loaded at start; Tab completion and `import ssl` still work", async ({ page, baseURL }) => {
+  await page.goto(`${baseURL}lesson.html?id=${lesson.id}`);
+  await waitForKernelIdle(page);
+  let index = await runNewCell(page, "import sys\nprint(sorted(m for m in ('jedi', 'parso', 'ssl', '_ssl') if m in sys.modules))");
+  expect(await cellText(page, index)).toBe("[]\n");
+  const matches = await notebookFrame(page).evaluate(async () => {
+    const kernel = window.jupyterapp.shell.currentWidget.sessionContext.session.kernel;
+    const code = "import json\njson.dumps({}).up";
+    const reply = await kernel.requestComplete({ code, cursor_pos: code.length });
+    return reply.content.matches;
+  });
+  expect(matches).toContain("upper");
+  index = await runNewCell(page, "import ssl\nprint('ssl', ssl.OPENSSL_VERSION.split()[0], 'jedi' in sys.modules)");
+  expect(await cellText(page, index)).toBe("ssl OpenSSL True\n");
+});

@@ -294,8 +294,11 @@ def test_the_built_site_ships_the_kernel_wheels_and_a_trimmed_jedi():
     assert {"piplite", "ipykernel", "pyodide-kernel"} <= set(lock)
     config = json.loads((pyodide_dist.ROOT / "dist" / "lite" / "jupyter-lite.json").read_text())
     start = config["jupyter-config-data"]["litePluginSettings"]["@jupyterlite/pyodide-kernel-extension:kernel"]
-    # every package the kernel would otherwise micropip-install at start is loaded with Pyodide
-    assert {"piplite", "ipykernel", "pyodide_kernel", "comm", "jedi", "ipython"} <= set(start["loadPyodideOptions"]["packages"])
+    # every package the kernel would otherwise micropip-install at start is loaded with Pyodide,
+    # but ssl and jedi, which no lesson needs to start (loaded on use), are shipped, not loaded
+    packages = set(start["loadPyodideOptions"]["packages"])
+    assert {"piplite", "ipykernel", "pyodide_kernel", "comm", "sqlite3", "ipython"} <= packages
+    assert not packages & {"ssl", "jedi"} and {"ssl", "openssl", "jedi", "parso"} <= set(lock)
     with zipfile.ZipFile(DIST_PYODIDE / lock["jedi"]["file_name"]) as z:
         names = z.namelist()
     assert not any(n.startswith(pyodide_dist.CHANGES["jedi"]["drop"]) and n.endswith(".pyi") for n in names)

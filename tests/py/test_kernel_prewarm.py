@@ -12,7 +12,10 @@ from pyodide_dist import BuildError  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ('x;initWorker(e){return crossOriginIsolated?new Worker(new URL(n.p+n.u(620),n.b),{type:void 0})'
         ':new Worker(new URL(n.p+n.u(352),n.b),{type:void 0})}initRemote(e){}')
-WORKER = 'async initialize(e){await this.initRuntime(e),await this.initFilesystem(e)}},Fd=new ms;$t(Fd)},476:e=>{}'
+WORKER = ('async initialize(e){await this.initRuntime(e),await this.initFilesystem(e)}'
+          'async initKernel(e){let t=[],n=["ssl","sqlite3","ipykernel","comm","pyodide_kernel","jedi","ipython"],i=[]}'
+          'async complete(e,t){await this.setup(t);let n=this._kernel.complete(e.code,e.cursor_pos);return n}'
+          '},Fd=new ms;$t(Fd)},476:e=>{}')
 HTML = '<head>\n    <script\n      id="jupyter-config-data"\n      type="application/json">{}</script></head>'
 
 
@@ -39,6 +42,10 @@ def test_the_patch_makes_the_kernel_adopt_and_the_worker_boot_early(tmp_path):
     assert 'Fd=new ms;addEventListener("message",m=>{const o=m.data&&m.data.rlfPrewarm,q=m.data&&m.data.rlfPreImport;' in worker
     assert "Fd._pyodide.runPythonAsync(q).catch(()=>{})" in worker
     assert worker.endswith("$t(Fd)},476:e=>{}")
+    # ssl and jedi are not installed at start; jedi is loaded before the first completion
+    assert 'n=["sqlite3","ipykernel","comm","pyodide_kernel","ipython"]' in worker
+    assert ('_rlfJedi(){return this._rlfJediLoad||(this._rlfJediLoad=this._pyodide.loadPackage(["jedi"]).catch(()=>{}))}'
+            "async complete(e,t){await this.setup(t);await this._rlfJedi();let n=this._kernel.complete(") in worker
     script = (lite / kernel_prewarm.SCRIPT).read_text()
     assert out["worker_url"] in script and "__RLF_KERNEL_WORKER__" not in script
     html = (lite / "notebooks" / "index.html").read_text()
@@ -49,6 +56,8 @@ def test_the_patch_makes_the_kernel_adopt_and_the_worker_boot_early(tmp_path):
     ("page", {"page": "initWorker(e){return new Worker(x)}"}, "expected PyodideKernel.initWorker in one chunk, found 0"),
     ("worker boot", {"worker": WORKER.replace("await this.initRuntime(e),", "")}, r"352\..*\.js: expected 'await this\.initRuntime"),
     ("worker expose", {"worker": WORKER.replace("$t(Fd)}", "")}, r"352\..*\.js: expected .* once, found it 0 times"),
+    ("start list", {"worker": WORKER.replace('"jedi",', "")}, r"352\..*\.js: expected '\[\"ssl\""),
+    ("complete", {"worker": WORKER.replace("async complete(e,t){", "async complete(e){")}, r"352\..*\.js: expected 'async complete"),
     ("html", {"html": "<head></head>"}, r"index\.html: expected '<script"),
 ])
 def test_a_bundle_that_changed_stops_the_build_naming_the_file(tmp_path, what, kwargs, message):
@@ -65,4 +74,5 @@ def test_the_built_site_carries_the_patch():
     texts = {p.name: p.read_text(encoding="utf-8") for p in static.glob("*.js")}
     assert sum("self.rlfPrewarmedKernel(this.initRemoteOptions(e))" in t for t in texts.values()) == 1
     assert sum("this._rlfBoot?this._rlfBoot.catch" in t for t in texts.values()) == 1
+    assert sum("await this._rlfJedi();" in t for t in texts.values()) == 1
     assert "__RLF_KERNEL_WORKER__" not in (DIST_LITE / kernel_prewarm.SCRIPT).read_text()
