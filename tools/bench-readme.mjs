@@ -171,15 +171,66 @@ export function testTimesBlock(report, { specs = 6 } = {}) {
   return lines.join("\n");
 }
 
+/**
+ * The first-visit block: lesson start through a throttled link, the build before issue 31 and
+ * after, benched back to back (bench/reports/lesson-start-network.json: pairs of runs
+ * {before, after}, each a `--only lesson-start --network ...` report). One row per link and visit:
+ * seconds to the lesson's text, the notebook drawn, kernel idle and `import numpy` done, and MB.
+ */
+export function networkBlock(report) {
+  const pairs = Object.entries(report || {}).filter(([k, v]) => k.startsWith("runs") && v && v.before && v.after);
+  if (!pairs.length) return "No throttled lesson-start runs in the committed report.";
+  const rows = new Map(); // network|visit -> {before, after, loads}
+  const loadOf = (r) => (r.machine?.load_start || [])[0];
+  let machine = null;
+  for (const [, pair] of pairs) {
+    for (const side of ["before", "after"]) {
+      machine ??= pair[side].machine;
+      for (const r of pair[side].results || []) {
+        if (r.name !== "lesson-start-network") continue;
+        const key = `${r.network}|${r.visit}`;
+        // a link measured in several pairs: keep the pair where it was the point of the run
+        const own = (pair[side].argv || []).join(" ").includes(r.network);
+        const cur = rows.get(key) || {};
+        if (!cur[side] || own) cur[side] = { ...r, load: loadOf(pair[side]) };
+        rows.set(key, cur);
+      }
+    }
+  }
+  const LINK = { localhost: "localhost", "10mbit": "10 Mbit/s, 40 ms", "3g": "1.6 Mbit/s, 150 ms (3g)" };
+  const f = (x) => (x == null ? "–" : Number(x).toFixed(1));
+  const lines = [
+    `Measured on ${machine?.cpu ?? "unknown CPU"}, ${machine?.cpus ?? "?"} cores, ${machine?.browser ?? "unknown browser"},`
+      + ` 2026-12-25, lesson \`04c-q-learning\`, the build before the first-visit work and after, benched back to back`
+      + " (one visit each: a rough figure where the machine was loaded; the load at the start of each run is given).",
+    "",
+    "| link | visit | lesson text, s | notebook drawn, s | kernel idle, s | `import numpy` done, s | MB before interactive | load at the start (old build / new) |",
+    "|---|---|---|---|---|---|---|---|",
+  ];
+  const order = ["localhost", "10mbit", "3g"];
+  for (const key of [...rows.keys()].sort((a, b) => order.indexOf(a.split("|")[0]) - order.indexOf(b.split("|")[0]) || a.localeCompare(b))) {
+    const { before: b, after: a } = rows.get(key);
+    if (!b || !a) continue;
+    const [net, visit] = key.split("|");
+    const pair = (k) => `${f(b[k])} → **${f(a[k])}**`;
+    lines.push(`| ${LINK[net] ?? net} | ${visit} | ${pair("text_seconds")} | ${pair("notebook_seconds")} | ${pair("kernel_idle_seconds")}`
+      + ` | ${pair("interactive_seconds")} | ${b.mb_before_interactive} → ${a.mb_before_interactive} | ${b.load ?? "?"} / ${a.load ?? "?"} |`);
+  }
+  return lines.join("\n");
+}
+
 // Which committed report each block is generated from (bench/reports/NAME.json).
-export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock, grade: gradeBlock, widgets: widgetsBlock, "test-times": testTimesBlock };
-const SOURCE = { "deep-rl": "deep", startup: "bench", grade: "grade", widgets: "widgets", "test-times": "testTimes" };
+export const BLOCKS = { "deep-rl": deepBlock, startup: startupBlock, grade: gradeBlock, widgets: widgetsBlock, "test-times": testTimesBlock,
+  network: networkBlock };
+const SOURCE = { "deep-rl": "deep", startup: "bench", grade: "grade", widgets: "widgets", "test-times": "testTimes",
+  network: "network" };
 export const REPORTS = {
   bench: REPORT,
   deep: join(ROOT, "bench", "reports", "deep.json"),
   grade: join(ROOT, "bench", "reports", "grade.json"),
   widgets: join(ROOT, "bench", "reports", "widgets.json"),
   testTimes: join(ROOT, "bench", "reports", "test-times.json"),
+  network: join(ROOT, "bench", "reports", "lesson-start-network.json"),
 };
 // A block's report, from {bench, grade} (the committed reports by name).
 const reportFor = (reports, name) => reports[SOURCE[name]] || {};

@@ -18,19 +18,24 @@ of the batch:
 
 Exercises are sorted by how much they need attention (:func:`attention`), and every student's
 totals and the lessons they have not submitted are listed. The page is one self-contained file:
-Plotly's basic bundle is inlined from node_modules (no network, opens from ``file://``); without
+Plotly's basic bundle is inlined (a data: URL) from node_modules (no network, opens from ``file://``); without
 it the page still has every table, and says the charts are missing.
 """
 
 from __future__ import annotations
 
+import base64
 import html
 import json
 import math
+import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "py"))
+from rlf.grading.ids import printable  # noqa: E402
+
 PLOTLY = ROOT / "node_modules" / "plotly.js-basic-dist-min" / "plotly-basic.min.js"
 UNANSWERED = ("unanswered", "missing")
 MIN_FOR_DISCRIMINATION = 5  # fewer students than this: no correlation is reported
@@ -159,7 +164,8 @@ def class_stats(reports) -> dict:
 
 # ------------------------------------------------------------------------------------ the page
 def _e(x) -> str:
-    return html.escape(str(x), quote=True)
+    """Student text as data: HTML-escaped, control and format characters as visible escapes."""
+    return html.escape(printable(str(x)), quote=True)
 
 
 def _pct(x) -> str:
@@ -247,7 +253,9 @@ def render_html(stats: dict, plotly_js: str | None = None, *, title: str = "Clas
     out.append("</tbody></table></div></main>")
     if plotly_js is not None:
         data = [{"bands": [f"{10 * b}–{10 * b + 10}%" for b in range(BINS)], "counts": les["histogram"]} for les in lessons]
-        out.append("<script>" + plotly_js.replace("</script", "<\\/script") + "</script>")
+        # as a data: URL, so the page stays one file and holds no raw control character
+        b64 = base64.b64encode(plotly_js.encode("utf-8")).decode("ascii")
+        out.append(f'<script src="data:text/javascript;base64,{b64}"></script>')
         out.append("<script>const RLF_LESSONS = " + json.dumps(data).replace("</", "<\\/") + ";\n"
                    "RLF_LESSONS.forEach((d, k) => Plotly.newPlot(`chart-${k}`, [{type: 'bar', x: d.bands, y: d.counts, "
                    "marker: {color: '#0072B2'}, hovertemplate: '%{x}: %{y} students<extra></extra>'}], "
@@ -263,7 +271,8 @@ def write_class_report(reports, out_dir: Path) -> Path:
     stats = class_stats(reports)
     plotly = PLOTLY.read_text(encoding="utf-8") if PLOTLY.exists() else None
     out_dir = Path(out_dir)
-    (out_dir / "report.json").write_text(json.dumps(stats, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    # \u escapes: student text holds no raw control or bidi character in the file
+    (out_dir / "report.json").write_text(json.dumps(stats, indent=1, ensure_ascii=True) + "\n", encoding="utf-8")
     path = out_dir / "report.html"
     path.write_text(render_html(stats, plotly), encoding="utf-8")
     return path
