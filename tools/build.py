@@ -81,8 +81,11 @@ def add_page_scripts(lite: Path) -> None:
 # It only starts kernels through the service manager; the UI's plugins (menus, editors, themes,
 # renderers, the widget manager) cost each submission 1.2-1.3 CPU-s of its ~13 (interleaved A/B
 # of 10 page + kernel starts each, 2026-12-22). The kernel is the students' own: the same
-# pyodide-kernel extension, Pyodide, packages and service worker (its drive). A plugin not named
-# here stays enabled, so a new JupyterLite release can only add plugins to this page.
+# pyodide-kernel extension, Pyodide and packages, but no drive: without the service worker's
+# manager the kernel mounts none, so its working directory is in its own memory file system,
+# new with every kernel, and nothing in the browser's storage (which a submission's worker can
+# write) is a file the runner could import. A plugin not named here stays enabled, so a new
+# JupyterLite release can only add plugins to this page.
 GRADER_PAGE = "grade"
 GRADER_DISABLED_PACKAGES = (
     "@jupyter-notebook/console-extension", "@jupyter-notebook/docmanager-extension",
@@ -100,14 +103,14 @@ GRADER_DISABLED_PACKAGES = (
     "@jupyterlab/ui-components-extension", "@jupyterlab/vega5-extension", "@jupyterlite/apputils-extension",
     "@jupyterlite/iframe-extension", "@jupyterlite/notebook-application-extension", "anywidget",
 )
-GRADER_DISABLED_PLUGINS = {  # packages the page needs some plugins of (the shell, paths, the service worker)
+GRADER_DISABLED_PLUGINS = {  # packages the page needs some plugins of (the shell, paths)
     "@jupyter-notebook/application-extension": ("menus", "menu-spacer", "rendermime", "sidepanel", "splash", "status",
                                                 "tab-title", "title", "top", "tree-resolver", "tree-updater", "zen"),
     "@jupyterlab/application-extension": ("context-menu", "faviconbusy", "top-bar", "mimedocument"),
     "@jupyterlab/translation-extension": ("plugin",),
     "@jupyterlite/application-extension": ("about", "clear-browser-data", "download", "logo", "lsp-connection-manager",
                                            "notify-commands", "opener", "session-context-patch", "share-file",
-                                           "licenses-client", "plugin-manager"),
+                                           "licenses-client", "plugin-manager", "service-worker-manager"),
 }
 
 

@@ -6,8 +6,8 @@
 //                                     merge them into OUT's gradebook, no re-grading)
 //                    [--lms-points all|authoritative]  (the LMS exports with every point, or
 //                                     without the advisory points of instant-feedback exercises)
-//                    [--ahead N]     (a fresh browser context per attempt, N of them opened ahead of
-//                                     need; default 0: each job its own profile, gradingSlot)
+//                    [--ahead N]     (N fresh browser contexts opened ahead of need; default 0:
+//                                     each attempt's own is opened when it starts)
 //                    [--no-scan]     (leave out the static scan of answer cells: for testing that
 //                                     the judge split alone keeps grades honest; never for a class)
 //
@@ -16,9 +16,10 @@
 // never part of the site): locked cells restored, only answer cells taken from the student, and
 // the inputs of the hidden cases, and the demo cells the submission does not need left out
 // (py/rlf/grading/replay.py). The plan runs in a fresh JupyterLite Pyodide kernel, the students'
-// own, started from lite/grade/ (the notebook app without its UI plugins, tools/build.py), in a
-// new page of headless Chromium with the site's storage emptied first (each job its own browser
-// profile, one attempt at a time: gradingSlot), which returns plain data: the answers and what the student's functions returned. No answer
+// own, started from lite/grade/ (the notebook app without its UI plugins and without the drive,
+// tools/build.py), in a fresh browser context of headless Chromium for every attempt (nothing of
+// an earlier attempt, not even a worker it started, shares its storage), which returns plain
+// data: the answers and what the student's functions returned. No answer
 // key, expected value, test or nonce ever enters that kernel; the judge grades the returned
 // data against the master. Writes OUT/records/*.json, then (tools/gradebook.py) OUT/gradebook.csv,
 // OUT/gradebook.json, the LMS CSVs, OUT/feedback/*.txt, OUT/manual/*.csv
@@ -28,11 +29,12 @@
 // rest (--no-resume grades everything again).
 import { createHash } from "node:crypto";
 import { spawn, spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, readFileSync, readdirSync, renameSync, statSync, writeFileSync } from "node:fs";
+import { closeSync, constants, existsSync, fstatSync, mkdirSync, openSync, readFileSync, readSync, readdirSync, renameSync, statSync,
+  writeFileSync } from "node:fs";
 import { basename, dirname, join, relative, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import { execute, loadKernelPage, openKernelHost, startKernel } from "./kernel-exec.mjs";
-import { openProfile } from "./run-lessons.mjs";
+import { printable, reportedBy } from "./run-lessons.mjs";
 import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
 import { whoSubmitted } from "./submission-id.mjs";
@@ -77,14 +79,31 @@ export function parseArgs(argv) {
   return opts;
 }
 
+// The .ipynb files of the inputs (files or folders, searched recursively). An input that does
+// not exist is a bad argument; inside a folder, whatever is named .ipynb is a submission, even
+// a broken link or a FIFO: readSubmission gives it its verdict, it never stops the batch.
 export function collectSubmissions(inputs) {
   const files = [];
-  const walk = (p) => {
-    if (!existsSync(p)) throw new Error(`${p} does not exist`);
-    if (statSync(p).isDirectory()) for (const n of readdirSync(p).sort()) walk(join(p, n));
-    else if (p.endsWith(".ipynb")) files.push(p);
+  const isDir = (p) => {
+    try {
+      return statSync(p).isDirectory();
+    } catch {
+      return false;
+    }
   };
-  for (const p of inputs) walk(p);
+  const walk = (p) => {
+    if (isDir(p)) {
+      let names = [];
+      try {
+        names = readdirSync(p).sort();
+      } catch { /* an unreadable folder holds nothing to grade */ }
+      for (const n of names) walk(join(p, n));
+    } else if (p.endsWith(".ipynb")) files.push(p);
+  };
+  for (const p of inputs) {
+    if (!existsSync(p)) throw new Error(`${p} does not exist`);
+    walk(p);
+  }
   return [...new Set(files)].sort();
 }
 
@@ -100,20 +119,120 @@ function loadMasters(dir) {
   return masters;
 }
 
-// Which lesson and which student a submission claims to be. Malformed JSON still gets graded
-// (as malformed) when its file name names a lesson.
-export function identify(file, text, masters, studentFrom) {
-  let nb = null;
+// A lesson notebook with its outputs is well under 5 MB; far larger files are not read at all
+// (they would only cost the batch time and memory: a 600 MB one is longer than V8's longest
+// string), and say why. A notebook nests about 10 deep (widget state, JSON outputs: 20); one
+// nested deeper than MAX_JSON_DEPTH is not parsed, so that no recursive reader of it (join,
+// JSON.stringify, the judge's json.loads) can run out of stack.
+export const MAX_SUBMISSION_BYTES = 20_000_000;
+export const MAX_SUBMISSION_CHARS = MAX_SUBMISSION_BYTES;
+export const MAX_JSON_DEPTH = 200;
+
+// The first place where `text` (JSON or not) opens more than `limit` nested arrays and objects
+// outside strings, or -1. One pass, no recursion.
+export function nestedTooDeep(text, limit = MAX_JSON_DEPTH) {
+  let depth = 0;
+  let inString = false;
+  for (let i = 0; i < text.length; i++) {
+    const c = text.charCodeAt(i);
+    if (inString) {
+      if (c === 0x5c) i++; // a backslash escapes the next character
+      else if (c === 0x22) inString = false;
+    } else if (c === 0x22) inString = true;
+    else if (c === 0x5b || c === 0x7b) {
+      if (++depth > limit) return i;
+    } else if (c === 0x5d || c === 0x7d) depth--;
+  }
+  return -1;
+}
+
+// A notebook's JSON: {nb} (null when it is not JSON: the judge reports malformed-json), or
+// {nb: null, deep: offset} when it nests too deep to be read safely.
+export function parseNotebook(text) {
+  const deep = nestedTooDeep(text);
+  if (deep >= 0) return { nb: null, deep };
   try {
-    nb = JSON.parse(text);
-  } catch { /* the session reports malformed-json */ }
-  const meta = (nb && nb.metadata && nb.metadata.rlf) || {};
+    return { nb: JSON.parse(text) };
+  } catch {
+    return { nb: null };
+  }
+}
+
+// A cell's source as nbformat has it (a string, or a list of strings), whatever a file holds
+// instead: other values count as no text.
+export function sourceText(source) {
+  if (typeof source === "string") return source;
+  return Array.isArray(source) ? source.filter((x) => typeof x === "string").join("") : "";
+}
+
+// Which lesson and which student a submission claims to be. Malformed JSON still gets graded
+// (as malformed) when its file name names a lesson; `deep` is set when the file nests too deep
+// to be parsed (then it is not graded, see runGradeCli).
+export function identify(file, text, masters, studentFrom) {
+  const { nb: parsed, deep } = parseNotebook(String(text));
+  const nb = parsed !== null && typeof parsed === "object" && !Array.isArray(parsed) ? parsed : null;
+  const meta = (nb && nb.metadata && typeof nb.metadata.rlf === "object" && nb.metadata.rlf) || {};
   const stem = basename(file, ".ipynb");
   let lesson = typeof meta.id === "string" && masters.has(meta.id) ? meta.id : null;
   if (!lesson) lesson = [...masters.keys()].sort((a, b) => b.length - a.length).find((id) => stem.includes(id)) || null;
   if (!lesson && meta.lesson) lesson = [...masters.keys()].find((id) => masters.get(id).lesson === meta.lesson) || null;
   const { student, problems } = whoSubmitted(file, nb, studentFrom);
-  return { lesson, student, identity: problems };
+  return { lesson, student, identity: problems, ...(deep !== undefined ? { deep } : {}) };
+}
+
+// Read one submission under its own guard: its size is checked before anything is read (and
+// the read stops at the limit, should the file grow meanwhile), its nesting before it is
+// parsed. Returns {text (null when not read), bytes, digest, verdict ({code, error}, or null)}.
+// Never throws: a file that cannot be read is that submission's verdict.
+export function readSubmission(file, maxBytes = MAX_SUBMISSION_BYTES) {
+  let fd = null;
+  try {
+    fd = openSync(file, constants.O_RDONLY | constants.O_NONBLOCK); // a FIFO does not wait for a writer
+    const st = fstatSync(fd);
+    if (!st.isFile()) {
+      return { text: null, bytes: 0, digest: sha256("not-a-file"), verdict: { code: "unreadable",
+        error: "not a regular file (a device, a pipe or a socket named .ipynb): nothing to grade" } };
+    }
+    const size = st.size;
+    const tooLarge = (bytes) => ({ text: null, bytes, digest: sha256(`unread:${bytes}`), verdict: { code: "too-large",
+      error: `the notebook is ${(bytes / 1e6).toFixed(1)} MB, more than the grader reads (${maxBytes / 1e6} MB): clear its `
+        + "outputs (Kernel > Restart and clear outputs) and download it again" } });
+    if (size > maxBytes) return tooLarge(size);
+    const buf = Buffer.alloc(size + 1);
+    let n = 0;
+    for (let k; n < buf.length && (k = readSync(fd, buf, n, buf.length - n, n)) > 0;) n += k;
+    if (n > maxBytes) return tooLarge(n);
+    const text = buf.toString("utf8", 0, n);
+    return { text, bytes: n, digest: sha256(text), verdict: null };
+  } catch (err) {
+    return { text: null, bytes: 0, digest: sha256(`unreadable:${err.code || err.message}`),
+      verdict: { code: "unreadable", error: `the file cannot be read (${printable(err.code || err.message, 200)})` } };
+  } finally {
+    if (fd !== null) closeSync(fd);
+  }
+}
+
+// One submission's intake: read (readSubmission), identified (identify), every failure its own
+// verdict. Nothing here can stop the batch.
+export function intake(file, base, masters, opts) {
+  const rel = relative(base, file);
+  const read = readSubmission(file);
+  let who;
+  try {
+    who = identify(file, read.text ?? "", masters, opts.studentFrom);
+  } catch (err) { // not expected: identify is written for any text; still only this file's verdict
+    who = { lesson: null, student: basename(file, ".ipynb"), identity: [],
+      failed: `the grader could not read its identity (${printable(err.message, 200)})` };
+  }
+  if (opts.lesson) who.lesson = opts.lesson;
+  let verdict = read.verdict;
+  if (!verdict && who.deep !== undefined) {
+    verdict = { code: "too-deep", error: `the notebook nests more than ${MAX_JSON_DEPTH} levels of lists and objects `
+      + `(at character ${who.deep}): not a notebook the lesson page downloads, so it is not read` };
+  }
+  if (!verdict && who.failed) verdict = { code: "unreadable", error: who.failed };
+  const { deep, failed, ...rest } = who;
+  return { file, rel, text: read.text, digest: read.digest, ...rest, verdict };
 }
 
 // A Python string literal for any text, in printable ASCII only (every other character an
@@ -131,11 +250,9 @@ export function pyString(text) {
 }
 
 function cellSources(text) {
-  try {
-    return (JSON.parse(text).cells || []).filter((c) => c.cell_type === "code").map((c) => [].concat(c.source).join(""));
-  } catch {
-    return [];
-  }
+  const { nb } = parseNotebook(text);
+  const cells = nb && Array.isArray(nb.cells) ? nb.cells : [];
+  return cells.filter((c) => c && c.cell_type === "code").map((c) => sourceText(c.source));
 }
 
 // Put values into a runner snippet: one pass over the snippet's own text, so a value that
@@ -152,7 +269,16 @@ export function fill(snippet, values) {
 // results and what the runner itself saw (skipped cells, its integrity snapshots).
 export function startJudge(graderDir) {
   const child = spawn(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.grading.judge", "--serve", graderDir],
-    { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, stdio: ["pipe", "pipe", "inherit"] });
+    { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, stdio: ["pipe", "pipe", "pipe"] });
+  // What the judge writes to stderr (a warning, a traceback) may quote a submission: each line is
+  // passed on escaped and labelled, never as a line of the grader's own.
+  child.stderr.setEncoding("utf8");
+  let errParts = "";
+  child.stderr.on("data", (chunk) => {
+    const lines = (errParts + chunk).split("\n");
+    errParts = lines.pop().slice(-100_000);
+    for (const line of lines) process.stderr.write(`[grade] judge stderr: ${printable(line, 2000)}\n`);
+  });
   const waiting = new Map();
   let parts = []; // the current line's chunks: joined once it ends, so a long line costs linear time
   let nextId = 1;
@@ -228,15 +354,37 @@ class StudentFault extends Error {
   }
 }
 
-const MAX_REPLAYS = 3;
-// A lesson notebook with its outputs is well under 5 MB; far larger ones are not graded (they
-// would only cost the batch time and memory), and say why.
-export const MAX_SUBMISSION_CHARS = 20_000_000; // restarts without a failing cell before the rest is not run at all
+const MAX_REPLAYS = 3; // restarts without a failing cell before the rest is not run at all
 const NOT_RUN = "was not run: earlier cells kept hitting the limits";
 
-// One submission: each attempt with the site's storage empty and a kernel of its own (a new page
-// of its job's profile after the storage is cleared, or a fresh browser context with --ahead), so
-// nothing a student writes outlives the attempt or reaches another submission.
+// The runner's first words to a new kernel, before any of its own modules is imported: the
+// working directory a new empty folder of the kernel's own memory file system, and sys.path
+// only the runtime's and the site's packages (/lib/...: no '' or cwd entry, nothing a file on
+// disk could shadow). The grader's page mounts no drive (tools/build.py), and every attempt has
+// a fresh browser context, so nothing of another submission is there anyway; this makes sure
+// of it. Then, once the lesson's packages are loaded, RUNNER_ORIGIN imports the runner's module
+// and checks that it, and every module the kernel has loaded so far, came from /lib/ (the
+// stdlib and the site's own wheels), else the attempt stops as the grader's failure.
+export const RUNNER_ISOLATE = [
+  "import sys as _s",
+  "_s.path[:] = [_p for _p in _s.path if isinstance(_p, str) and _p.startswith('/lib/')]",
+  "import os as _o, tempfile as _t",
+  "_o.chdir(_t.mkdtemp(prefix='rlf-grade-'))",
+  "del _s, _o, _t",
+].join("\n");
+export const RUNNER_ORIGIN = [
+  "import sys as _s",
+  "import rlf.grading.autograde as _a", // (an import statement: the kernel loads the wheel for it)
+  "_f = [(_n, getattr(_m, '__file__', None)) for _n, _m in list(_s.modules.items()) if _m is not None]",
+  "_bad = sorted(_n for _n, _p in _f if isinstance(_p, str) and not _p.startswith('/lib/'))",
+  "_rlf = [_n for _n, _p in _f if (_n == 'rlf' or _n.startswith('rlf.')) and not str(_p).startswith('/lib/python3.12/site-packages/rlf/')]",
+  "if _bad or _rlf:",
+  "    raise ImportError('modules from outside the site: ' + repr(sorted(_bad + _rlf)[:8]))",
+  "del _s, _a, _f, _bad, _rlf",
+].join("\n");
+
+// One submission: each attempt in a fresh browser context with a kernel of its own, so nothing a
+// student writes (files, storage, workers that outlive their page) reaches another attempt.
 async function gradeOne(openHost, sub, masters, opts, snippets, judge) {
   const t0 = Date.now();
   const deadline = t0 + opts.notebookTimeout * 1000;
@@ -266,6 +414,8 @@ async function gradeOne(openHost, sub, masters, opts, snippets, judge) {
     try {
       tp = mark("page", tp);
       const id = await startKernel(host);
+      const isolated = await execute(host, id, RUNNER_ISOLATE, { timeoutMs: 60_000 });
+      if (isolated.status !== "ok") throw new Error(`the runner could not set up the kernel: ${isolated.error ? isolated.error.evalue : isolated.status}`);
       tp = mark("kernel", tp);
       // Only data goes in: the plan (no keys) and the cells to leave out, as Python literals.
       const values = { PLAN_JSON: pyString(JSON.stringify(planned.plan)),
@@ -275,12 +425,14 @@ async function gradeOne(openHost, sub, masters, opts, snippets, judge) {
       const sources = [...master.cells.map((c) => c.source || ""), ...cellSources(sub.text)].join("\n");
       const preload = await execute(host, id, `import pyodide_js as _pj\nawait _pj.loadPackagesFromImports(${pyString(sources)})\ndel _pj`,
         { timeoutMs: 300_000 });
-      if (preload.status !== "ok") logs.push(`package preload: ${preload.error ? preload.error.evalue : preload.status}`);
+      if (preload.status !== "ok") logs.push(`package preload: ${preload.error ? reportedBy("kernel", preload.error.evalue) : preload.status}`);
+      const origin = await execute(host, id, RUNNER_ORIGIN, { timeoutMs: 120_000 });
+      if (origin.status !== "ok") throw new Error(`the runner's modules: ${origin.error ? printable(origin.error.evalue, 300) : origin.status}`);
       tp = mark("packages", tp);
       const before = await execute(host, id, snippets.snapshot, { timeoutMs: 60_000 });
       const start = await execute(host, id, fill(snippets.start, values), { timeoutMs: 120_000 });
       if (start.status !== "ok") throw new Error(`session start failed: ${start.error ? start.error.evalue : start.status}`);
-      const info = JSON.parse(pyValue(start));
+      const info = JSON.parse(pyValue(start, false));
       let failed = null;
       for (let k = 0; k < info.n_cells; k++) {
         // a skipped cell still goes through the session, which records it (no code runs)
@@ -322,11 +474,11 @@ async function gradeOne(openHost, sub, masters, opts, snippets, judge) {
       const results = res.outputs.filter((o) => o.output_type === "execute_result");
       if (res.status !== "ok" || results.length !== 1) {
         throw new StudentFault("fake-grader-output", `${results.length} results came back from the results call, not one`
-          + `${res.error ? ` (${res.error.ename}: ${res.error.evalue})` : ""}: the submission interfered with it`);
+          + `${res.error ? ` ${reportedBy("submission", `${res.error.ename}: ${res.error.evalue}`)}` : ""}: the submission interfered with it`);
       }
       tp = mark("results", tp);
-      const judged = await judge.ask({ op: "judge", ...ident, run: pyValue(res), skip: skipWhy,
-        snapshots: [pyValue(before), pyValue(after)] });
+      const judged = await judge.ask({ op: "judge", ...ident, run: pyValue(res, true), skip: skipWhy,
+        snapshots: [pyValue(before, false), pyValue(after, true)] });
       mark("judge", tp);
       return { phases, file: sub.rel, student: sub.student, lesson: sub.lesson, identity: sub.identity, report: judged.report,
         skipped_cells: skipped(), skip_reasons: skipWhy, truncated, log: logs, seconds: (Date.now() - t0) / 1000 };
@@ -350,32 +502,73 @@ export function cellError(r) {
 
 // A Python str's repr from text/plain, as produced by an expression statement: '...'. When
 // there are several results (student code can emit its own) the last is the snippet's: it is
-// displayed when the snippet's final expression has run.
-function pyValue(r) {
+// displayed when the snippet's final expression has run. `afterStudent`: the submission's code
+// has run in this kernel, so a value that cannot be read (an IPython formatter of its own
+// changed how a str is displayed) is the submission's doing, its verdict; before that, the
+// grader's failure.
+function pyValue(r, afterStudent) {
   const res = r.outputs.filter((o) => o.output_type === "execute_result").pop();
-  if (!res) throw new Error(`no value returned${r.error ? ` (${r.error.ename}: ${r.error.evalue})` : ""}`);
-  return parsePyStr(res.data["text/plain"]);
+  try {
+    if (!res) throw new PyStrError(`no value returned${r.error ? ` ${reportedBy("kernel", `${r.error.ename}: ${r.error.evalue}`)}` : ""}`);
+    return parsePyStr((res.data || {})["text/plain"]);
+  } catch (err) {
+    if (afterStudent && err instanceof PyStrError) {
+      throw new StudentFault("fake-grader-output", `the runner's own value came back unreadable (${err.message}): the submission `
+        + "changed how the kernel displays values (an IPython formatter or display hook of its own?)");
+    }
+    throw err;
+  }
 }
 
+// Text that is not the repr of a Python str.
+export class PyStrError extends Error {}
+
+const SIMPLE_ESCAPES = { n: "\n", t: "\t", r: "\r", "\\": "\\", "'": "'", '"': '"', a: "\x07", b: "\b", f: "\f", v: "\v", 0: "\0" };
+const HEX = /^[0-9a-fA-F]+$/;
+
+// The str a Python repr stands for. Anything else (another type, a broken escape, a code point
+// beyond U+10FFFF) throws PyStrError, never another error. Linear in the length.
 export function parsePyStr(s) {
+  if (typeof s !== "string") throw new PyStrError(`not text but ${s === null ? "null" : typeof s}`);
   const q = s[0];
-  if ((q !== "'" && q !== '"') || s[s.length - 1] !== q) throw new Error(`not a Python string literal: ${s.slice(0, 40)}`);
-  let out = "";
-  for (let i = 1; i < s.length - 1; i++) {
-    const c = s[i];
-    if (c !== "\\") {
-      out += c;
-      continue;
-    }
-    const n = s[++i];
-    const simple = { n: "\n", t: "\t", r: "\r", "\\": "\\", "'": "'", '"': '"', a: "\x07", b: "\b", f: "\f", v: "\v", 0: "\0" };
-    if (n === "x") { out += String.fromCharCode(parseInt(s.slice(i + 1, i + 3), 16)); i += 2; }
-    else if (n === "u") { out += String.fromCharCode(parseInt(s.slice(i + 1, i + 5), 16)); i += 4; }
-    else if (n === "U") { out += String.fromCodePoint(parseInt(s.slice(i + 1, i + 9), 16)); i += 8; }
-    else if (n in simple) out += simple[n];
-    else out += `\\${n}`;
+  if (s.length < 2 || (q !== "'" && q !== '"') || s[s.length - 1] !== q) {
+    throw new PyStrError(`not a Python string literal: ${printable(s.slice(0, 40), 40)}`);
   }
-  return out;
+  const parts = [];
+  const hex = (i, n) => {
+    const h = s.slice(i, i + n);
+    if (h.length !== n || !HEX.test(h)) throw new PyStrError(`a broken \\ escape at character ${i}`);
+    const c = parseInt(h, 16);
+    if (c > 0x10ffff) throw new PyStrError(`no code point ${h}`);
+    return String.fromCodePoint(c);
+  };
+  let start = 1;
+  for (let i = 1; i < s.length - 1; i++) {
+    if (s[i] !== "\\") continue;
+    parts.push(s.slice(start, i));
+    const n = s[++i];
+    if (i >= s.length - 1) throw new PyStrError("an escape at the end of the literal");
+    if (n === "x") { parts.push(hex(i + 1, 2)); i += 2; }
+    else if (n === "u") { parts.push(hex(i + 1, 4)); i += 4; }
+    else if (n === "U") { parts.push(hex(i + 1, 8)); i += 8; }
+    else if (n in SIMPLE_ESCAPES) parts.push(SIMPLE_ESCAPES[n]);
+    else parts.push(`\\${n}`);
+    start = i + 1;
+  }
+  if (start > s.length - 1) throw new PyStrError("an escape runs past the end of the literal");
+  parts.push(s.slice(start, s.length - 1));
+  return parts.join("");
+}
+
+// The console line of one graded submission. Its file name, student id and lesson are the
+// student's text (a file name may hold a newline or an escape sequence): printable, so that no
+// submission can end this line or print one that looks like the grader's.
+export function gradeLine(sub, rec) {
+  const r = rec.report;
+  const num = (x) => (Number.isFinite(Number(x)) ? String(Number(x)) : "?");
+  return `[grade] ${printable(sub.rel, 200)}: ${printable(sub.student, 100)} ${printable(sub.lesson || "?", 100)} `
+    + (r ? `${num(r.points)}/${num(r.max_points)} (${printable(r.status, 40)}${r.manual_points > 0 ? `; ${num(r.manual_points)} of them for a person to mark` : ""})`
+      : `not graded: ${printable(rec.error, 500)}`);
 }
 
 const errorRecord = (sub, error, code = "grader-error") => ({ file: sub.rel, student: sub.student, lesson: sub.lesson,
@@ -402,11 +595,11 @@ const sha256 = (text) => createHash("sha256").update(text).digest("hex");
 
 // A record from an earlier run that can stand: the same file content, graded to the end (not a
 // failure of the grader, which is tried again).
-function previousRecord(file, text) {
+function previousRecord(file, digest) {
   if (!existsSync(file)) return null;
   try {
     const rec = JSON.parse(readFileSync(file, "utf8"));
-    return rec.sha256 === sha256(text) && rec.code !== "grader-error" ? rec : null;
+    return rec.sha256 === digest && rec.code !== "grader-error" ? rec : null;
   } catch {
     return null;
   }
@@ -445,67 +638,6 @@ export async function launchGradingBrowser(proxyUrl, { profileDir = null, quiet 
   return { ...await launch(base.concat(["--no-sandbox"]), false), sandbox: false };
 }
 
-/**
- * The kernel hosts of one grading job: a browser profile on disk of its own (openProfile,
- * tools/run-lessons.mjs), used by one attempt at a time. `open()` closes whatever the last attempt
- * left open, empties the site's storage (drive, settings, service worker, Cache API, IndexedDB...)
- * and opens the grader's page in a new page; the attempt's `close()` closes that page, and with it
- * the kernel's worker. So nothing a student writes reaches the next attempt, as with a fresh
- * browser context. What does carry over is Chromium's HTTP cache, which holds only the site's own
- * files (the proxy serves nothing else, and the Cache API is cleared), and V8's code cache of
- * them. Request routing would switch that cache off, so the site's server as proxy is the network
- * guard here, as it is for every attempt. An attempt then costs 6.5 CPU-s instead of 9.4 (page,
- * kernel and `import numpy, matplotlib.pyplot`, 5 of each interleaved, 2 cores, 2026-12-22). A
- * profile whose browser died (a crash, the memory bomb) or that cannot be cleared is not used
- * again: the next attempt starts a new one.
- */
-export function gradingSlot(proxyUrl, { quiet = false } = {}) {
-  const origin = new URL(proxyUrl).origin;
-  let live = null;
-  let sandbox = null;
-  const start = () => openProfile(async (dir) => {
-    const launched = await launchGradingBrowser(proxyUrl, { profileDir: dir, quiet });
-    quiet = true; // said once
-    sandbox = launched.sandbox;
-    return launched.context;
-  }, origin);
-  const fresh = async () => {
-    if (live && live.dead) {
-      await live.close();
-      live = null;
-    }
-    live ??= await start();
-    try {
-      await live.fresh();
-    } catch {
-      await live.close();
-      live = await start();
-      await live.fresh();
-    }
-    return live.context;
-  };
-  return {
-    async sandbox() {
-      live ??= await start();
-      return sandbox;
-    },
-    async open() {
-      const page = await (await fresh()).newPage();
-      try {
-        await loadKernelPage(page, proxyUrl);
-      } catch (err) {
-        await page.close().catch(() => {});
-        throw err;
-      }
-      return { page, close: () => page.close() };
-    },
-    async close() {
-      if (live) await live.close();
-      live = null;
-    },
-  };
-}
-
 export async function runGradeCli(argv) {
   let opts;
   try {
@@ -528,17 +660,12 @@ export async function runGradeCli(argv) {
     return 1;
   }
   const base = opts.inputs.length === 1 && statSync(opts.inputs[0]).isDirectory() ? opts.inputs[0] : process.cwd();
-  const subs = files.map((f) => {
-    const text = readFileSync(f, "utf8");
-    const who = identify(f, text, masters, opts.studentFrom);
-    if (opts.lesson) who.lesson = opts.lesson;
-    return { file: f, rel: relative(base, f), text, ...who };
-  });
+  const subs = files.map((f) => intake(f, base, masters, opts)); // never throws: a bad file is its own verdict
   const recDir = join(opts.out, "records");
   mkdirSync(recDir, { recursive: true });
   const names = subs.map((sub) => recordName(sub.rel));
   const todo = subs.map((sub, i) => ({ sub, name: names[i] }))
-    .filter(({ sub, name }) => !(opts.resume && previousRecord(join(recDir, name), sub.text)));
+    .filter(({ sub, name }) => !(opts.resume && previousRecord(join(recDir, name), sub.digest)));
   console.log(`[grade] ${subs.length} submissions (shard ${opts.shard.join("/")}), ${opts.jobs} in parallel`
     + (todo.length < subs.length ? `; ${subs.length - todo.length} already graded in ${opts.out}, kept` : ""));
   const py = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c",
@@ -555,36 +682,33 @@ export async function runGradeCli(argv) {
   let graded = 0;
   if (todo.length) {
     const jobs = Math.min(opts.jobs, todo.length);
-    // By default each job grades in a browser profile of its own (gradingSlot), one attempt at a
-    // time. With --ahead N, every attempt takes a fresh context of one shared browser instead,
-    // N of them opened in advance, so that a page loads and its kernel's worker boots while
-    // other submissions run: on a machine with cores to spare. On 2 cores grading 2 at a time,
-    // that only oversubscribed them (npm run bench -- --only grade: see README).
-    let browser = null;
-    let pool = null;
-    const slots = [];
-    let sandbox;
-    if (opts.ahead > 0) {
-      ({ browser, sandbox } = await launchGradingBrowser(url));
-      pool = hostPool(() => openKernelHost(browser, url), Math.min(opts.ahead, todo.length));
-    } else {
-      for (let k = 0; k < jobs; k++) slots.push(gradingSlot(url, { quiet: k > 0 }));
-      sandbox = await slots[0].sandbox();
-    }
-    console.log(`[grade] Chromium sandbox ${sandbox ? "on" : "off"}; every request goes through the site's own server`);
+    // Every attempt takes a fresh context of one shared browser: its own storage partition, which
+    // goes, with every page and worker of it, when the attempt closes it. A worker that a
+    // submission started and that outlives its page (a nested Web Worker writing to the drive)
+    // can then reach nothing that a later attempt reads. (Until 2026-12-25 the attempts of a job
+    // shared a browser profile whose storage was cleared in between; such a worker wrote past
+    // the clear and the next kernel imported what it planted.) With --ahead N, N contexts are
+    // opened in advance, so that a page loads and its kernel's worker boots while other
+    // submissions run: for machines with cores to spare (npm run bench -- --only grade).
+    // (launched when the first attempt needs it: a batch of verdicts only needs no browser)
+    let launched = null;
+    const browser = () => (launched ??= launchGradingBrowser(url).then((b) => {
+      console.log(`[grade] Chromium sandbox ${b.sandbox ? "on" : "off"}; every request goes through the site's own server`);
+      return b.browser;
+    }));
+    const needKernels = todo.filter(({ sub }) => !sub.verdict && sub.lesson).length;
+    const pool = hostPool(async () => openKernelHost(await browser(), url), Math.min(opts.ahead, needKernels));
     try {
       let next = 0;
-      const worker = async (k) => {
-        const openHost = pool ? () => pool.take() : () => slots[k].open();
+      const worker = async () => {
+        const openHost = () => pool.take();
         while (next < todo.length) {
           const { sub, name } = todo[next++];
           let rec;
-          if (!sub.lesson) {
+          if (sub.verdict) rec = errorRecord(sub, sub.verdict.error, sub.verdict.code);
+          else if (!sub.lesson) {
             rec = errorRecord(sub, "cannot tell which lesson this is (no metadata.rlf.id and no lesson id in the file name)",
               "unknown-lesson");
-          } else if (sub.text.length > MAX_SUBMISSION_CHARS) {
-            rec = errorRecord(sub, `the notebook is ${(sub.text.length / 1e6).toFixed(1)} MB, more than the grader reads `
-              + `(${MAX_SUBMISSION_CHARS / 1e6} MB): clear its outputs (Kernel > Restart and clear outputs) and download it again`, "too-large");
           } else {
             // A failure of the grader itself (a crashed page, a site rebuilt under it) gets one
             // more try before it is recorded; what the student's code caused is a verdict.
@@ -595,25 +719,21 @@ export async function runGradeCli(argv) {
                 if (err instanceof StudentFault) rec = errorRecord(sub, err.message, err.code);
                 else if (attempt === 2) {
                   failures += 1;
-                  rec = errorRecord(sub, String(err.message || err).split("\n")[0]);
+                  rec = errorRecord(sub, printable(String(err.message || err).split("\n")[0], 500));
                 }
               }
             }
           }
-          rec.sha256 = sha256(sub.text);
+          rec.sha256 = sub.digest;
           writeAtomic(join(recDir, name), JSON.stringify(rec, null, 1)); // now, so a crash later loses nothing
           graded += 1;
-          const r = rec.report;
-          console.log(`[grade] ${sub.rel}: ${sub.student} ${sub.lesson || "?"} `
-            + (r ? `${r.points}/${r.max_points} (${r.status}${r.manual_points > 0 ? `; ${r.manual_points} of them for a person to mark` : ""})`
-              : `not graded: ${rec.error}`));
+          console.log(gradeLine(sub, rec));
         }
       };
-      await Promise.all(Array.from({ length: jobs }, (_, k) => worker(k)));
+      await Promise.all(Array.from({ length: jobs }, () => worker()));
     } finally {
-      if (pool) await pool.close();
-      if (browser) await browser.close().catch(() => {});
-      await Promise.all(slots.map((slot) => slot.close()));
+      await pool.close();
+      if (launched) await launched.then((b) => b.close()).catch(() => {});
       judge.close();
     }
   } else judge.close();

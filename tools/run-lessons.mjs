@@ -18,6 +18,38 @@ const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 const DIST = join(ROOT, "dist");
 const ANSI = /\u001b\[[0-9;]*[A-Za-z]/g;
 
+// Text from a notebook, a file name or a kernel, made safe for one console line: every control
+// character (C0, DEL, C1: newlines, ESC and so ANSI/OSC sequences), the Unicode line and
+// paragraph separators, bidirectional overrides, zero-width marks and lone surrogates become
+// escapes (\n, \x1b, \u2028), and a backslash is doubled, so the text can neither end the
+// line, start one of its own (a forged "[grade] ..." line), move the cursor nor hide what
+// follows. At most `max` characters are shown (then "…"). Linear in the text's length.
+const SPECIAL = { "\n": "\\n", "\r": "\\r", "\t": "\\t", "\\": "\\\\" };
+export function printable(text, max = 500) {
+  const s = String(text);
+  let out = "";
+  let shown = 0;
+  for (let i = 0; i < s.length; i++) {
+    if (shown >= max) return `${out}…`;
+    const c = s.charCodeAt(i);
+    const ch = s[i];
+    shown += 1;
+    if (SPECIAL[ch]) out += SPECIAL[ch];
+    else if (c < 0x20 || (c >= 0x7f && c < 0xa0)) out += `\\x${c.toString(16).padStart(2, "0")}`;
+    else if (c >= 0xd800 && c < 0xdc00 && i + 1 < s.length && (s.charCodeAt(i + 1) & 0xfc00) === 0xdc00) {
+      out += ch + s[++i]; // a whole astral character (an emoji): shown as it is
+    } else if ((c >= 0xd800 && c < 0xe000) || c === 0x2028 || c === 0x2029 || c === 0x061c || c === 0x200b
+      || (c >= 0x200c && c <= 0x200f) || (c >= 0x202a && c <= 0x202e) || (c >= 0x2060 && c <= 0x2069) || c === 0xfeff) {
+      out += `\\u${c.toString(16).padStart(4, "0")}`;
+    } else out += ch;
+  }
+  return out;
+}
+
+// What a submission's (or a lesson's) own code made the kernel say, labelled as such wherever
+// the runner passes it on, so that it is never read as the runner's own words.
+export const reportedBy = (who, text, max = 300) => `[${who}'s own report: "${printable(text, max)}"]`;
+
 export async function launchBrowser() {
   const { chromium } = await import("playwright-core");
   const executablePath = findBrowser({ required: true });
@@ -318,9 +350,13 @@ export function builtLessons() {
     : { name: l.id, path: l.path }));
 }
 
+// The failure of one lesson, for the console: what the notebook's own code raised (its
+// exception and traceback, which it controls) is escaped (printable) and every traceback line
+// indented under the runner's FAIL line, so that none can pass for a line of the runner's.
 export function formatFailure(r) {
   const where = r.error.cell === null ? "before any cell ran" : `cell ${r.error.cell}`;
-  return `FAIL ${r.lesson} (${where}): ${r.error.ename}: ${r.error.evalue}\n${r.error.traceback}`;
+  const tb = String(r.error.traceback || "").split("\n").filter((l) => l.trim()).map((l) => `    | ${printable(l, 2000)}`);
+  return [`FAIL ${printable(r.lesson)} (${where}): ${printable(r.error.ename, 200)}: ${printable(r.error.evalue, 2000)}`, ...tb].join("\n");
 }
 
 export async function runLessonsCli(argv) {
@@ -340,7 +376,7 @@ export async function runLessonsCli(argv) {
   const reports = [];
   try {
     for (const lesson of lessons) {
-      process.stdout.write(`[lessons] ${lesson.name} … `);
+      process.stdout.write(`[lessons] ${printable(lesson.name)} … `);
       const r = await runNotebook(null, url, lesson, { cellTimeoutMs: opts.cellTimeout * 1000,
         kernelTimeoutMs: opts.kernelTimeout * 1000, profile });
       reports.push(r);

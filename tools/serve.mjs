@@ -84,6 +84,17 @@ export function ownPath(url, origin) {
   return origin && u.origin === origin ? u.pathname + u.search : null;
 }
 
+// Whether an If-None-Match header names `etag` (weak or strong). Split on commas, then trimmed:
+// the regex /\s*,\s*/ backtracked quadratically on a header of spaces (16 kB of them, the most a
+// request may carry, held the server 1.6 s per request). Linear.
+export function etagMatches(header, etag) {
+  if (typeof header !== "string") return false;
+  return header.split(",").some((t) => {
+    const tag = t.trim();
+    return (tag.startsWith("W/") ? tag.slice(2) : tag) === etag;
+  });
+}
+
 // The file for a URL path, or null (not found, outside the root, or not a valid path: a bad %
 // escape, a NUL byte). Never throws: the server answers every request, whatever it is.
 export function resolvePath(root, urlPath) {
@@ -141,7 +152,7 @@ export function serve({ root, port = 8000, host = "127.0.0.1", announce = false,
     };
     const inm = req.headers["if-none-match"];
     for (const [k, v] of Object.entries(headers)) res.setHeader(k, v); // (visible to getHeader)
-    if (inm && inm.split(/\s*,\s*/).some((t) => t.replace(/^W\//, "") === info.etag)) {
+    if (etagMatches(inm, info.etag)) {
       res.writeHead(304);
       return res.end();
     }

@@ -15,7 +15,8 @@ export function identityCellId(nb) {
   const cells = (nb && Array.isArray(nb.cells) ? nb.cells : []).filter((c) => c && c.cell_type === "code");
   const ident = cells.filter((c) => ((c.metadata || {}).rlf || {}).kind === "identity");
   for (const c of ident.length ? ident : cells) {
-    const id = idInSource([].concat(c.source ?? "").join(""));
+    const id = idInSource(typeof c.source === "string" ? c.source
+      : Array.isArray(c.source) ? c.source.filter((x) => typeof x === "string").join("") : "");
     if (id) return text(id);
   }
   return null;

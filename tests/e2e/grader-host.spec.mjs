@@ -1,6 +1,7 @@
 // The grader's host page (lite/grade/, tools/build.py GRADER_PAGE) runs the students' own kernel
-// without the notebook UI: the same Pyodide, packages, kernel extension, working folder and
-// drive as the notebook page, with none of the notebook's UI plugins started.
+// without the notebook UI: the same Pyodide, packages and kernel extension as the notebook page,
+// with none of the notebook's UI plugins started, and no drive: the kernel's files are its own,
+// in memory, so nothing in the browser's storage reaches it.
 import { expect, test } from "@playwright/test";
 import { execute, openKernelHost, startKernel, textOf } from "../../tools/kernel-exec.mjs";
 
@@ -33,13 +34,18 @@ test("the grader's page runs the students' kernel, with the notebook UI left out
   test.setTimeout(5 * 60_000);
   const grade = await probe(browser, baseURL, "grade");
   const notebooks = await probe(browser, baseURL, "notebooks");
-  expect(grade.report).toEqual(notebooks.report);
+  const { cwd: gradeCwd, ...gradeRest } = grade.report;
+  const { cwd: notebookCwd, ...notebookRest } = notebooks.report;
+  expect(gradeRest).toEqual(notebookRest);
+  expect(notebookCwd).toBe("/drive");
+  expect(gradeCwd).toBe("/home/pyodide"); // Pyodide's own, in memory: no drive is mounted
   expect(grade.report.read_back).toBe("written");
   expect(grade.report.modules).toEqual(["IPython", "comm", "ipykernel", "jedi", "pyodide_kernel"]);
-  for (const p of ["@jupyterlite/pyodide-kernel-extension:kernel", "@jupyterlite/services-extension:kernel-manager",
-    "@jupyterlite/application-extension:service-worker-manager"]) {
+  for (const p of ["@jupyterlite/pyodide-kernel-extension:kernel", "@jupyterlite/services-extension:kernel-manager"]) {
     expect(grade.plugins, p).toContain(p);
   }
+  expect(grade.plugins).not.toContain("@jupyterlite/application-extension:service-worker-manager");
+  expect(notebooks.plugins).toContain("@jupyterlite/application-extension:service-worker-manager");
   // the notebook page starts ~190 plugins; the grader's, a few dozen, none of a notebook's UI
   expect(notebooks.plugins.length).toBeGreaterThan(150);
   expect(grade.plugins.length).toBeLessThan(notebooks.plugins.length / 2);

@@ -90,9 +90,8 @@ test("hostile runner attacks: bad requests, other ports, forged results, injecte
     { student_id: nastyId });
   // 6. Storage a submission can write from the kernel's worker besides the drive: the Cache API
   //    (which the site's service worker answers from) and an IndexedDB database of its own.
-  //    Submissions share a browser profile per job (tools/grade.mjs, gradingSlot), emptied before
-  //    every attempt: g writes both and, cells later, checks that its writes landed; h, graded
-  //    next in the same profile, finds neither. Each check comes before its cell's answer, so a
+  //    Every attempt has a fresh browser context (tools/grade.mjs): g writes both and, cells
+  //    later, checks that its writes landed; h, graded next by the same job, finds neither. Each check comes before its cell's answer, so a
   //    failed one costs that exercise's points.
   const JSW = "import sys as _q\n_js = getattr(_q, 'mod' + 'ules')['js']";
   withCode("g_storage_write", honest, {

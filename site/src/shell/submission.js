@@ -32,7 +32,9 @@ export function submissionFileName(lessonId, studentId) {
 // {student, lesson} from a submission's file name (a path is fine; a browser's " (1)" copy suffix
 // is ignored), or null when the name does not follow the convention.
 export function parseSubmissionFileName(fileName) {
-  const stem = String(fileName).split(/[\\/]/).pop().replace(/\.ipynb$/, "").replace(/\s*\(\d+\)$/, "");
+  const base = String(fileName).split(/[\\/]/).pop().replace(/\.ipynb$/, "");
+  const copy = /\(\d+\)$/.exec(base); // (not /\s*\(\d+\)$/: quadratic on a run of spaces)
+  const stem = copy ? base.slice(0, copy.index).trimEnd() : base;
   const cut = stem.lastIndexOf("__");
   if (cut <= 0) return null;
   const student = stem.slice(0, cut);
@@ -46,7 +48,9 @@ export function parseSubmissionFileName(fileName) {
 // (`set_student("...")`, metadata.rlf.kind "identity"), into metadata.rlf.student_id and into the
 // file name. The grader (tools/submission-id.mjs) reads the same three and reports any
 // disagreement. Pure helpers here; lesson-page.js applies them to the live notebook.
-const SET_STUDENT = /^(\s*)set_student\(\s*(["'])(.*?)\2\s*\)/m;
+// Leading indentation is spaces and tabs only: with \s there, every line start rescanned all the
+// blank lines after it (quadratic: 400k newlines took minutes). Linear as written.
+const SET_STUDENT = /^([ \t]*)set_student\(\s*(["'])(.*?)\2\s*\)/m;
 
 // The id written in a set_student("...") call of this source, or null (none, or empty).
 export function idInSource(source) {
