@@ -456,10 +456,25 @@ async function widgetLatency(browser, baseUrl, log) {
   }
 }
 
+// The grader of another revision (`--baseline REV`), for a before/after in one run: REV's tools/
+// and py/ from git, with this checkout's .venv, node_modules, dist/ and build/ (so it grades
+// against the current build of the site).
+async function baselineGrader(rev) {
+  const { mkdtempSync, symlinkSync } = await import("node:fs");
+  const { tmpdir } = await import("node:os");
+  const dir = mkdtempSync(join(tmpdir(), "rlf-bench-baseline-"));
+  const tar = spawnSync("sh", ["-c", `git archive "$1" tools py | tar -x -C "$2"`, "sh", rev, dir], { cwd: ROOT, encoding: "utf8" });
+  if (tar.status !== 0) throw new Error(`--baseline ${rev}: ${tar.stderr.trim()}`);
+  for (const name of [".venv", "node_modules", "dist", "build"]) symlinkSync(join(ROOT, name), join(dir, name));
+  const sha = spawnSync("git", ["rev-parse", "--short", rev], { cwd: ROOT, encoding: "utf8" }).stdout.trim();
+  return { sha, runGradeCli: (await import(join(dir, "tools", "grade.mjs"))).runGradeCli };
+}
+
 // Grading throughput with isolation on: a batch of submissions of two lessons (the example
 // lesson s3 and 09-gate-corner; honest, blank and partly right), each in a fresh browser context
 // and kernel, judged outside it, `--jobs` at a time (default 2). Reports submissions per minute,
-// the median seconds per submission and per phase, and the load.
+// the median seconds per submission and per phase, and the load. With `--baseline REV`, REV's
+// grader and this one, interleaved run by run (both with nothing opened ahead).
 async function gradeThroughput(opts) {
   const { mkdtempSync, copyFileSync } = await import("node:fs");
   const { tmpdir } = await import("node:os");
@@ -482,24 +497,28 @@ async function gradeThroughput(opts) {
   // The grader's default (no contexts opened ahead) and its peer setting (one opened ahead per
   // job, the default until 2026-12-18), interleaved run by run so that the load hits both.
   const jobs = opts.jobs || 2;
-  const settings = opts.ahead != null ? [opts.ahead] : [0, jobs];
+  const base = opts.baseline ? await baselineGrader(opts.baseline) : null;
+  const settings = base ? [{ code: base.sha, run: base.runGradeCli, ahead: 0 }, { code: "current", run: runGradeCli, ahead: 0 }]
+    : (opts.ahead != null ? [opts.ahead] : [0, jobs]).map((ahead) => ({ code: "current", run: runGradeCli, ahead }));
   const rows = [];
   for (let rep = 0; rep < (opts.gradeRepeats || 2); rep++) {
-    for (const ahead of settings) {
+    for (const { code, run, ahead } of settings) {
       const l0 = load();
-      const out = join(dir, `out-${rep}-${ahead}`);
-      const status = await runGradeCli([subs, "--out", out, "--grader-dir", grader, "--student-from", "filename",
+      const out = join(dir, `out-${rep}-${code}-${ahead}`);
+      const status = await run([subs, "--out", out, "--grader-dir", grader, "--student-from", "filename",
         "--jobs", String(jobs), "--ahead", String(ahead)]);
       const summary = JSON.parse(readFileSync(join(out, "summary.json"), "utf8"));
       const recs = readdirSync(join(out, "records")).map((f) => JSON.parse(readFileSync(join(out, "records", f), "utf8")));
       const phases = {};
       for (const r of recs) for (const [k, v] of Object.entries(r.phases || {})) (phases[k] ||= []).push(v);
-      const row = { bench: "grade-throughput", runtime: "pyodide", isolation: "fresh context + kernel per submission; judged outside",
+      const row = { bench: "grade-throughput", runtime: "pyodide", grader: code,
+        isolation: code === "current" ? "fresh context + kernel per attempt, no drive; judged outside"
+          : `as in ${code} (a profile per job, storage cleared between attempts); judged outside`,
         exit_status: status, submissions: summary.submissions, jobs, ahead, repeat: rep, seconds: +summary.seconds.toFixed(1),
         per_minute: +summary.per_minute.toFixed(2), median_seconds: median(recs.map((r) => r.seconds || 0)),
         phase_median_seconds: Object.fromEntries(Object.entries(phases).map(([k, v]) => [k, +median(v).toFixed(2)])),
         not_graded: recs.filter((r) => !r.report).length, load_start: l0, load_end: load() };
-      console.log(`[bench] grading: ${row.submissions} submissions in ${row.seconds} s, ${row.per_minute}/min (${jobs} jobs, ${ahead} ahead), load ${l0.join(" ")} -> ${row.load_end.join(" ")}`);
+      console.log(`[bench] grading (${code}): ${row.submissions} submissions in ${row.seconds} s, ${row.per_minute}/min (${jobs} jobs, ${ahead} ahead), load ${l0.join(" ")} -> ${row.load_end.join(" ")}`);
       rows.push(row);
     }
   }
@@ -526,6 +545,7 @@ export async function runBenchCli(argv) {
     else if (argv[i] === "--grade-n") opts.gradeN = Number(argv[++i]); // grade: copies of each of the 5 kinds
     else if (argv[i] === "--ahead") opts.ahead = Number(argv[++i]); // grade: only this --ahead (default: 0 and --jobs, interleaved)
     else if (argv[i] === "--grade-repeats") opts.gradeRepeats = Number(argv[++i]); // grade: runs of each setting (default 2)
+    else if (argv[i] === "--baseline") opts.baseline = argv[++i]; // grade: this revision's grader against the current one
   }
   const dir = join(ROOT, "bench");
   const files = (existsSync(dir) ? readdirSync(dir) : []).filter((f) => f.endsWith(".py") && !f.startsWith("_"))
