@@ -613,18 +613,15 @@ function writeAtomic(file, text) {
 // Chromium with its sandbox where the system allows it (not as root, not where user
 // namespaces are off: then it says so and runs without), every request sent through the
 // course's own server as proxy (loopback included), which serves only its own origin, and
-// WebRTC kept to proxied connections (none). With `profileDir`, a persistent profile there
-// (returned as `context`, Playwright's one context of such a browser) instead of a browser.
-export async function launchGradingBrowser(proxyUrl, { profileDir = null, quiet = false } = {}) {
+// WebRTC kept to proxied connections (none).
+export async function launchGradingBrowser(proxyUrl, { quiet = false } = {}) {
   const { chromium } = await import("playwright-core");
   const executablePath = findBrowser({ required: true });
   const base = CHROMIUM_ARGS.filter((a) => a !== "--no-sandbox").concat([
     "--force-webrtc-ip-handling-policy=disable_non_proxied_udp", "--webrtc-ip-handling-policy=disable_non_proxied_udp"]);
   const options = (args, sandbox) => ({ executablePath, headless: true, args, chromiumSandbox: sandbox,
     proxy: { server: proxyUrl.replace(/\/$/, "") } });
-  const launch = async (args, sandbox) => (profileDir
-    ? { context: await chromium.launchPersistentContext(profileDir, options(args, sandbox)) }
-    : { browser: await chromium.launch(options(args, sandbox)) });
+  const launch = async (args, sandbox) => ({ browser: await chromium.launch(options(args, sandbox)) });
   const root = typeof process.getuid === "function" && process.getuid() === 0;
   if (!root && process.env.RLF_NO_SANDBOX !== "1") {
     try {
@@ -738,7 +735,7 @@ export async function runGradeCli(argv) {
     }
   } else judge.close();
   server.close();
-  if (refused.length) console.log(`[grade] ${refused.length} requests for other origins were refused (first: ${refused[0]})`);
+  if (refused.length) console.log(`[grade] ${refused.length} requests for other origins were refused (first: ${printable(refused[0], 200)})`);
   const seconds = (Date.now() - t0) / 1000;
   // The gradebook is made from this batch's records only (an earlier batch in the same folder
   // may have left others).
