@@ -457,13 +457,13 @@ async function widgetLatency(browser, baseUrl, log) {
 }
 
 // The grader of another revision (`--baseline REV`), for a before/after in one run: REV's tools/
-// and py/ from git, with this checkout's .venv, node_modules, dist/ and build/ (so it grades
+// py/ and site/src/shell/ from git, with this checkout's .venv, node_modules, dist/ and build/ (so it grades
 // against the current build of the site).
 async function baselineGrader(rev) {
   const { mkdtempSync, symlinkSync } = await import("node:fs");
   const { tmpdir } = await import("node:os");
   const dir = mkdtempSync(join(tmpdir(), "rlf-bench-baseline-"));
-  const tar = spawnSync("sh", ["-c", `git archive "$1" tools py | tar -x -C "$2"`, "sh", rev, dir], { cwd: ROOT, encoding: "utf8" });
+  const tar = spawnSync("sh", ["-c", `git archive "$1" tools py site/src/shell | tar -x -C "$2"`, "sh", rev, dir], { cwd: ROOT, encoding: "utf8" });
   if (tar.status !== 0) throw new Error(`--baseline ${rev}: ${tar.stderr.trim()}`);
   for (const name of [".venv", "node_modules", "dist", "build"]) symlinkSync(join(ROOT, name), join(dir, name));
   const sha = spawnSync("git", ["rev-parse", "--short", rev], { cwd: ROOT, encoding: "utf8" }).stdout.trim();

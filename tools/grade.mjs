@@ -29,8 +29,9 @@
 // rest (--no-resume grades everything again).
 import { createHash } from "node:crypto";
 import { spawn, spawnSync } from "node:child_process";
-import { closeSync, constants, existsSync, fstatSync, mkdirSync, openSync, readFileSync, readSync, readdirSync, renameSync, statSync,
-  writeFileSync } from "node:fs";
+import { closeSync, constants, existsSync, fstatSync, mkdirSync, mkdtempSync, openSync, readFileSync, readSync, readdirSync, readlinkSync, renameSync,
+  rmSync, statSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
 import { basename, dirname, join, relative, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import { execute, loadKernelPage, openKernelHost, startKernel } from "./kernel-exec.mjs";
@@ -613,15 +614,18 @@ function writeAtomic(file, text) {
 // Chromium with its sandbox where the system allows it (not as root, not where user
 // namespaces are off: then it says so and runs without), every request sent through the
 // course's own server as proxy (loopback included), which serves only its own origin, and
-// WebRTC kept to proxied connections (none).
-export async function launchGradingBrowser(proxyUrl, { quiet = false } = {}) {
+// WebRTC kept to proxied connections (none). With `profileDir`, a persistent profile there
+// (returned as `context`, Playwright's one context of such a browser) instead of a browser.
+export async function launchGradingBrowser(proxyUrl, { profileDir = null, quiet = false } = {}) {
   const { chromium } = await import("playwright-core");
   const executablePath = findBrowser({ required: true });
   const base = CHROMIUM_ARGS.filter((a) => a !== "--no-sandbox").concat([
     "--force-webrtc-ip-handling-policy=disable_non_proxied_udp", "--webrtc-ip-handling-policy=disable_non_proxied_udp"]);
   const options = (args, sandbox) => ({ executablePath, headless: true, args, chromiumSandbox: sandbox,
     proxy: { server: proxyUrl.replace(/\/$/, "") } });
-  const launch = async (args, sandbox) => ({ browser: await chromium.launch(options(args, sandbox)) });
+  const launch = async (args, sandbox) => (profileDir
+    ? { context: await chromium.launchPersistentContext(profileDir, options(args, sandbox)) }
+    : { browser: await chromium.launch(options(args, sandbox)) });
   const root = typeof process.getuid === "function" && process.getuid() === 0;
   if (!root && process.env.RLF_NO_SANDBOX !== "1") {
     try {
@@ -633,6 +637,77 @@ export async function launchGradingBrowser(proxyUrl, { quiet = false } = {}) {
     process.stderr.write(`[grade] Chromium's sandbox is off: ${root ? "running as root" : "RLF_NO_SANDBOX=1"}\n`);
   }
   return { ...await launch(base.concat(["--no-sandbox"]), false), sandbox: false };
+}
+
+// What an attempt's profile keeps for the next: Chromium's HTTP cache and the code it compiled
+// from it (JupyterLab's scripts, Pyodide's wasm). They hold only the site's own files: every
+// request goes to the site's own server, which serves nothing else.
+const PROFILE_KEEPS = new Set(["Cache", "Code Cache"]);
+
+// Empty a browser profile that no browser uses of everything but PROFILE_KEEPS, and read it back:
+// throws if anything else is left.
+export function scrubProfile(dir) {
+  const def = join(dir, "Default");
+  const others = () => [...readdirSync(dir).filter((n) => n !== "Default"),
+    ...(existsSync(def) ? readdirSync(def).filter((n) => !PROFILE_KEEPS.has(n)).map((n) => `Default/${n}`) : [])];
+  for (const n of others()) rmSync(join(dir, n), { recursive: true, force: true });
+  const left = others();
+  if (left.length) throw new Error(`the grading profile still holds ${left.join(", ")} after it was emptied`);
+}
+
+/**
+ * The kernel hosts of one grading job, one attempt at a time: each attempt a browser of its
+ * own, on the job's profile folder. `open()` closes the last attempt's browser (Playwright
+ * returns when its process has exited: every page and worker of it, a nested Web Worker that
+ * outlived its page included, is gone), deletes everything of the profile but PROFILE_KEEPS and
+ * checks that nothing else is left (the drive, IndexedDB, the Cache API, service workers, local
+ * storage, cookies: all gone, on disk, with no process left to write them), then launches a new
+ * browser there and opens the grader's page. So no attempt can reach the next, as with a fresh
+ * context, while the page and the kernel start with warm caches: a fresh context per attempt
+ * (--ahead) took 3.7x as long for the page (median 50.5 s against 13.5, 10 submissions each,
+ * 2 jobs, load 19-26, 2026-12-25). Until then the browser stayed up between attempts and only the
+ * site's storage was cleared: a nested worker wrote past the clearing and the next kernel
+ * imported what it planted.
+ */
+export function gradingSlot(proxyUrl, { quiet = false } = {}) {
+  const dir = mkdtempSync(join(tmpdir(), "rlf-grade-profile-"));
+  let context = null;
+  const end = async () => {
+    const c = context;
+    context = null;
+    if (c) await c.close().catch(() => {});
+  };
+  return {
+    async open() {
+      await end();
+      // Chromium's lock names its process while it runs; a process of it still alive means the
+      // last attempt's browser did not end, and its profile is not emptied under it
+      let pid = null;
+      try {
+        pid = Number(readlinkSync(join(dir, "SingletonLock")).split("-").pop());
+        process.kill(pid, 0);
+      } catch {
+        pid = null; // no lock, or its process has exited (a crashed browser leaves its lock behind)
+      }
+      if (pid) throw new Error(`the last attempt's browser (process ${pid}) is still running`);
+      scrubProfile(dir);
+      const launched = await launchGradingBrowser(proxyUrl, { profileDir: dir, quiet });
+      quiet = true; // said once
+      context = launched.context;
+      const page = context.pages()[0] || await context.newPage();
+      try {
+        await loadKernelPage(page, proxyUrl);
+      } catch (err) {
+        await end();
+        throw err;
+      }
+      return { page, close: end };
+    },
+    async close() {
+      await end();
+      rmSync(dir, { recursive: true, force: true });
+    },
+  };
 }
 
 export async function runGradeCli(argv) {
@@ -679,26 +754,33 @@ export async function runGradeCli(argv) {
   let graded = 0;
   if (todo.length) {
     const jobs = Math.min(opts.jobs, todo.length);
-    // Every attempt takes a fresh context of one shared browser: its own storage partition, which
-    // goes, with every page and worker of it, when the attempt closes it. A worker that a
-    // submission started and that outlives its page (a nested Web Worker writing to the drive)
-    // can then reach nothing that a later attempt reads. (Until 2026-12-25 the attempts of a job
-    // shared a browser profile whose storage was cleared in between; such a worker wrote past
-    // the clear and the next kernel imported what it planted.) With --ahead N, N contexts are
-    // opened in advance, so that a page loads and its kernel's worker boots while other
-    // submissions run: for machines with cores to spare (npm run bench -- --only grade).
-    // (launched when the first attempt needs it: a batch of verdicts only needs no browser)
+    // By default each attempt has a browser of its own on its job's profile, emptied of
+    // everything but the caches while no browser runs (gradingSlot). With --ahead N, every
+    // attempt takes a fresh context of one shared browser instead (its own storage partition,
+    // gone with its pages and workers when the attempt closes it), N of them opened in advance:
+    // for machines with cores to spare (npm run bench -- --only grade). Either way a worker that
+    // a submission started and that outlives its page reaches nothing a later attempt reads.
+    // (Browsers are launched when the first attempt needs one: a batch of verdicts needs none.)
     let launched = null;
     const browser = () => (launched ??= launchGradingBrowser(url).then((b) => {
       console.log(`[grade] Chromium sandbox ${b.sandbox ? "on" : "off"}; every request goes through the site's own server`);
-      return b.browser;
+      return b;
     }));
     const needKernels = todo.filter(({ sub }) => !sub.verdict && sub.lesson).length;
-    const pool = hostPool(async () => openKernelHost(await browser(), url), Math.min(opts.ahead, needKernels));
+    const pool = opts.ahead > 0 ? hostPool(async () => openKernelHost((await browser()).browser, url), Math.min(opts.ahead, needKernels)) : null;
+    const slots = pool ? [] : Array.from({ length: jobs }, (_, k) => gradingSlot(url, { quiet: k > 0 }));
+    let told = false;
     try {
       let next = 0;
-      const worker = async () => {
-        const openHost = () => pool.take();
+      const worker = async (k) => {
+        const openHost = pool ? () => pool.take() : async () => {
+          const host = await slots[k].open();
+          if (!told) {
+            told = true;
+            console.log("[grade] each attempt: a browser of its own on its job's emptied profile; every request goes through the site's own server");
+          }
+          return host;
+        };
         while (next < todo.length) {
           const { sub, name } = todo[next++];
           let rec;
@@ -727,10 +809,11 @@ export async function runGradeCli(argv) {
           console.log(gradeLine(sub, rec));
         }
       };
-      await Promise.all(Array.from({ length: jobs }, () => worker()));
+      await Promise.all(Array.from({ length: jobs }, (_, k) => worker(k)));
     } finally {
-      await pool.close();
-      if (launched) await launched.then((b) => b.close()).catch(() => {});
+      if (pool) await pool.close();
+      await Promise.all(slots.map((slot) => slot.close()));
+      if (launched) await launched.then((b) => b.browser.close()).catch(() => {});
       judge.close();
     }
   } else judge.close();

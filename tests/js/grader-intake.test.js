@@ -11,7 +11,7 @@ import { closeSync, copyFileSync, mkdirSync, mkdtempSync, openSync, readFileSync
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { describe, expect, test } from "vitest";
-import { collectSubmissions, gradeLine, identify, intake, parsePyStr, PyStrError, runGradeCli } from "../../tools/grade.mjs";
+import { collectSubmissions, gradeLine, identify, intake, parsePyStr, PyStrError, runGradeCli, scrubProfile } from "../../tools/grade.mjs";
 import { formatFailure } from "../../tools/run-lessons.mjs";
 import { etagMatches } from "../../tools/serve.mjs";
 import { identityCellId } from "../../tools/submission-id.mjs";
@@ -150,5 +150,23 @@ describe("the student's text in the grader's console", () => {
     expect(etagMatches(undefined, '"a"')).toBe(false);
     expect(inChild(`import { etagMatches } from "./tools/serve.mjs";
       return [etagMatches(" ".repeat(1e6), '"a"'), etagMatches(" ,".repeat(5e5) + ' W/"a"', '"a"')];`)).toEqual([false, true]);
+  });
+});
+
+describe("a grading job's profile between attempts", () => {
+  test("everything but the HTTP cache and the compiled code is deleted, and read back gone", () => {
+    const dir = mkdtempSync(join(tmpdir(), "rlf-profile-scrub-"));
+    for (const d of ["Default/Cache/Cache_Data", "Default/Code Cache/wasm", "Default/IndexedDB/http_127.0.0.1_1.indexeddb.leveldb",
+      "Default/Service Worker/CacheStorage", "Default/Local Storage/leveldb", "Default/File System", "Default/blob_storage"]) {
+      mkdirSync(join(dir, d), { recursive: true });
+      writeFileSync(join(dir, d, "data"), "x");
+    }
+    writeFileSync(join(dir, "Local State"), "{}");
+    writeFileSync(join(dir, "Default", "Preferences"), "{}");
+    symlinkSync("host-1", join(dir, "SingletonLock"));
+    scrubProfile(dir);
+    expect(readdirSync(dir)).toEqual(["Default"]);
+    expect(readdirSync(join(dir, "Default")).sort()).toEqual(["Cache", "Code Cache"]);
+    expect(readFileSync(join(dir, "Default", "Code Cache", "wasm", "data"), "utf8")).toBe("x");
   });
 });
