@@ -456,9 +456,9 @@ async function widgetLatency(browser, baseUrl, log) {
   }
 }
 
-// The grader of another revision (`--baseline REV`), for a before/after in one run: REV's tools/
-// py/ and site/src/shell/ from git, with this checkout's .venv, node_modules, dist/ and build/ (so it grades
-// against the current build of the site).
+// The grader of another revision (`--baseline REV`), for a before/after in one run: REV's
+// tools/, py/ and site/src/shell/ from git, with this checkout's .venv, node_modules, dist/ and
+// build/ (so it grades against the current build of the site).
 async function baselineGrader(rev) {
   const { mkdtempSync, symlinkSync } = await import("node:fs");
   const { tmpdir } = await import("node:os");
@@ -471,8 +471,8 @@ async function baselineGrader(rev) {
 }
 
 // Grading throughput with isolation on: a batch of submissions of two lessons (the example
-// lesson s3 and 09-gate-corner; honest, blank and partly right), each in a fresh browser context
-// and kernel, judged outside it, `--jobs` at a time (default 2). Reports submissions per minute,
+// lesson s3 and 09-gate-corner; honest, blank and partly right), each attempt in a browser (or,
+// with --ahead, a fresh context) and kernel of its own, judged outside it, `--jobs` at a time (default 2). Reports submissions per minute,
 // the median seconds per submission and per phase, and the load. With `--baseline REV`, REV's
 // grader and this one, interleaved run by run (both with nothing opened ahead).
 async function gradeThroughput(opts) {
@@ -512,7 +512,7 @@ async function gradeThroughput(opts) {
       const phases = {};
       for (const r of recs) for (const [k, v] of Object.entries(r.phases || {})) (phases[k] ||= []).push(v);
       const row = { bench: "grade-throughput", runtime: "pyodide", grader: code,
-        isolation: code === "current" ? "fresh context + kernel per attempt, no drive; judged outside"
+        isolation: code === "current" ? `${ahead ? "fresh context" : "browser on an emptied profile"} + kernel per attempt, no drive; judged outside`
           : `as in ${code} (a profile per job, storage cleared between attempts); judged outside`,
         exit_status: status, submissions: summary.submissions, jobs, ahead, repeat: rep, seconds: +summary.seconds.toFixed(1),
         per_minute: +summary.per_minute.toFixed(2), median_seconds: median(recs.map((r) => r.seconds || 0)),
@@ -604,7 +604,7 @@ export async function runBenchCli(argv) {
       results.push(...(await widgetLatency(browser, url, log)));
     }
     if (opts.pyodide && (!opts.only || opts.only === "grade")) {
-      console.log("[bench] grading throughput (fresh browser context and kernel per submission)");
+      console.log("[bench] grading throughput (a browser or fresh context and a kernel per attempt)");
       results.push(...(await gradeThroughput(opts)));
     }
   } finally {
