@@ -3,13 +3,14 @@
 // a figure was typed by hand or the report changed without regenerating the README.
 import { readFileSync } from "node:fs";
 import { describe, expect, test } from "vitest";
-import { README, REPORT, REPORTS, deepBlock, gradeBlock, renderReadme, staleBlocks, testTimesBlock, widgetsBlock } from "../../tools/bench-readme.mjs";
+import { README, REPORT, REPORTS, deepBlock, gradeBlock, networkBlock, renderReadme, staleBlocks, testTimesBlock, widgetsBlock } from "../../tools/bench-readme.mjs";
 
 const report = JSON.parse(readFileSync(REPORTS.deep, "utf8"));
 const startupReport = JSON.parse(readFileSync(REPORT, "utf8"));
 const gradeReport = JSON.parse(readFileSync(REPORTS.grade, "utf8"));
 const widgetsReport0 = JSON.parse(readFileSync(REPORTS.widgets, "utf8"));
-const reports = { bench: startupReport, deep: report, grade: gradeReport, widgets: widgetsReport0 };
+const networkReport = JSON.parse(readFileSync(REPORTS.network, "utf8"));
+const reports = { bench: startupReport, deep: report, grade: gradeReport, widgets: widgetsReport0, network: networkReport };
 const readme = readFileSync(README, "utf8");
 
 const row = (agent, runtime, seed, steps, seconds, extra = {}) => ({ agent, runtime, seed, steps_to_475: steps,
@@ -110,5 +111,16 @@ describe("README test-suite figure", () => {
     const doc = renderReadme("<!-- bench:test-times -->\n<!-- /bench:test-times -->", { testTimes: times });
     expect(staleBlocks(doc, { testTimes: times }, [])).toEqual([]);
     expect(staleBlocks(doc.replace("22.4 min", "19.9 min"), { testTimes: times }, [])).toEqual(["test-times"]);
+  });
+});
+
+describe("README first-visit figures", () => {
+  test("the network block is the committed report's, before and after, and a hand edit is caught", () => {
+    const block = networkBlock(networkReport);
+    expect(block).toMatch(/\| 10 Mbit\/s, 40 ms \| cold \| \d+\.\d → \*\*\d+\.\d\*\*/);
+    expect(readme).toContain(block);
+    const edited = readme.replace(block, block.replace(/\*\*(\d+)\.(\d)\*\*/, "**0.1**"));
+    expect(edited).not.toBe(readme);
+    expect(staleBlocks(edited, reports)).toEqual(["network"]);
   });
 });

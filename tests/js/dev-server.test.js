@@ -194,7 +194,9 @@ describe("dev server: edit a lesson, see it rebuilt", () => {
     expect(err.error).toMatch(/reference solution does not earn full marks/);
     expect(err.error).toContain("s43-b1");
     expect(err.cell).toBeGreaterThan(0);
-    expect(broken.split("\n").slice(err.line - 1, err.line + 20).join("\n")).toContain("ans_b1 = 0.5"); // in the cell it names
+    const lines = broken.split("\n");
+    const next = lines.findIndex((l, k) => k >= err.line && l.startsWith("```{code-cell}"));
+    expect(lines.slice(err.line - 1, next).join("\n")).toContain("ans_b1 = 0.5"); // in the cell it names
     const t1 = Date.now();
     expect(received.some((m) => m.type === "reload" && m.at >= t0 && m.at < t1)).toBe(false);
     writeFileSync(src(), good);
