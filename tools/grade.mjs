@@ -166,6 +166,17 @@ export function sourceText(source) {
   return Array.isArray(source) ? source.filter((x) => typeof x === "string").join("") : "";
 }
 
+// The lesson id a downloaded file's name gives after its last `__` (a copy suffix ` (1)` aside), or
+// null. Bounded and linear: a name is at most a few hundred characters of plain pieces.
+export function fileNamedLesson(stem) {
+  const at = stem.lastIndexOf("__");
+  if (at < 0) return null;
+  let rest = stem.slice(at + 2, at + 2 + 200);
+  const sp = rest.indexOf(" ");
+  if (sp >= 0) rest = rest.slice(0, sp);
+  return /^\d{2}[a-z]?-[a-z0-9-]+$/.test(rest) ? rest : null;
+}
+
 // Which lesson and which student a submission claims to be. Malformed JSON still gets graded
 // (as malformed) when its file name names a lesson; `deep` is set when the file nests too deep
 // to be parsed (then it is not graded, see runGradeCli).
@@ -178,6 +189,14 @@ export function identify(file, text, masters, studentFrom) {
   if (!lesson) lesson = [...masters.keys()].sort((a, b) => b.length - a.length).find((id) => stem.includes(id)) || null;
   if (!lesson && meta.lesson) lesson = [...masters.keys()].find((id) => masters.get(id).lesson === meta.lesson) || null;
   const { student, problems } = whoSubmitted(file, nb, studentFrom);
+  // The file name names a lesson (`<student>__<lesson>.ipynb`, as the page downloads it) that the
+  // notebook is not: a notebook saved under another lesson's name. Graded as what it holds, and
+  // said, so that nobody takes a 02 notebook for the 90 it was handed in as.
+  const named = fileNamedLesson(stem);
+  if (named && typeof meta.id === "string" && lesson === meta.id && named !== meta.id) {
+    problems.push(`the file name names lesson ${named} but the notebook is lesson ${meta.id}: `
+      + "graded as the lesson it holds; check which one the student meant to hand in");
+  }
   return { lesson, student, identity: problems, ...(deep !== undefined ? { deep } : {}) };
 }
 
@@ -719,6 +738,13 @@ export async function runGradeCli(argv) {
     return 1;
   }
   if (!opts.inputs.length) return writeGradebook(opts) ? 0 : 1; // --marks only: merge, no re-grading
+  // SIGTERM (a CI runner's cancel, `kill`, a container stop) stops the grader as Ctrl+C does:
+  // every record written so far is kept and the same command resumes from them. Without this,
+  // Playwright's own SIGTERM handler closed the browser and the grader graded on to the end.
+  process.once("SIGTERM", () => {
+    process.stderr.write("[grade] SIGTERM: stopping; the records written so far are kept (run the same command to resume)\n");
+    process.exit(143);
+  });
   const masters = loadMasters(opts.graderDir);
   if (opts.lesson && !masters.has(opts.lesson)) {
     process.stderr.write(`[grade] --lesson ${opts.lesson}: no ${opts.lesson}.master.json in ${opts.graderDir}\n`);
