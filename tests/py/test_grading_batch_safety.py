@@ -42,12 +42,7 @@ RAW = re.compile("[\x00-\x09\x0b-\x1f\x7f-\x9f\u061c\u200b-\u200f\u2028-\u202e\u
 
 @pytest.fixture(scope="module")
 def lesson():
-    res = make_fixtures.builds()
-    honest = json.dumps(make_fixtures.honest(res))
-    plan = plan_submission(res.master, honest, "alice")
-    s = Session(plan)
-    s.run_all()
-    return res, honest, plan, json.loads(s.results_json())
+    return make_fixtures.honest_run()
 
 
 def _serve(master_dir, *reqs):

@@ -26,12 +26,7 @@ from rlf.grading.results import validate_report  # noqa: E402
 
 @pytest.fixture(scope="module")
 def lesson():
-    res = make_fixtures.builds()
-    honest = json.dumps(make_fixtures.honest(res))
-    plan = plan_submission(res.master, honest, "alice")
-    s = Session(plan)
-    s.run_all()
-    return res, honest, plan, json.loads(s.results_json())
+    return make_fixtures.honest_run()
 
 
 def _valid(rep):
