@@ -25,6 +25,7 @@ runtime.
 >>> check("s99-a1", 3.0)
 ✘ s99-a1: incorrect (0/1 points)
   - Not within a relative error of 1% of the expected value.
+  - Instant feedback: these points are advisory; the course grader decides your grade.
 """
 
 from __future__ import annotations
