@@ -10,7 +10,9 @@ const startupReport = JSON.parse(readFileSync(REPORT, "utf8"));
 const gradeReport = JSON.parse(readFileSync(REPORTS.grade, "utf8"));
 const widgetsReport0 = JSON.parse(readFileSync(REPORTS.widgets, "utf8"));
 const networkReport = JSON.parse(readFileSync(REPORTS.network, "utf8"));
-const reports = { bench: startupReport, deep: report, grade: gradeReport, widgets: widgetsReport0, network: networkReport };
+const testTimesReport = JSON.parse(readFileSync(REPORTS.testTimes, "utf8"));
+const reports = { bench: startupReport, deep: report, grade: gradeReport, widgets: widgetsReport0, network: networkReport,
+  testTimes: testTimesReport };
 const readme = readFileSync(README, "utf8");
 
 const row = (agent, runtime, seed, steps, seconds, extra = {}) => ({ agent, runtime, seed, steps_to_475: steps,
@@ -106,6 +108,10 @@ describe("README test-suite figure", () => {
     expect(text).toContain("set-up and build 1.5, pytest 4.0, vitest 0.2, Playwright 16.7; minutes");
     expect(text).toContain("Playwright's 1,900 test-seconds over both workers, the largest specs: lessons 800 s, grading 98 s.");
     expect(testTimesBlock({})).toBe("No test-suite times in the committed report.");
+  });
+  test("the README's block is the committed report's", () => {
+    expect(readme).toContain(testTimesBlock(testTimesReport));
+    expect(testTimesBlock(testTimesReport)).toMatch(/\*\*\d+\.\d min\*\* in all/);
   });
   test("a hand edit of the block is caught", () => {
     const doc = renderReadme("<!-- bench:test-times -->\n<!-- /bench:test-times -->", { testTimes: times });
