@@ -3,7 +3,7 @@
 // the values read back from the kernel, the console escaping, and the static server's request
 // handling. None may throw (beyond its documented error), hang, or let student text end a line.
 // Seeded, so a failure replays; the whole file runs in a few seconds.
-import { connect } from "node:net";
+import { rawRequest } from "./raw-request.js";
 import { join } from "node:path";
 import fc from "fast-check";
 import { afterAll, beforeAll, describe, expect, test } from "vitest";
@@ -124,24 +124,7 @@ describe("fuzz: the static server", () => {
     }), RUNS);
   });
 
-  // One raw request; resolves with its status (0: the connection was closed without one).
-  const raw = (bytes) => new Promise((resolve) => {
-    const sock = connect(port, "127.0.0.1");
-    let got = "";
-    const done = () => {
-      sock.destroy();
-      const m = /^HTTP\/1\.[01] (\d{3})/.exec(got);
-      resolve(m ? Number(m[1]) : 0);
-    };
-    sock.setTimeout(3000, done);
-    sock.on("data", (d) => {
-      got += d.toString("latin1");
-      if (got.includes("\r\n\r\n")) done();
-    });
-    sock.on("error", done);
-    sock.on("end", done);
-    sock.write(bytes);
-  });
+  const raw = (bytes) => rawRequest(port, bytes);
   const headerValue = fc.oneof(fc.string({ maxLength: 40 }), fc.tuple(nasty, fc.nat(8000)).map(([s, n]) => s.repeat(n)));
 
   test("raw requests with any target and headers get an answer, and the server keeps serving", async () => {

@@ -2,6 +2,7 @@
 // browser send anything: every malformed request gets a 4xx answer and the server keeps
 // serving. Raw sockets, so that requests no HTTP client library would send are tried too.
 import { connect } from "node:net";
+import { rawRequest } from "./raw-request.js";
 import { join } from "node:path";
 import { afterAll, beforeAll, describe, expect, test } from "vitest";
 import { ownPath, resolvePath, serve } from "../../tools/serve.mjs";
@@ -17,26 +18,7 @@ beforeAll(async () => {
 });
 afterAll(() => server.close());
 
-// Send raw bytes; resolve with the status code of the first response line (0: no answer).
-function raw(bytes, { timeoutMs = 3000 } = {}) {
-  return new Promise((resolve) => {
-    const sock = connect(port, "127.0.0.1");
-    let got = "";
-    const done = () => {
-      sock.destroy();
-      const m = /^HTTP\/1\.[01] (\d{3})/.exec(got);
-      resolve(m ? Number(m[1]) : 0);
-    };
-    sock.setTimeout(timeoutMs, done);
-    sock.on("data", (d) => {
-      got += d.toString("latin1");
-      if (/\r\n\r\n/.test(got)) done();
-    });
-    sock.on("error", done);
-    sock.on("end", done);
-    sock.write(bytes);
-  });
-}
+const raw = (bytes, opts) => rawRequest(port, bytes, opts);
 const get = (target, extra = "") => raw(`GET ${target} HTTP/1.1\r\nHost: 127.0.0.1:${port}\r\n${extra}\r\n`);
 const alive = async () => expect(await get("/index.html")).toBe(200);
 
