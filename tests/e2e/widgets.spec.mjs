@@ -19,13 +19,19 @@ function cpython(script) {
 
 let page;
 let frame;
+// What a student would see in the console: a widget model that cannot be found, or anywidget's
+// deprecation notice about our bundle's exports (the first seen on reopening 04c, issue 33).
+const consoleProblems = [];
 const widget = () => frame.locator("[data-testid=gridworld-widget]").last();
 const episodes = async () => Number(await widget().getAttribute("data-episodes"));
 const ack = async () => Number(await widget().getAttribute("data-ack"));
 
 test.beforeAll(async ({ browser }) => {
   page = await browser.newPage();
-  page.on("console", (m) => { if (m.type() === "error") console.log("[page error]", m.text()); });
+  page.on("console", (m) => {
+    if (m.type() === "error") console.log("[page error]", m.text());
+    if (/model not found|anywidget\] Deprecation/i.test(m.text())) consoleProblems.push(m.text().slice(0, 200));
+  });
   await page.goto(`lesson.html?id=${lesson.id}`);
   await waitForKernelIdle(page);
   await runNewCell(page, "from rlf.viz import GridWorldWidget\nw = GridWorldWidget(seed=7, chunk=200)\nw");
@@ -180,4 +186,5 @@ test("the saved notebook keeps the widget's state: reopened, it shows the last t
   await frame.getByTestId("gw-train").click();
   await expect(frame.getByTestId("gw-error")).toContainText("No answer from Python", { timeout: 10_000 });
   expect(await episodes()).toBe(last);
+  expect(consoleProblems).toEqual([]);
 });

@@ -2,7 +2,9 @@
 // model: they draw the model's payloads with the site's renderers and turn each control into
 // one command. The kernel round trip is tests/e2e/widgets-explorers.spec.mjs.
 import { describe, expect, it } from "vitest";
-import { render, VIEWS } from "../../site/src/widgets/index.js";
+import widget, { VIEWS } from "../../site/src/widgets/index.js";
+
+const { render } = widget;
 import { renderBackupWidget } from "../../site/src/widgets/backup.js";
 import { renderBanditWidget } from "../../site/src/widgets/bandit.js";
 import { createDocument, createFakePlotly } from "./viz/fake-dom.js";

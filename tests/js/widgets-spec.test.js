@@ -3,7 +3,9 @@
 // Python writes it (tests/py/test_viz_widget_spec.py checks the file against the table), so the
 // ranges asserted here are Python's.
 import { describe, expect, it } from "vitest";
-import { render } from "../../site/src/widgets/index.js";
+import widget from "../../site/src/widgets/index.js";
+
+const { render } = widget;
 import { validateWidgetSpec, WIDGET_SCHEMA } from "../../site/src/viz/shared/schema.js";
 import { createDocument } from "./viz/fake-dom.js";
 import { fixture } from "./viz/fixtures.js";

@@ -8,7 +8,9 @@ import { renderGridWorldWidget } from "./gridworld.js";
 
 export const VIEWS = { gridworld: renderGridWorldWidget, backup: renderBackupWidget, bandit: renderBanditWidget, curve: renderCurveWidget };
 
-export function render({ model, el }) {
+// Not a named export: anywidget reads the default export (a named `render` is its deprecated
+// form and prints a warning in every student's console).
+function render({ model, el }) {
   const name = model.get("_rlf_view") || "gridworld";
   const view = VIEWS[name];
   if (!view) {
