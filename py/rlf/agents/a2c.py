@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from ..nn import Adam, Categorical, clip_grad_norm
+from ..nn import Adam, Categorical
 from .advantages import compute_gae
-from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
-from .rollout import ActorCritic, Rollout, collect_rollout
+from .common import Callback, Run, StopFlag, TrainResult
+from .rollout import ActorCritic, Rollout, actor_critic_step, train_on_policy
 
 __all__ = ["A2CConfig", "A2CAgent", "train_a2c"]
 
@@ -82,31 +82,17 @@ class A2CAgent:
     # ALGO LOGIC: one actor-critic gradient step ---------------------------------------------
     def update(self, ro: Rollout) -> dict[str, float]:
         """Accumulate actor and critic gradients for one rollout and take an Adam step."""
-        cfg = self.cfg
         adv, ret = self.advantages(ro)  # constants from here on
-        if cfg.norm_adv:
+        if self.cfg.norm_adv:
             adv = (adv - adv.mean()) / (adv.std() + 1e-8)
         obs = ro.obs.reshape(-1, ro.obs.shape[-1])
         actions = ro.actions.reshape(-1)
-        b = len(actions)
         self.opt.zero_grad()
         dist = Categorical(self.ac.actor.forward(obs))
-        logp = dist.log_prob(actions)
-        entropy = dist.entropy()
-        pg_loss = -float(np.mean(adv * logp))
-        g_logits = dist.log_prob_grad(actions, -adv / b)
-        if cfg.ent_coef:
-            g_logits += dist.entropy_grad(np.full(b, -cfg.ent_coef / b))
-        self.ac.actor.backward(g_logits)
-        v = self.ac.critic.forward(obs)[:, 0]
-        v_err = v - ret
-        v_loss = 0.5 * float(np.mean(v_err**2))
-        self.ac.critic.backward((cfg.vf_coef * v_err / b)[:, None])
-        clip_grad_norm(self.opt.grads, cfg.max_grad_norm)
-        self.opt.step()
+        pg_loss = -float(np.mean(adv * dist.log_prob(actions)))
+        stats = actor_critic_step(self.ac, self.opt, self.cfg, dist, actions, -adv / len(actions), pg_loss, obs, ret)
         self.updates += 1
-        loss = pg_loss - cfg.ent_coef * float(entropy.mean()) + cfg.vf_coef * v_loss
-        return {"loss": loss, "pg_loss": pg_loss, "v_loss": v_loss, "entropy": float(entropy.mean())}
+        return stats
 
 
 def train_a2c(
@@ -124,23 +110,5 @@ def train_a2c(
         (400, 10)
     """
     cfg = cfg or A2CConfig()
-    rng = np.random.default_rng(cfg.seed)
-    pool = EnvPool(env_fn or make_env_fn(cfg.env_id), cfg.num_envs, seed=cfg.seed)
-    agent = A2CAgent(cfg, pool.obs_dim, pool.n_actions, rng)
-    result = TrainResult(agent="a2c", seed=cfg.seed)
-    mon = Monitor(result, total_steps=cfg.total_steps, threshold=cfg.threshold,
-                  stop_at_threshold=cfg.stop_at_threshold, callback=callback, stop=stop)
-    obs = pool.reset()
-    step = 0
-    while not mon.check(step):
-        if cfg.anneal_lr:
-            agent.opt.lr = cfg.learning_rate * linear_schedule(1.0, 0.0, cfg.total_steps, step)
-        ro, obs, step = collect_rollout(pool, obs, agent.ac.actor, agent.ac.critic, cfg.n_steps, rng,
-                                        mon, step, cfg.bootstrap_on_truncation)
-        stats = agent.update(ro)
-        result.losses.append(stats["loss"])
-        result.extra["stats"] = stats
-    result.updates = agent.updates
-    result.model = agent
-    pool.close()
-    return mon.close(step)
+    run = Run.start(cfg, A2CAgent, "a2c", num_envs=cfg.num_envs, env_fn=env_fn, callback=callback, stop=stop)
+    return train_on_policy(run, cfg, lambda ro, frac: run.agent.update(ro))

@@ -30,6 +30,7 @@ __all__ = [
     "TrainResult",
     "EnvPool",
     "Monitor",
+    "Run",
     "linear_schedule",
     "make_env_fn",
     "Callback",
@@ -342,3 +343,54 @@ class Monitor:
         self.r.steps = step
         self.r.wall_time = self.elapsed
         return self.r
+
+
+@dataclass
+class Run:
+    """What every ``train_*`` function sets up before its loop and hands back after it.
+
+    Example:
+        >>> from rlf.agents.a2c import A2CAgent, A2CConfig
+        >>> run = Run.start(A2CConfig(total_steps=0), A2CAgent, "a2c", num_envs=2)
+        >>> run.pool.num_envs, run.result.agent, run.finish(0).stopped_by
+        (2, 'a2c', 'budget')
+    """
+
+    rng: np.random.Generator
+    """The run's one RNG (``default_rng(cfg.seed)``): networks, actions, minibatches."""
+    pool: EnvPool
+    """The environments, env ``i`` seeded with ``cfg.seed + i``."""
+    agent: Any
+    """The algorithm's agent, built as ``agent_cls(cfg, obs_dim, n_actions, rng)``."""
+    result: TrainResult
+    """What the run returns."""
+    monitor: Monitor
+    """Episodes, threshold, callback and stopping."""
+
+    @classmethod
+    def start(
+        cls,
+        cfg: Any,
+        agent_cls: Callable[..., Any],
+        name: str,
+        *,
+        num_envs: int = 1,
+        env_fn: Callable[[], Any] | None = None,
+        callback: Callback | None = None,
+        stop: StopFlag | None = None,
+    ) -> Run:
+        """Seed the RNG, make the envs and the agent, in that order; start the clock."""
+        rng = np.random.default_rng(cfg.seed)
+        pool = EnvPool(env_fn or make_env_fn(cfg.env_id), num_envs, seed=cfg.seed)
+        agent = agent_cls(cfg, pool.obs_dim, pool.n_actions, rng)
+        result = TrainResult(agent=name, seed=cfg.seed)
+        monitor = Monitor(result, total_steps=cfg.total_steps, threshold=cfg.threshold,
+                          stop_at_threshold=cfg.stop_at_threshold, callback=callback, stop=stop)
+        return cls(rng, pool, agent, result, monitor)
+
+    def finish(self, step: int) -> TrainResult:
+        """Put the agent and its update count on the result, close the envs; the result."""
+        self.result.updates = self.agent.updates
+        self.result.model = self.agent
+        self.pool.close()
+        return self.monitor.close(step)

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..nn import Adam, Linear, Module, clip_grad_norm, hard_update, huber_loss, mlp, mse_loss, polyak_update
 from ..nn.layers import ReLU
-from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
+from .common import Callback, Run, StopFlag, TrainResult, linear_schedule
 from .fast import act1, flatten, params_of
 from .replay import Batch, PrioritizedReplayBuffer, ReplayBuffer
 
@@ -378,14 +378,10 @@ def train_dqn(
         (300, True, 'budget')
     """
     cfg = cfg or DQNConfig()
-    rng = np.random.default_rng(cfg.seed)
-    pool = EnvPool(env_fn or make_env_fn(cfg.env_id), 1, seed=cfg.seed)
-    agent = DQNAgent(cfg, pool.obs_dim, pool.n_actions, rng)
     name = "dqn" + ("-double" if cfg.double else "") + ("-dueling" if cfg.dueling else "") + (
         "-per" if cfg.prioritized else "") + (f"-bug[{cfg.bug}]" if cfg.bug else "")
-    result = TrainResult(agent=name, seed=cfg.seed)
-    mon = Monitor(result, total_steps=cfg.total_steps, threshold=cfg.threshold,
-                  stop_at_threshold=cfg.stop_at_threshold, callback=callback, stop=stop)
+    run = Run.start(cfg, DQNAgent, name, env_fn=env_fn, callback=callback, stop=stop)
+    rng, pool, agent, result, mon = run.rng, run.pool, run.agent, run.result, run.monitor
     anneal_steps = cfg.lr_anneal_steps or cfg.total_steps
     n_step = cfg.n_step
     if n_step < 1:
@@ -421,8 +417,5 @@ def train_dqn(
             agent.update_target()
         for _, ret, length in pool.finished:
             mon.episode(ret, length, step, epsilon=epsilon)
-    result.updates = agent.updates
-    result.model = agent
     result.extra["epsilon"] = epsilon if step else cfg.start_epsilon
-    pool.close()
-    return mon.close(step)
+    return run.finish(step)

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from ..nn import Adam, Categorical, clip_grad_norm
+from ..nn import Adam, Categorical
 from .advantages import compute_gae
-from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
-from .rollout import ActorCritic, Rollout, collect_rollout
+from .common import Callback, Run, StopFlag, TrainResult
+from .rollout import ActorCritic, Rollout, actor_critic_step, train_on_policy
 
 __all__ = ["PPOConfig", "PPO_CARTPOLE", "PPO_CARTPOLE_TUNING_SEEDS", "PPOAgent", "clipped_surrogate", "train_ppo"]
 
@@ -144,7 +144,6 @@ class PPOAgent:
         adv, ret = adv.reshape(-1), ret.reshape(-1)
         n = len(actions)
         mb = n // cfg.num_minibatches
-        actor, critic = self.ac.actor, self.ac.critic
         stats: dict[str, float] = {}
         for _ in range(cfg.update_epochs):
             perm = self.rng.permutation(n)
@@ -153,29 +152,16 @@ class PPOAgent:
                 a_mb = adv[idx]
                 if cfg.norm_adv:
                     a_mb = (a_mb - a_mb.mean()) / (a_mb.std() + 1e-8)
+                obs_mb, act_mb = obs[idx], actions[idx]
                 self.opt.zero_grad()
-                dist = Categorical(actor.forward(obs[idx]))
-                new_logp = dist.log_prob(actions[idx])
+                dist = Categorical(self.ac.actor.forward(obs_mb))
+                new_logp = dist.log_prob(act_mb)
                 pg_loss, g_logp, clipfrac = clipped_surrogate(new_logp, old_logp[idx], a_mb, clip_coef)
-                entropy = dist.entropy()
-                g_logits = dist.log_prob_grad(actions[idx], g_logp)
-                if cfg.ent_coef:
-                    g_logits += dist.entropy_grad(np.full(len(idx), -cfg.ent_coef / len(idx)))
-                actor.backward(g_logits)
-                v = critic.forward(obs[idx])[:, 0]
-                v_err = v - ret[idx]
-                v_loss = 0.5 * float(np.mean(v_err**2))
-                critic.backward((cfg.vf_coef * v_err / len(idx))[:, None])
-                clip_grad_norm(self.opt.grads, cfg.max_grad_norm)
-                self.opt.step()
+                stats = actor_critic_step(self.ac, self.opt, cfg, dist, act_mb, g_logp, pg_loss, obs_mb, ret[idx])
                 self.updates += 1
                 log_ratio = new_logp - old_logp[idx]
-                stats = {
-                    "loss": pg_loss - cfg.ent_coef * float(entropy.mean()) + cfg.vf_coef * v_loss,
-                    "pg_loss": pg_loss, "v_loss": v_loss, "entropy": float(entropy.mean()),
-                    "approx_kl": float(np.mean(np.exp(log_ratio) - 1.0 - log_ratio)),  # Schulman's k3
-                    "clipfrac": clipfrac,
-                }
+                stats["approx_kl"] = float(np.mean(np.exp(log_ratio) - 1.0 - log_ratio))  # Schulman's k3
+                stats["clipfrac"] = clipfrac
         return stats
 
 
@@ -194,25 +180,5 @@ def train_ppo(
         (512, 40)
     """
     cfg = cfg or PPOConfig()
-    rng = np.random.default_rng(cfg.seed)
-    pool = EnvPool(env_fn or make_env_fn(cfg.env_id), cfg.num_envs, seed=cfg.seed)
-    agent = PPOAgent(cfg, pool.obs_dim, pool.n_actions, rng)
-    result = TrainResult(agent="ppo", seed=cfg.seed)
-    mon = Monitor(result, total_steps=cfg.total_steps, threshold=cfg.threshold,
-                  stop_at_threshold=cfg.stop_at_threshold, callback=callback, stop=stop)
-    obs = pool.reset()
-    step = 0
-    while not mon.check(step):
-        frac = linear_schedule(1.0, 0.0, cfg.total_steps, step)
-        if cfg.anneal_lr:
-            agent.opt.lr = cfg.learning_rate * frac
-        clip = cfg.clip_coef * (frac if cfg.anneal_clip else 1.0)
-        ro, obs, step = collect_rollout(pool, obs, agent.ac.actor, agent.ac.critic, cfg.n_steps, rng,
-                                        mon, step, cfg.bootstrap_on_truncation)
-        stats = agent.update(ro, clip)
-        result.losses.append(stats["loss"])
-        result.extra["stats"] = stats
-    result.updates = agent.updates
-    result.model = agent
-    pool.close()
-    return mon.close(step)
+    run = Run.start(cfg, PPOAgent, "ppo", num_envs=cfg.num_envs, env_fn=env_fn, callback=callback, stop=stop)
+    return train_on_policy(run, cfg, lambda ro, frac: run.agent.update(ro, cfg.clip_coef * (frac if cfg.anneal_clip else 1.0)))

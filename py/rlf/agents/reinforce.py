@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..nn import Adam, Categorical, clip_grad_norm, mlp
-from .common import Callback, EnvPool, Monitor, StopFlag, TrainResult, linear_schedule, make_env_fn
+from .common import Callback, Run, StopFlag, TrainResult, linear_schedule
 
 __all__ = ["ReinforceConfig", "ReinforceAgent", "Episode", "train_reinforce"]
 
@@ -150,13 +150,9 @@ def train_reinforce(
         (300, True)
     """
     cfg = cfg or ReinforceConfig()
-    rng = np.random.default_rng(cfg.seed)
-    pool = EnvPool(env_fn or make_env_fn(cfg.env_id), 1, seed=cfg.seed)
-    agent = ReinforceAgent(cfg, pool.obs_dim, pool.n_actions, rng)
     name = "reinforce" + ("-baseline" if cfg.baseline else "") + ("-norm" if cfg.normalize else "")
-    result = TrainResult(agent=name, seed=cfg.seed)
-    mon = Monitor(result, total_steps=cfg.total_steps, threshold=cfg.threshold,
-                  stop_at_threshold=cfg.stop_at_threshold, callback=callback, stop=stop)
+    run = Run.start(cfg, ReinforceAgent, name, env_fn=env_fn, callback=callback, stop=stop)
+    pool, agent, result, mon = run.pool, run.agent, run.result, run.monitor
     obs = pool.reset()
     step = 0
     ep_obs, ep_act, ep_rew = [], [], []
@@ -182,7 +178,4 @@ def train_reinforce(
                         agent.value_opt.lr = cfg.critic_learning_rate * frac
                 result.losses.append(agent.update(episodes))
                 episodes = []
-    result.updates = agent.updates
-    result.model = agent
-    pool.close()
-    return mon.close(step)
+    return run.finish(step)

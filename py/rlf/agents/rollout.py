@@ -1,15 +1,17 @@
-"""On-policy rollout collection shared by A2C and PPO."""
+"""What A2C and PPO share: rollout collection, the actor-critic gradient step, the training loop."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..nn import Categorical, Module
-from .common import EnvPool, Monitor
+from ..nn import Adam, Categorical, Module, clip_grad_norm
+from .common import EnvPool, Monitor, Run, TrainResult, linear_schedule
 
-__all__ = ["Rollout", "collect_rollout"]
+__all__ = ["Rollout", "collect_rollout", "actor_critic_step", "train_on_policy"]
 
 
 @dataclass
@@ -114,3 +116,65 @@ class ActorCritic:
     @property
     def modules(self) -> list[Module]:
         return [self.actor, self.critic]
+
+
+# ALGO LOGIC: the gradient step both actor-critics take -------------------------------------
+def actor_critic_step(
+    ac: ActorCritic,
+    opt: Adam,
+    cfg: Any,
+    dist: Categorical,
+    actions: np.ndarray,
+    g_logp: np.ndarray,
+    pg_loss: float,
+    obs: np.ndarray,
+    returns: np.ndarray,
+) -> dict[str, float]:
+    """Backpropagate one batch into actor and critic and take a clipped Adam step.
+
+    The caller has zeroed the gradients, run the actor forward (``dist`` over ``obs``) and
+    worked out its policy loss ``pg_loss`` and that loss's gradient ``g_logp`` with respect to
+    ``log pi(actions|obs)``: that is where A2C and PPO differ. Here: the entropy bonus
+    ``-ent_coef * mean(H)``, the critic's ``vf_coef * 0.5 * mean((V(s) - returns)^2)`` and
+    the global gradient-norm clip at ``cfg.max_grad_norm``.
+
+    Returns:
+        ``{"loss", "pg_loss", "v_loss", "entropy"}`` of the batch (loss = the total).
+    """
+    b = len(actions)
+    entropy = float(dist.entropy().mean())
+    g_logits = dist.log_prob_grad(actions, g_logp)
+    if cfg.ent_coef:
+        g_logits += dist.entropy_grad(np.full(b, -cfg.ent_coef / b))
+    ac.actor.backward(g_logits)
+    v = ac.critic.forward(obs)[:, 0]
+    v_err = v - returns
+    v_loss = 0.5 * float(np.mean(v_err**2))
+    ac.critic.backward((cfg.vf_coef * v_err / b)[:, None])
+    clip_grad_norm(opt.grads, cfg.max_grad_norm)
+    opt.step()
+    loss = pg_loss - cfg.ent_coef * entropy + cfg.vf_coef * v_loss
+    return {"loss": loss, "pg_loss": pg_loss, "v_loss": v_loss, "entropy": entropy}
+
+
+def train_on_policy(run: Run, cfg: Any, update: Callable[[Rollout, float], dict[str, float]]) -> TrainResult:
+    """The loop of A2C and PPO: anneal the step size, collect ``cfg.n_steps``, update; repeat.
+
+    ``update(rollout, frac)`` is the algorithm's update on one rollout (``frac`` runs from 1
+    down to 0 over the budget, for anything else the algorithm anneals); it returns the
+    update's diagnostics, of which ``"loss"`` is logged and all are kept in
+    ``result.extra["stats"]``.
+    """
+    agent, result, mon = run.agent, run.result, run.monitor
+    obs = run.pool.reset()
+    step = 0
+    while not mon.check(step):
+        frac = linear_schedule(1.0, 0.0, cfg.total_steps, step)
+        if cfg.anneal_lr:
+            agent.opt.lr = cfg.learning_rate * frac
+        ro, obs, step = collect_rollout(run.pool, obs, agent.ac.actor, agent.ac.critic, cfg.n_steps, run.rng,
+                                        mon, step, cfg.bootstrap_on_truncation)
+        stats = update(ro, frac)
+        result.losses.append(stats["loss"])
+        result.extra["stats"] = stats
+    return run.finish(step)
