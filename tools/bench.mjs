@@ -16,11 +16,12 @@ import { machine as describeMachine } from "./test-times.mjs";
 import { builtLessons, launchBrowser, waitForKernel } from "./run-lessons.mjs";
 import { precompress, serve } from "./serve.mjs";
 import { lessonStartNetwork } from "./bench-network.mjs";
+import { venvPython } from "./venv.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
-const PY = join(ROOT, ".venv", "bin", "python");
+const PY = venvPython();
 const PEERS_VENV = process.env.RLF_PEERS_VENV ? resolve(process.env.RLF_PEERS_VENV) : join(ROOT, ".venv-peers");
-const PEERS_PY = join(PEERS_VENV, "bin", "python");
+const PEERS_PY = venvPython(PEERS_VENV);
 const PEERS_DIR = join(ROOT, "bench", "peers");
 
 const load = () => loadavg().map((x) => +x.toFixed(2));

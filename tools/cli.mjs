@@ -7,10 +7,10 @@ import { existsSync, mkdirSync, readFileSync, readdirSync, renameSync, rmSync, s
 import { dirname, join, relative } from "node:path";
 import os from "node:os";
 import { fileURLToPath } from "node:url";
+import { VENV, venvPython } from "./venv.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
-const VENV = join(ROOT, ".venv");
-const PY = join(VENV, "bin", "python");
+const PY = venvPython();
 const DIST = join(ROOT, "dist");
 
 function log(msg) {

@@ -12,6 +12,7 @@ import { cpSync, createReadStream, existsSync, mkdirSync, readFileSync, rmSync, 
 import { createInterface } from "node:readline";
 import { basename, extname, join, relative, resolve, sep } from "node:path";
 import { watchTree } from "./watch.mjs";
+import { venvPython } from "./venv.mjs";
 
 const ROOT = resolve(import.meta.dirname, "..");
 const log = (msg) => process.stdout.write(`[dev] ${msg}\n`);
@@ -120,7 +121,7 @@ export async function dev({ root = ROOT, dist = join(ROOT, "dist"), overlay = jo
   rmSync(overlay, { recursive: true, force: true }); // what the last full build made is current
   mkdirSync(overlay, { recursive: true });
   const { serve, resolvePath } = await import("./serve.mjs");
-  const worker = startWorker(python ?? join(ROOT, ".venv", "bin", "python"));
+  const worker = startWorker(python ?? venvPython());
   await worker.ready; // jupytext and the grading pipeline imported once, before the first edit
   const clients = new Set();
   const errors = new Map(); // file -> error message

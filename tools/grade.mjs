@@ -39,6 +39,7 @@ import { printable, reportedBy } from "./run-lessons.mjs";
 import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
 import { whoSubmitted } from "./submission-id.mjs";
+import { venvPython } from "./venv.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 
@@ -288,7 +289,7 @@ export function fill(snippet, values) {
 // It holds the masters; this process only forwards the submission, the kernel's plain-data
 // results and what the runner itself saw (skipped cells, its integrity snapshots).
 export function startJudge(graderDir) {
-  const child = spawn(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.grading.judge", "--serve", graderDir],
+  const child = spawn(venvPython(), ["-m", "rlf.grading.judge", "--serve", graderDir],
     { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, stdio: ["pipe", "pipe", "pipe"] });
   // What the judge writes to stderr (a warning, a traceback) may quote a submission: each line is
   // passed on escaped and labelled, never as a line of the grader's own.
@@ -602,7 +603,7 @@ function writeGradebook(opts) {
   }
   const args = [join(ROOT, "tools", "gradebook.py"), opts.out, ...opts.marks.flatMap((m) => ["--marks", m]),
     "--lms-points", opts.lmsPoints];
-  return spawnSync(join(ROOT, ".venv", "bin", "python"), args, { cwd: ROOT, stdio: "inherit" }).status === 0;
+  return spawnSync(venvPython(), args, { cwd: ROOT, stdio: "inherit" }).status === 0;
 }
 
 // Where a submission's record lives: named after its path (stable across runs, whatever order
@@ -766,7 +767,7 @@ export async function runGradeCli(argv) {
     .filter(({ sub, name }) => !(opts.resume && previousRecord(join(recDir, name), sub.digest)));
   console.log(`[grade] ${subs.length} submissions (shard ${opts.shard.join("/")}), ${opts.jobs} in parallel`
     + (todo.length < subs.length ? `; ${subs.length - todo.length} already graded in ${opts.out}, kept` : ""));
-  const py = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c",
+  const py = spawnSync(venvPython(), ["-c",
     "import json, sys; sys.path.insert(0, 'py'); from rlf.grading.autograde import runner_snippets; print(json.dumps(runner_snippets()))"],
     { cwd: ROOT, encoding: "utf8" });
   if (py.status !== 0) throw new Error(`cannot read the runner snippets: ${py.stderr}`);

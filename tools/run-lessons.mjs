@@ -13,6 +13,7 @@ import { fileURLToPath } from "node:url";
 import { spawnSync } from "node:child_process";
 import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
+import { venvPython } from "./venv.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 const DIST = join(ROOT, "dist");
@@ -59,9 +60,8 @@ export async function launchBrowser() {
 // Load a lesson source (.md via jupytext in the venv) or notebook (.ipynb) from disk.
 export function readNotebook(file) {
   if (extname(file) === ".ipynb") return JSON.parse(readFileSync(file, "utf8"));
-  const py = join(ROOT, ".venv", "bin", "python");
-  // A graded lesson runs in its instructor version (reference solutions in), as the build makes it.
-  const r = spawnSync(py, ["-c", "import sys, json; sys.path.insert(0, 'tools'); from lessons import load_lesson, is_graded; "
+    // A graded lesson runs in its instructor version (reference solutions in), as the build makes it.
+  const r = spawnSync(venvPython(), ["-c", "import sys, json; sys.path.insert(0, 'tools'); from lessons import load_lesson, is_graded; "
     + "from pathlib import Path; p = Path(sys.argv[1]); nb = load_lesson(p)\n"
     + "if is_graded(nb):\n    from rlf.grading.assign import assign_all; nb = assign_all(nb, name=p.name).instructor\n"
     + "print(json.dumps(nb))", file], { cwd: ROOT, encoding: "utf8" });

@@ -14,6 +14,7 @@ const SCRIPT = `
 import json
 import numpy as np
 import gymnasium as gym
+import { venvPython } from "../../tools/venv.mjs";
 from rlf.agents import train
 
 RUNS = {
@@ -48,7 +49,7 @@ json.dumps(out)
 function cpython() {
   const code = `import sys; sys.path.insert(0, "py")\nexec(compile(sys.stdin.read(), "agents", "exec"))\n`
     + `print("@@RESULT@@" + json.dumps(out))`;
-  const r = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c", code], { cwd: ROOT, input: SCRIPT, encoding: "utf8",
+  const r = spawnSync(venvPython(), ["-c", code], { cwd: ROOT, input: SCRIPT, encoding: "utf8",
     env: { ...process.env, OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1" }, maxBuffer: 1 << 26 });
   const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
   if (r.status !== 0 || !line) throw new Error(`CPython run failed:\n${(r.stderr || "").slice(-3000)}`);

@@ -13,6 +13,7 @@ import { ROOT, seriousA11yViolations } from "./shell-helpers.mjs";
 // A made-up class of 12 (tests/py/test_class_report.py checks the statistics by hand).
 const MAKE = String.raw`
 import sys
+import { venvPython } from "../../tools/venv.mjs";
 sys.path[:0] = ["tools", "py"]
 from class_report import write_class_report
 from rlf.grading.results import CheckResult, GradeReport
@@ -35,7 +36,7 @@ print(write_class_report(reps, sys.argv[1]))
 
 test("the class report opens from file:// with no network, worst exercise first, charts drawn, accessible, fits a phone", async ({ browser }) => {
   const dir = mkdtempSync(join(tmpdir(), "rlf-report-"));
-  const made = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c", MAKE, dir], { cwd: ROOT, encoding: "utf8" });
+  const made = spawnSync(venvPython(), ["-c", MAKE, dir], { cwd: ROOT, encoding: "utf8" });
   expect(made.status, made.stderr).toBe(0);
   const file = join(dir, "report.html");
   const stats = JSON.parse(readFileSync(join(dir, "report.json"), "utf8"));

@@ -12,9 +12,10 @@ import { join } from "node:path";
 import { expect, test } from "@playwright/test";
 import { runGradeCli } from "../../tools/grade.mjs";
 import { FIX, ROOT, assignExample, records, src } from "./grading-helpers.mjs";
+import { venvPython } from "../../tools/venv.mjs";
 
 function corpus() {
-  const py = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c",
+  const py = spawnSync(venvPython(), ["-c",
     "import json, sys; sys.path.insert(0, 'tests/fixtures/grading'); from attacks import ATTACKS; print(json.dumps(ATTACKS))"],
   { cwd: ROOT, encoding: "utf8" });
   expect(py.status, py.stderr).toBe(0);

@@ -4,6 +4,7 @@ import { spawnSync } from "node:child_process";
 import { mkdirSync, readFileSync, readdirSync } from "node:fs";
 import { join } from "node:path";
 import { expect } from "@playwright/test";
+import { venvPython } from "../../tools/venv.mjs";
 
 export const ROOT = join(import.meta.dirname, "..", "..");
 export const FIX = join(ROOT, "tests", "fixtures", "grading");
@@ -13,7 +14,7 @@ export const src = (c) => [].concat(c.source).join("");
 // its master goes to DIR/grader; DIR/subs is made, empty, for the submissions.
 export function assignExample(dir) {
   const grader = join(dir, "grader");
-  const made = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.grading.assign", "--mode", "both",
+  const made = spawnSync(venvPython(), ["-m", "rlf.grading.assign", "--mode", "both",
     join(FIX, "example_lesson.md"), "--out", join(dir, "release"), "--grader-dir", grader],
   { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, encoding: "utf8" });
   expect(made.status, made.stderr).toBe(0);

@@ -8,6 +8,7 @@ const ROOT = join(import.meta.dirname, "..", "..");
 
 const PROGRAM = `
 import json, numpy as np, gymnasium as gym
+import { venvPython } from "../../tools/venv.mjs";
 from rlf.envs import FastFrozenLake, tabular_model, corridor
 from rlf.tabular import ROBUST_FROZEN_LAKE, q_learning, sarsa, value_iteration, success_probability
 from rlf.bandits import UCB1, ThompsonBernoulli, run_testbed
@@ -33,7 +34,7 @@ print(json.dumps(out))
 
 test("tabular kernels, bandits and student parameters: identical in CPython and Pyodide", async ({ page }) => {
   test.setTimeout(10 * 60_000);
-  const native = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c", PROGRAM], {
+  const native = spawnSync(venvPython(), ["-c", PROGRAM], {
     cwd: ROOT, encoding: "utf8", env: { ...process.env, PYTHONPATH: join(ROOT, "py") } });
   expect(native.status, native.stderr).toBe(0);
   const cpython = JSON.parse(native.stdout.trim().split("\n").pop());

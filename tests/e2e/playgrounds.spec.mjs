@@ -11,7 +11,7 @@ const READY = 180_000;
 
 // Run Python in CPython with py/ on the path; the script prints one JSON value.
 function cpython(code) {
-  const r = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c", code], { cwd: ROOT, encoding: "utf8", env: { ...process.env, PYTHONPATH: join(ROOT, "py") } });
+  const r = spawnSync(venvPython(), ["-c", code], { cwd: ROOT, encoding: "utf8", env: { ...process.env, PYTHONPATH: join(ROOT, "py") } });
   if (r.status !== 0) throw new Error(`CPython failed:\n${r.stderr}`);
   return JSON.parse(r.stdout.trim().split("\n").pop());
 }
@@ -203,6 +203,7 @@ test("bandit: pulled arms increment their counts (mouse and keyboard); compariso
 
   const expected = cpython(`
 import json
+import { venvPython } from "../../tools/venv.mjs";
 from rlf import playground as pg
 pg.bandit_compare_new("gaussian", k=10, n_runs=50, n_steps=300, seed=0)
 out = [pg.bandit_compare_run(s, p) for s, p in (("eps", 0.1), ("ucb", 1.414), ("boltzmann", 0.1), ("thompson", None))][-1]

@@ -7,9 +7,10 @@ import { execFileSync } from "node:child_process";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
 import { AXE, ROOT, cellText, manifest, notebookFrame, runNewCell, waitForKernelIdle, waitForNotebook } from "./shell-helpers.mjs";
+import { venvPython } from "../../tools/venv.mjs";
 
 const lesson = manifest().lessons[0];
-const PY = join(ROOT, ".venv", "bin", "python");
+const PY = venvPython();
 const ARMS = "[0.1, 0.3, 0.7, 0.2, 0.5]";
 test.describe.configure({ mode: "serial" });
 

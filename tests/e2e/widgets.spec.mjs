@@ -6,9 +6,10 @@ import { execFileSync } from "node:child_process";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
 import { AXE, ROOT, cellText, manifest, notebookFrame, runNewCell, waitForKernelIdle, waitForNotebook } from "./shell-helpers.mjs";
+import { venvPython } from "../../tools/venv.mjs";
 
 const lesson = manifest().lessons[0];
-const PY = join(ROOT, ".venv", "bin", "python");
+const PY = venvPython();
 test.describe.configure({ mode: "serial" });
 
 // What GridWorldCore gives in CPython for a run history (and optional changes after it).
