@@ -9,8 +9,8 @@
 // the student site of the last full build, so nothing of the instructor build can be deployed.
 import { spawn } from "node:child_process";
 import { cpSync, createReadStream, existsSync, mkdirSync, readFileSync, rmSync, statSync } from "node:fs";
-import { createInterface } from "node:readline";
 import { basename, extname, join, relative, resolve, sep } from "node:path";
+import { jsonLinesChild } from "./json-lines.mjs";
 import { watchTree } from "./watch.mjs";
 import { venvPython } from "./venv.mjs";
 
@@ -80,35 +80,15 @@ export function injectClient(html) {
   return html.includes("</body>") ? html.replace("</body>", `${tag}</body>`) : html + tag;
 }
 
-// The Python worker: one JSON request per line, one JSON answer per line, in order.
+// The Python worker (tools/dev_worker.py): JSON lines both ways. A worker that died answers
+// every request with its exit, as a failed rebuild.
 function startWorker(python) {
-  const child = spawn(python, [join(ROOT, "tools", "dev_worker.py")], { cwd: ROOT, stdio: ["pipe", "pipe", "inherit"] });
-  const waiting = [];
-  let markReady;
-  const ready = new Promise((r) => (markReady = r));
-  createInterface({ input: child.stdout }).on("line", (line) => {
-    if (line === '{"ready": true}') return markReady();
-    const w = waiting.shift();
-    if (!w) return;
-    try {
-      w.resolve(JSON.parse(line));
-    } catch {
-      w.resolve({ ok: false, error: `dev worker said: ${line}` });
-    }
-  });
-  child.on("exit", (code) => {
-    markReady();
-    for (const w of waiting.splice(0)) w.resolve({ ok: false, error: `the dev worker exited (${code})` });
-  });
+  const worker = jsonLinesChild(python, [join(ROOT, "tools", "dev_worker.py")], { cwd: ROOT, name: "the dev worker",
+    onOther: (line) => process.stderr.write(`[dev] the dev worker said: ${line}\n`) });
   return {
-    ready,
-    ask(req) {
-      return new Promise((res) => {
-        waiting.push({ resolve: res });
-        child.stdin.write(JSON.stringify(req) + "\n");
-      });
-    },
-    stop: () => child.kill(),
+    ready: worker.ready,
+    ask: (req) => worker.ask(req).catch((err) => ({ ok: false, error: err.message })),
+    stop: worker.kill,
   };
 }
 

@@ -1,7 +1,8 @@
 """The Python side of `npm run dev` (tools/dev.mjs): one long-lived process, so that a rebuild
 pays for jupytext, nbformat and the grading pipeline once, not per edit.
 
-Reads one JSON request per line on stdin, answers one JSON line on stdout:
+Reads one JSON request per line on stdin, answers one JSON line on stdout with the request's
+"id" (tools/json-lines.mjs), after a first line {"ready": true} once the imports are done:
 
   {"op": "lesson", "path": "lessons/04c-q-learning.md", "dist": "dist", "out": "build/dev-overlay"}
       -> {"ok": true, "id", "seconds"}  the student notebook as lite/files/lessons/<id>.ipynb,
@@ -183,8 +184,10 @@ def main() -> None:
     for line in sys.stdin:
         if not line.strip():
             continue
+        rid = None
         try:
             req = json.loads(line)
+            rid = req.get("id")
             site = Site(Path(req.get("dist") or ROOT / "dist"), Path(req.get("out") or ROOT / "build" / "dev-overlay"))
             if req["op"] == "lesson":
                 out = build_lesson(Path(req["path"]).resolve(), site)
@@ -194,7 +197,7 @@ def main() -> None:
                 out = {"ok": False, "error": f"unknown op {req['op']!r}"}
         except Exception as e:
             out = {"ok": False, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc(limit=6)}
-        sys.stdout.write(json.dumps(out) + "\n")
+        sys.stdout.write(json.dumps({**out, "id": rid}) + "\n")
         sys.stdout.flush()
 
 

@@ -28,7 +28,7 @@
 // submission finishes; a rerun into the same OUT keeps those (same file content) and grades the
 // rest (--no-resume grades everything again).
 import { createHash } from "node:crypto";
-import { spawn, spawnSync } from "node:child_process";
+import { spawnSync } from "node:child_process";
 import { closeSync, constants, existsSync, fstatSync, mkdirSync, mkdtempSync, openSync, readFileSync, readSync, readdirSync, readlinkSync, renameSync,
   rmSync, statSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
@@ -38,6 +38,7 @@ import { execute, loadKernelPage, openKernelHost, startKernel } from "./kernel-e
 import { printable, reportedBy } from "./run-lessons.mjs";
 import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
+import { jsonLinesChild } from "./json-lines.mjs";
 import { whoSubmitted } from "./submission-id.mjs";
 import { venvPython } from "./venv.mjs";
 
@@ -289,55 +290,18 @@ export function fill(snippet, values) {
 // It holds the masters; this process only forwards the submission, the kernel's plain-data
 // results and what the runner itself saw (skipped cells, its integrity snapshots).
 export function startJudge(graderDir) {
-  const child = spawn(venvPython(), ["-m", "rlf.grading.judge", "--serve", graderDir],
-    { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, stdio: ["pipe", "pipe", "pipe"] });
-  // What the judge writes to stderr (a warning, a traceback) may quote a submission: each line is
-  // passed on escaped and labelled, never as a line of the grader's own.
-  child.stderr.setEncoding("utf8");
-  let errParts = "";
-  child.stderr.on("data", (chunk) => {
-    const lines = (errParts + chunk).split("\n");
-    errParts = lines.pop().slice(-100_000);
-    for (const line of lines) process.stderr.write(`[grade] judge stderr: ${printable(line, 2000)}\n`);
+  const judge = jsonLinesChild(venvPython(), ["-m", "rlf.grading.judge", "--serve", graderDir], {
+    cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, name: "the judge process",
+    // What the judge writes to stderr (a warning, a traceback) may quote a submission: each line
+    // is passed on escaped and labelled, never as a line of the grader's own.
+    onStderr: (line) => process.stderr.write(`[grade] judge stderr: ${printable(line, 2000)}\n`),
   });
-  const waiting = new Map();
-  let parts = []; // the current line's chunks: joined once it ends, so a long line costs linear time
-  let nextId = 1;
-  let dead = null;
-  child.stdout.setEncoding("utf8");
-  child.stdout.on("data", (chunk) => {
-    let nl;
-    while ((nl = chunk.indexOf("\n")) >= 0) {
-      parts.push(chunk.slice(0, nl));
-      chunk = chunk.slice(nl + 1);
-      const line = parts.join("");
-      parts = [];
-      let msg;
-      try {
-        msg = JSON.parse(line);
-      } catch {
-        continue;
-      }
-      const w = waiting.get(msg.id);
-      if (!w) continue;
-      waiting.delete(msg.id);
-      if (msg.error) w.reject(new Error(`judge: ${msg.error}`));
-      else w.resolve(msg);
-    }
-    if (chunk) parts.push(chunk);
-  });
-  child.on("exit", (code) => {
-    dead = new Error(`the judge process exited (${code})`);
-    for (const w of waiting.values()) w.reject(dead);
-    waiting.clear();
-  });
-  const ask = (req) => new Promise((resolve, reject) => {
-    if (dead) return reject(dead);
-    const id = nextId++;
-    waiting.set(id, { resolve, reject });
-    child.stdin.write(`${JSON.stringify({ ...req, id })}\n`);
-  });
-  return { ask, close: () => child.stdin.end() };
+  const ask = async (req) => {
+    const msg = await judge.ask(req);
+    if (msg.error) throw new Error(`judge: ${msg.error}`);
+    return msg;
+  };
+  return { ask, close: judge.close };
 }
 
 // Kernel hosts opened ahead of use: `take()` hands out one that no attempt has used (opening it
