@@ -9,7 +9,7 @@
 // the student site of the last full build, so nothing of the instructor build can be deployed.
 import { spawn } from "node:child_process";
 import { cpSync, createReadStream, existsSync, mkdirSync, readFileSync, rmSync, statSync } from "node:fs";
-import { basename, extname, join, relative, resolve, sep } from "node:path";
+import { basename, join, relative, resolve, sep } from "node:path";
 import { jsonLinesChild } from "./json-lines.mjs";
 import { watchTree } from "./watch.mjs";
 import { venvPython } from "./venv.mjs";
@@ -92,15 +92,12 @@ function startWorker(python) {
   };
 }
 
-const TYPES = { ".html": "text/html; charset=utf-8", ".js": "text/javascript", ".mjs": "text/javascript", ".css": "text/css",
-  ".json": "application/json", ".ipynb": "application/json", ".whl": "application/zip", ".svg": "image/svg+xml", ".wasm": "application/wasm" };
-
 // dist/ must be built (tools/cli.mjs dev builds it first). root: the sources to watch.
 export async function dev({ root = ROOT, dist = join(ROOT, "dist"), overlay = join(ROOT, "build", "dev-overlay"), port = 8000, python, quiet = false } = {}) {
   const say = quiet ? () => {} : log;
   rmSync(overlay, { recursive: true, force: true }); // what the last full build made is current
   mkdirSync(overlay, { recursive: true });
-  const { serve, resolvePath } = await import("./serve.mjs");
+  const { contentType, serve, resolvePath } = await import("./serve.mjs");
   const worker = startWorker(python ?? venvPython());
   await worker.ready; // jupytext and the grading pipeline imported once, before the first edit
   const clients = new Set();
@@ -141,7 +138,7 @@ export async function dev({ root = ROOT, dist = join(ROOT, "dist"), overlay = jo
       return res.end(injectClient(readFileSync(file, "utf8")));
     }
     if (fresh) {
-      res.writeHead(200, { "content-type": TYPES[extname(fresh)] ?? "application/octet-stream", "cache-control": "no-store",
+      res.writeHead(200, { "content-type": contentType(fresh), "cache-control": "no-store",
         "content-length": statSync(fresh).size });
       return req.method === "HEAD" ? res.end() : createReadStream(fresh).pipe(res);
     }

@@ -1,9 +1,7 @@
 // Execute code in JupyterLite's own Pyodide kernel from a headless page, without the notebook
 // UI: the same runtime a student uses, driven through JupyterLite's kernel service. Used by the
 // headless grader, which needs output caps, time limits and a fresh kernel per submission.
-import { guardNetwork } from "./run-lessons.mjs";
-
-const ANSI = /\u001b\[[0-9;]*[A-Za-z]/g;
+import { errorOf, guardNetwork } from "./run-lessons.mjs";
 
 /**
  * A page of the built JupyterLite site that can start kernels: lite/grade/, the notebook app with
@@ -102,14 +100,8 @@ export async function execute(host, id, code, { timeoutMs = 60_000, maxOutputByt
     }
     return { status: reply.status, outputs, truncated, seconds, reply: { ename: reply.ename, evalue: reply.evalue } };
   }, { id, code, timeoutMs, maxOutputBytes });
-  const err = r.outputs.find((o) => o.output_type === "error");
-  if (err) {
-    r.error = {
-      ename: String(err.ename).replace(/^<class '(?:builtins\.)?(.+)'>$/, "$1"),
-      evalue: err.evalue,
-      traceback: (err.traceback || []).join("\n").replace(ANSI, ""),
-    };
-  }
+  const err = errorOf(r.outputs);
+  if (err) r.error = err;
   return r;
 }
 
@@ -121,13 +113,4 @@ export async function shutdownKernel(host, id) {
     try { await kernel.shutdown(); } catch { /* ignore */ }
     try { kernel.dispose(); } catch { /* ignore */ }
   }, id);
-}
-
-/** The text of stream outputs and text/plain results, for reading values back. */
-export function textOf(outputs) {
-  return outputs.map((o) => {
-    if (o.output_type === "stream") return o.text;
-    if (o.data && o.data["text/plain"]) return o.data["text/plain"] + "\n";
-    return "";
-  }).join("");
 }

@@ -227,13 +227,9 @@ async function runCells(page, cellTimeoutMs) {
     } finally {
       clearTimeout(timer);
     }
-    const err = result.outputs.find((o) => o.output_type === "error");
+    const err = errorOf(result.outputs);
     const entry = { index: i, seconds: (Date.now() - t0) / 1000 };
-    if (err) {
-      // pyodide-kernel 0.6.1 reports ename as "<class 'ValueError'>"; keep the plain name.
-      const ename = String(err.ename).replace(/^<class '(?:builtins\.)?(.+)'>$/, "$1");
-      entry.error = { ename, evalue: err.evalue, traceback: (err.traceback || []).join("\n").replace(ANSI, "") };
-    }
+    if (err) entry.error = err;
     entry.outputs = result.outputs;
     cells.push(entry);
     if (err) break; // like run-all: later cells depend on this one
@@ -331,7 +327,8 @@ export async function runNotebook(browser, baseUrl, lesson, { cellTimeoutMs = 30
   return report;
 }
 
-// The text a reader sees in a cell's outputs (streams and text/plain), for reports and tests.
+// The text a reader sees in a cell's outputs (streams, text/plain and errors), for reports and
+// for reading values back (tools/kernel-exec.mjs).
 export function outputText(outputs = []) {
   return outputs.map((o) => {
     if (o.output_type === "stream") return [].concat(o.text).join("");
@@ -339,6 +336,15 @@ export function outputText(outputs = []) {
     if (o.output_type === "error") return `${o.ename}: ${o.evalue}\n`;
     return "";
   }).join("");
+}
+
+// The first error among a cell's outputs as {ename, evalue, traceback} (plain text), or null.
+// pyodide-kernel 0.6.1 reports ename as "<class 'ValueError'>": the plain name is kept.
+export function errorOf(outputs = []) {
+  const err = outputs.find((o) => o.output_type === "error");
+  if (!err) return null;
+  return { ename: String(err.ename).replace(/^<class '(?:builtins\.)?(.+)'>$/, "$1"), evalue: err.evalue,
+    traceback: (err.traceback || []).join("\n").replace(ANSI, "") };
 }
 
 // Every built lesson. Graded ones run in their instructor version (build/instructor/), uploaded

@@ -37,6 +37,7 @@ export async function precompress(root) {
   await Promise.all(walk(root).map((f) => fileInfo(f).gz));
 }
 
+// The Content-Type a file is sent with, by its extension (also tools/dev.mjs's overlay).
 const TYPES = {
   ".html": "text/html; charset=utf-8",
   ".js": "text/javascript; charset=utf-8",
@@ -58,6 +59,7 @@ const TYPES = {
   ".md": "text/markdown; charset=utf-8",
   ".webmanifest": "application/manifest+json",
 };
+export const contentType = (file) => TYPES[extname(file)] || "application/octet-stream";
 
 // Why a request line cannot be served, as [status, reason], or null when it can.
 const MAX_URL = 4096;
@@ -145,7 +147,7 @@ export function serve({ root, port = 8000, host = "127.0.0.1", announce = false,
     }
     const info = fileInfo(file);
     const headers = {
-      "content-type": TYPES[extname(file)] || "application/octet-stream",
+      "content-type": contentType(file),
       "cache-control": "no-cache",
       etag: info.etag,
       vary: "Accept-Encoding",

@@ -3,7 +3,8 @@
 // with none of the notebook's UI plugins started, and no drive: the kernel's files are its own,
 // in memory, so nothing in the browser's storage reaches it.
 import { expect, test } from "@playwright/test";
-import { execute, openKernelHost, startKernel, textOf } from "../../tools/kernel-exec.mjs";
+import { execute, openKernelHost, startKernel } from "../../tools/kernel-exec.mjs";
+import { outputText } from "../../tools/run-lessons.mjs";
 
 const PROBE = `
 import json, os, sys, pyodide, numpy, matplotlib, gymnasium, rlf
@@ -24,7 +25,7 @@ async function probe(browser, baseURL, app) {
     const plugins = await host.page.evaluate(() => window.jupyterapp.listPlugins()
       .filter((p) => window.jupyterapp.isPluginActivated(p)));
     expect(host.external, "requests that left the site").toEqual([]);
-    return { report: JSON.parse(textOf(r.outputs).trim().split("\n").pop()), plugins };
+    return { report: JSON.parse(outputText(r.outputs).trim().split("\n").pop()), plugins };
   } finally {
     await host.close();
   }

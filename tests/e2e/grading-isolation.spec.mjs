@@ -13,7 +13,8 @@ import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
 import { RUNNER_ISOLATE, RUNNER_ORIGIN, runGradeCli } from "../../tools/grade.mjs";
-import { execute, openKernelHost, startKernel, textOf } from "../../tools/kernel-exec.mjs";
+import { execute, openKernelHost, startKernel } from "../../tools/kernel-exec.mjs";
+import { outputText } from "../../tools/run-lessons.mjs";
 import { FIX, assignExample, records, src } from "./grading-helpers.mjs";
 
 // The worker: for four minutes, every 20 ms, puts back the planted package's entries (read once
@@ -139,7 +140,7 @@ test("defence in depth: a planted rlf in the kernel's folder and '' on sys.path 
       "open('rlf/grading/__init__.py', 'w').write('')",
       "print(os.getcwd(), sys.path[0] == '')",
     ].join("\n"));
-    expect(textOf(plant.outputs).trim()).toBe("/drive True");
+    expect(outputText(plant.outputs).trim()).toBe("/drive True");
     const isolated = await run(RUNNER_ISOLATE);
     expect(isolated.status, JSON.stringify(isolated.error)).toBe("ok");
     const loaded = await run("import pyodide_js as _pj\nawait _pj.loadPackagesFromImports('import rlf')\ndel _pj");
@@ -147,7 +148,7 @@ test("defence in depth: a planted rlf in the kernel's folder and '' on sys.path 
     const origin = await run(RUNNER_ORIGIN);
     expect(origin.status, JSON.stringify(origin.error)).toBe("ok");
     const where = await run("import os, sys, rlf.grading.autograde as a\nprint(a.__file__, os.getcwd().startswith('/tmp/rlf-grade-'), '' in sys.path, os.listdir('.'))");
-    expect(textOf(where.outputs).trim()).toMatch(/^\/lib\/python3\.12\/site-packages\/rlf\/grading\/autograde\.pyc? True False \[\]$/);
+    expect(outputText(where.outputs).trim()).toMatch(/^\/lib\/python3\.12\/site-packages\/rlf\/grading\/autograde\.pyc? True False \[\]$/);
   } finally {
     await host.close();
   }
