@@ -26,14 +26,27 @@ const PEERS_DIR = join(ROOT, "bench", "peers");
 
 const load = () => loadavg().map((x) => +x.toFixed(2));
 
+// A bench file's function run in a Python process: `fn(**kwargs)` of `file`, its JSON result
+// printed after RESULT on stdout, whatever else the file prints (progress, warnings).
+const RESULT = "@@RESULT@@";
+function benchCall(file, kwargs, fn, { rlf }) {
+  const code = `import json, runpy, sys; ${rlf ? 'sys.path.insert(0, "py"); ' : ""}m = runpy.run_path(sys.argv[1], run_name="bench");`
+    + ` print(${JSON.stringify(RESULT)} + json.dumps(m[sys.argv[3]](**json.loads(sys.argv[2]))))`;
+  return ["-c", code, file, JSON.stringify(kwargs), fn];
+}
+
+// What a bench call returned: the JSON after RESULT; `failure()` is thrown when it exited
+// with an error or printed no result.
+export function benchResult(status, stdout, failure) {
+  const line = (stdout || "").split("\n").find((l) => l.startsWith(RESULT));
+  if (status !== 0 || !line) throw new Error(failure());
+  return JSON.parse(line.slice(RESULT.length));
+}
+
 function cpythonRun(file, kwargs, fn = "run_benchmarks") {
-  const code = `import json, runpy, sys; sys.path.insert(0, "py"); m = runpy.run_path(sys.argv[1], run_name="bench");`
-    + ` print("@@RESULT@@" + json.dumps(m[sys.argv[3]](**json.loads(sys.argv[2]))))`;
-  const r = spawnSync(PY, ["-c", code, file, JSON.stringify(kwargs), fn], { cwd: ROOT, encoding: "utf8",
+  const r = spawnSync(PY, benchCall(file, kwargs, fn, { rlf: true }), { cwd: ROOT, encoding: "utf8",
     env: { ...process.env, OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1" }, maxBuffer: 1 << 26 });
-  const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
-  if (r.status !== 0 || !line) throw new Error(`${basename(file)} failed in CPython:\n${(r.stderr || "").slice(-3000)}`);
-  return JSON.parse(line.slice("@@RESULT@@".length));
+  return benchResult(r.status, r.stdout, () => `${basename(file)} failed in CPython:\n${(r.stderr || "").slice(-3000)}`);
 }
 
 // .venv-peers: torch, stable-baselines3 (never in .venv, never a course dependency). Returns the
@@ -64,18 +77,25 @@ function ensurePeersVenv() {
   return PEERS_PY;
 }
 
-// One peer script in .venv-peers. Progress goes to the terminal (stderr); no OMP/MKL thread
-// variables, so that torch's default thread count is its own (the rows say which was used).
+// One peer script in .venv-peers; resolves to its rows. Progress goes to the terminal (stderr);
+// no OMP/MKL thread variables, so that torch's default thread count is its own (the rows say
+// which was used).
 function peerRun(python, file, kwargs) {
-  const code = `import json, runpy, sys; m = runpy.run_path(sys.argv[1], run_name="bench");`
-    + ` print("@@RESULT@@" + json.dumps(m["run_benchmarks"](**json.loads(sys.argv[2]))))`;
   const env = { ...process.env };
   for (const k of ["OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"]) delete env[k];
-  const r = spawnSync(python, ["-c", code, file, JSON.stringify(kwargs)], { cwd: ROOT, encoding: "utf8", env,
-    stdio: ["ignore", "pipe", "inherit"], maxBuffer: 1 << 26 });
-  const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
-  if (r.status !== 0 || !line) throw new Error(`${basename(file)} failed in .venv-peers (exit ${r.status}; its traceback is above)`);
-  return JSON.parse(line.slice("@@RESULT@@".length));
+  return new Promise((res, rej) => {
+    const child = spawn(python, benchCall(file, kwargs, "run_benchmarks", { rlf: false }), { cwd: ROOT, env, stdio: ["ignore", "pipe", "inherit"] });
+    let out = "";
+    child.stdout.on("data", (d) => { out += d; });
+    child.on("error", rej);
+    child.on("close", (status) => {
+      try {
+        res(benchResult(status, out, () => `${basename(file)} failed in .venv-peers (exit ${status}; its traceback is above)`));
+      } catch (err) {
+        rej(err);
+      }
+    });
+  });
 }
 
 // One Pyodide kept open for many calls (the interleaved deep-RL rounds): loaded once, then
@@ -132,7 +152,7 @@ async function deepInterleaved({ file, spec, browser, url, python, opts, results
       for (const [name, peerSpec] of i < nPeer ? peers : []) {
         try {
           const pk = { ...(peerSpec.kwargs || {}), seeds: [seed], ...(opts.peerAgents && "agents" in (peerSpec.kwargs || {}) ? { agents: opts.peerAgents } : {}) };
-          for (const row of peerRun(python, join(PEERS_DIR, name), pk)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
+          for (const row of await peerRun(python, join(PEERS_DIR, name), pk)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
         } catch (err) {
           console.error(`[bench] ${err.message}`);
           peerErrors.push({ file: `peers/${name}`, seed, error: err.message });
@@ -146,24 +166,6 @@ async function deepInterleaved({ file, spec, browser, url, python, opts, results
     if (session) await session.close();
   }
   return peers.map(([name]) => name);
-}
-
-// peerRun, asynchronously (for --parallel): resolves to its rows.
-function peerRunAsync(python, file, kwargs) {
-  const code = `import json, runpy, sys; m = runpy.run_path(sys.argv[1], run_name="bench");`
-    + ` print("@@RESULT@@" + json.dumps(m["run_benchmarks"](**json.loads(sys.argv[2]))))`;
-  const env = { ...process.env };
-  for (const k of ["OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"]) delete env[k];
-  return new Promise((res, rej) => {
-    const child = spawn(python, ["-c", code, file, JSON.stringify(kwargs)], { cwd: ROOT, env, stdio: ["ignore", "pipe", "inherit"] });
-    let out = "";
-    child.stdout.on("data", (d) => { out += d; });
-    child.on("close", (status) => {
-      const line = out.split("\n").find((l) => l.startsWith("@@RESULT@@"));
-      if (status !== 0 || !line) rej(new Error(`${basename(file)} failed in .venv-peers (exit ${status}; its traceback is above)`));
-      else res(JSON.parse(line.slice("@@RESULT@@".length)));
-    });
-  });
 }
 
 // --parallel: every (seed, side) run at once -- one Pyodide page per seed for ours, one process
@@ -189,7 +191,7 @@ async function deepParallel({ file, spec, browser, url, python, opts, results, p
     }
     for (const [name, peerSpec] of i < nPeer ? peers : []) {
       const pk = { ...(peerSpec.kwargs || {}), seeds: [seed], ...(opts.peerAgents && "agents" in (peerSpec.kwargs || {}) ? { agents: opts.peerAgents } : {}) };
-      jobs.push(peerRunAsync(python, join(PEERS_DIR, name), pk).then(
+      jobs.push(peerRun(python, join(PEERS_DIR, name), pk).then(
         (rows) => { for (const row of rows) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}`, parallel: true }); },
         (err) => { console.error(`[bench] ${err.message}`); peerErrors.push({ file: `peers/${name}`, seed, error: err.message }); }));
     }
@@ -437,19 +439,17 @@ async function widgetLatency(browser, baseUrl, log) {
     });
 
     if (external.length) throw new Error(`requests off the site: ${external.slice(0, 5).join(", ")}`);
+    const latency = (name, what, ms, goal) => ({ name, runtime: "jupyterlite", what, n: ms.length,
+      median_ms: pct(ms, 0.5), p95_ms: pct(ms, 0.95), ...(goal ? { goal_median_ms: goal } : {}) });
+    const rate = (name, what, updates, episodes) => ({ name, runtime: "jupyterlite", what,
+      updates_per_s: +updates.toFixed(1), episodes_per_s: Math.round(episodes), goal_updates_per_s: 10 });
     const rows = [
-      { name: "widget-click", runtime: "jupyterlite", what: "state click -> Q-values + backup redrawn", n: r.click.length,
-        median_ms: pct(r.click, 0.5), p95_ms: pct(r.click, 0.95), goal_median_ms: 100 },
-      { name: "widget-slider", runtime: "jupyterlite", what: "alpha change -> 1,000 episodes retrained, redrawn", n: r.slider.length,
-        median_ms: pct(r.slider, 0.5), p95_ms: pct(r.slider, 0.95) },
-      { name: "widget-play", runtime: "jupyterlite", what: "redraws per second while Play trains", updates_per_s: +r.updates_per_s.toFixed(1),
-        episodes_per_s: Math.round(r.episodes_per_s), goal_updates_per_s: 10 },
-      { name: "widget-backup-click", runtime: "jupyterlite", what: "BackupWidget: state click -> its backup diagram redrawn (5x5 grid)", n: r.backupClick.length,
-        median_ms: pct(r.backupClick, 0.5), p95_ms: pct(r.backupClick, 0.95), goal_median_ms: 100 },
-      { name: "widget-bandit-pull", runtime: "jupyterlite", what: "BanditWidget: arm pull -> its Plotly charts redrawn (5 arms)", n: r.pulls.length,
-        median_ms: pct(r.pulls, 0.5), p95_ms: pct(r.pulls, 0.95) },
-      { name: "widget-curve-play", runtime: "jupyterlite", what: "LearningCurveWidget: redraws per second while Play runs", updates_per_s: +r.curve_updates_per_s.toFixed(1),
-        episodes_per_s: Math.round(r.curve_episodes_per_s), goal_updates_per_s: 10 },
+      latency("widget-click", "state click -> Q-values + backup redrawn", r.click, 100),
+      latency("widget-slider", "alpha change -> 1,000 episodes retrained, redrawn", r.slider),
+      rate("widget-play", "redraws per second while Play trains", r.updates_per_s, r.episodes_per_s),
+      latency("widget-backup-click", "BackupWidget: state click -> its backup diagram redrawn (5x5 grid)", r.backupClick, 100),
+      latency("widget-bandit-pull", "BanditWidget: arm pull -> its Plotly charts redrawn (5 arms)", r.pulls),
+      rate("widget-curve-play", "LearningCurveWidget: redraws per second while Play runs", r.curve_updates_per_s, r.curve_episodes_per_s),
     ].map((row) => ({ ...row, load_start: l0, load_end: load() }));
     for (const row of rows) console.log(`[bench]   ${row.name}: ${row.median_ms != null ? `median ${row.median_ms} ms, p95 ${row.p95_ms} ms` : `${row.updates_per_s} updates/s, ${row.episodes_per_s} episodes/s`}`);
     return rows;
@@ -640,7 +640,7 @@ export async function runBenchCli(argv) {
       console.log(`[bench] peers/${name}: CPython + PyTorch (.venv-peers, native)`);
       try {
         const kwargs = { ...(spec.kwargs || {}), ...(opts.peerAgents ? { agents: opts.peerAgents } : {}) };
-        for (const row of peerRun(python, file, kwargs)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
+        for (const row of await peerRun(python, file, kwargs)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
       } catch (err) {
         console.error(`[bench] ${err.message}`);
         peerErrors.push({ file: `peers/${name}`, error: err.message });
