@@ -178,27 +178,26 @@ def rebuild_wheel(site: Site) -> dict:
     return {"ok": True, "file": entry["file_name"], "seconds": round(time.perf_counter() - t0, 3)}
 
 
+def answer(req: dict) -> dict:
+    """The answer to one request (the module docstring lists them)."""
+    site = Site(Path(req.get("dist") or ROOT / "dist"), Path(req.get("out") or ROOT / "build" / "dev-overlay"))
+    if req["op"] == "lesson":
+        return build_lesson(Path(req["path"]).resolve(), site)
+    if req["op"] == "wheel":
+        return rebuild_wheel(site)
+    return {"ok": False, "error": f"unknown op {req['op']!r}"}
+
+
 def main() -> None:
-    sys.stdout.write(json.dumps({"ready": True}) + "\n")  # the imports above are done
-    sys.stdout.flush()
-    for line in sys.stdin:
-        if not line.strip():
-            continue
-        rid = None
+    print(json.dumps({"ready": True}), flush=True)  # the imports above are done
+    for line in filter(str.strip, sys.stdin):
+        req = {}
         try:
             req = json.loads(line)
-            rid = req.get("id")
-            site = Site(Path(req.get("dist") or ROOT / "dist"), Path(req.get("out") or ROOT / "build" / "dev-overlay"))
-            if req["op"] == "lesson":
-                out = build_lesson(Path(req["path"]).resolve(), site)
-            elif req["op"] == "wheel":
-                out = rebuild_wheel(site)
-            else:
-                out = {"ok": False, "error": f"unknown op {req['op']!r}"}
-        except Exception as e:
+            out = answer(req)
+        except Exception as e:  # a failed rebuild is an answer, never the end of the session
             out = {"ok": False, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc(limit=6)}
-        sys.stdout.write(json.dumps({**out, "id": rid}) + "\n")
-        sys.stdout.flush()
+        print(json.dumps({**out, "id": req.get("id") if isinstance(req, dict) else None}), flush=True)
 
 
 if __name__ == "__main__":
