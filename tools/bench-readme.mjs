@@ -12,6 +12,7 @@
 import { copyFileSync, existsSync, mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
+import { isMain, parseCommandLine, parseOrUsage } from "./args.mjs";
 import { countedSeconds, countedSteps, deepSummary, median as med } from "./bench-summary.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
@@ -256,8 +257,23 @@ export function staleBlocks(readme, reports, required = ["deep-rl", "widgets"]) 
   return bad;
 }
 
+export const README_USAGE = `usage: npm run bench -- --readme [--from REPORT] [--check]   (or node tools/bench-readme.mjs …)
+  (README.md's generated blocks rewritten from bench/reports/)
+  --from REPORT          first copy a fresh report (e.g. reports/bench.json) into bench/reports/
+  --check                only say whether README.md is up to date (exit 1 if not)
+  --help                 this text
+Exit status: 0, 1 when README.md is stale (--check) or there is no report, 2 on bad arguments.`;
+
+// --readme is how `npm run bench` comes here (tools/cli.mjs); it means nothing more.
+export function parseReadmeArgs(argv) {
+  const { values: v } = parseCommandLine(argv, { options: { readme: { type: "boolean" }, from: { type: "string" }, check: { type: "boolean" } } });
+  return { help: v.help, from: v.from ? resolve(v.from) : null, check: Boolean(v.check) };
+}
+
 export function runReadmeCli(argv) {
-  const from = argv.includes("--from") ? resolve(argv[argv.indexOf("--from") + 1]) : null;
+  const { opts, exit } = parseOrUsage(() => parseReadmeArgs(argv), README_USAGE);
+  if (exit !== undefined) return exit;
+  const { from } = opts;
   if (from) {
     const fresh = JSON.parse(readFileSync(from, "utf8")); // a broken report is refused before it replaces a committed one
     // a run of one bench alone becomes its block's report (grading, widgets, deep RL); any
@@ -277,7 +293,7 @@ export function runReadmeCli(argv) {
   const reports = Object.fromEntries(Object.entries(REPORTS).filter(([, f]) => existsSync(f))
     .map(([k, f]) => [k, JSON.parse(readFileSync(f, "utf8"))]));
   const readme = readFileSync(README, "utf8");
-  if (argv.includes("--check")) {
+  if (opts.check) {
     const bad = staleBlocks(readme, reports);
     console.log(bad.length ? `[bench] README.md is not what bench/reports/ generates: ${bad.join(", ")}` : "[bench] README.md is up to date");
     return bad.length ? 1 : 0;
@@ -288,6 +304,4 @@ export function runReadmeCli(argv) {
   return 0;
 }
 
-if (process.argv[1] && resolve(process.argv[1]) === fileURLToPath(import.meta.url)) {
-  process.exit(runReadmeCli(process.argv.slice(2)));
-}
+if (isMain(import.meta.url)) process.exit(runReadmeCli(process.argv.slice(2)));

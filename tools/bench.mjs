@@ -1,4 +1,4 @@
-// Benchmarks: `npm run bench [-- --only NAME] [--skip-pyodide] [--peers] [--out FILE]`.
+// Benchmarks: `npm run bench [-- options]` (BENCH_USAGE below, or `npm run bench -- --help`).
 // Every bench/*.py exposes run_benchmarks() -> list[dict]; each is run in CPython (.venv) and
 // inside Pyodide in headless Chromium (the site's own self-hosted Pyodide), side by side in one
 // run, plus the start-up of a lesson in the real JupyterLite UI. With --peers, the PyTorch peers
@@ -11,6 +11,7 @@ import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from 
 import { loadavg } from "node:os";
 import { basename, dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
+import { isMain, numberOption, parseCommandLine, parseOrUsage } from "./args.mjs";
 import { deepSummary, formatSummary, median } from "./bench-summary.mjs";
 import { machine as describeMachine } from "./test-times.mjs";
 import { builtLessons, launchBrowser, waitForKernel } from "./run-lessons.mjs";
@@ -570,32 +571,61 @@ async function gradeThroughput(opts) {
   return rows;
 }
 
-export async function runBenchCli(argv) {
-  const opts = { out: join(ROOT, "reports", "bench.json"), only: null, pyodide: true, repeats: 3 };
-  for (let i = 0; i < argv.length; i++) {
-    if (argv[i] === "--out") opts.out = resolve(argv[++i]);
-    else if (argv[i] === "--only") opts.only = argv[++i];
-    else if (argv[i] === "--skip-pyodide") opts.pyodide = false;
-    else if (argv[i] === "--parallel") opts.parallel = true; // deep_bench: all seeds' runs at once (ours in Pyodide, peers)
-    else if (argv[i] === "--skip-cpython") opts.cpython = false; // deep_bench: ours in Pyodide only
-    else if (argv[i] === "--repeats") opts.repeats = Number(argv[++i]);
-    else if (argv[i] === "--peers") opts.peers = true;
-    else if (argv[i] === "--peer") opts.peer = argv[++i]; // only peer files whose name contains this
-    else if (argv[i] === "--peer-agents") opts.peerAgents = argv[++i].split(","); // e.g. ppo
-    else if (argv[i] === "--seeds") opts.seeds = Number(argv[++i]); // held-out seeds for ours (deep_bench)
-    else if (argv[i] === "--peer-seeds") opts.peerSeeds = Number(argv[++i]); // of those, how many the peers run
-    else if (argv[i] === "--budget") opts.budget = Number(argv[++i]); // override our step budget (smoke runs)
-    else if (argv[i] === "--agents") opts.agents = argv[++i].split(","); // deep_bench agents, e.g. dqn,ppo
-    else if (argv[i] === "--jobs") opts.jobs = Number(argv[++i]); // grade: submissions at a time
-    else if (argv[i] === "--grade-n") opts.gradeN = Number(argv[++i]); // grade: copies of each of the 5 kinds
-    else if (argv[i] === "--ahead") opts.ahead = Number(argv[++i]); // grade: only this --ahead (default: 0 and --jobs, interleaved)
-    else if (argv[i] === "--grade-repeats") opts.gradeRepeats = Number(argv[++i]); // grade: runs of each setting (default 2)
-    else if (argv[i] === "--network") opts.network = argv[++i].split(","); // lesson-start: 10mbit, 3g (tools/bench-network.mjs)
-    else if (argv[i] === "--throttled-repeats") opts.throttledRepeats = Number(argv[++i]); // lesson-start --network: visits per slow link (default 1)
-    else if (argv[i] === "--lesson") opts.lesson = argv[++i]; // lesson-start: which lesson (default the first)
-    else if (argv[i] === "--root") opts.root = resolve(argv[++i]); // serve another built site (a before/after run)
-    else if (argv[i] === "--baseline") opts.baseline = argv[++i]; // grade: this revision's grader against the current one
-  }
+export const BENCH_USAGE = `usage: npm run bench [-- options]
+  --out FILE             the report (default reports/bench.json)
+  --only NAME            only the bench files whose name contains NAME, or one of lesson-start,
+                         widget, print-flood, grade (default: everything)
+  --skip-pyodide         no browser: CPython only
+  --repeats N            lesson start-up visits (default 3)
+  --root DIR             serve another built site (a before/after run)
+ deep RL (bench/deep_bench.py):
+  --agents A,B           which agents, e.g. dqn,ppo
+  --seeds N              held-out seeds for ours
+  --budget STEPS         our step budget (smoke runs)
+  --parallel             all seeds' runs at once (ours in Pyodide, peers)
+  --skip-cpython         ours in Pyodide only
+  --peers                also the PyTorch peers (bench/peers, in .venv-peers)
+  --peer NAME            only peer files whose name contains NAME
+  --peer-agents A,B      the peers' agents, e.g. ppo
+  --peer-seeds N         of the held-out seeds, how many the peers run
+ grading (--only grade):
+  --jobs N               submissions at a time (default 2)
+  --grade-n N            copies of each of the 5 kinds of submission (default 4)
+  --ahead N              only this --ahead (default: 0 and --jobs, interleaved)
+  --grade-repeats N      runs of each setting (default 2)
+  --baseline REV         REV's grader against the current one
+ lesson start-up (--only lesson-start):
+  --network A,B          over throttled links: 10mbit, 3g (tools/bench-network.mjs)
+  --throttled-repeats N  visits per slow link (default 1)
+  --lesson ID            which lesson (default the first)
+ README figures: npm run bench -- --readme [--from REPORT] [--check]  (tools/bench-readme.mjs)
+  --help                 this text
+Exit status: 0, 1 when a peer failed, 2 on bad arguments.`;
+
+const BENCH_OPTIONS = Object.fromEntries([
+  ...["out", "only", "repeats", "root", "agents", "seeds", "budget", "peer", "peer-agents", "peer-seeds", "jobs", "grade-n",
+    "ahead", "grade-repeats", "baseline", "network", "throttled-repeats", "lesson"].map((k) => [k, { type: "string" }]),
+  ...["skip-pyodide", "parallel", "skip-cpython", "peers"].map((k) => [k, { type: "boolean" }]),
+]);
+
+// The bench's options from its command line; a bad one throws a UsageError.
+export function parseBenchArgs(argv) {
+  const { values: v } = parseCommandLine(argv, { options: BENCH_OPTIONS });
+  const list = (k) => (v[k] === undefined ? undefined : v[k].split(","));
+  const opts = { help: v.help, out: v.out ? resolve(v.out) : join(ROOT, "reports", "bench.json"), only: v.only ?? null,
+    pyodide: !v["skip-pyodide"], repeats: numberOption(v, "repeats") ?? 3, parallel: v.parallel, cpython: v["skip-cpython"] ? false : undefined,
+    peers: v.peers, peer: v.peer, peerAgents: list("peer-agents"), seeds: numberOption(v, "seeds"), peerSeeds: numberOption(v, "peer-seeds"),
+    budget: numberOption(v, "budget"), agents: list("agents"), jobs: numberOption(v, "jobs"), gradeN: numberOption(v, "grade-n"),
+    ahead: numberOption(v, "ahead"), gradeRepeats: numberOption(v, "grade-repeats"), network: list("network"),
+    throttledRepeats: numberOption(v, "throttled-repeats"), lesson: v.lesson, root: v.root ? resolve(v.root) : undefined, baseline: v.baseline };
+  return Object.fromEntries(Object.entries(opts).filter(([, x]) => x !== undefined)); // as if never given
+}
+
+// `prepare` runs once the arguments are known to be good (tools/cli.mjs: set-up and build).
+export async function runBenchCli(argv, { prepare } = {}) {
+  const { opts, exit } = parseOrUsage(() => parseBenchArgs(argv), BENCH_USAGE);
+  if (exit !== undefined) return exit;
+  prepare?.();
   const dir = join(ROOT, "bench");
   const files = (existsSync(dir) ? readdirSync(dir) : []).filter((f) => f.endsWith(".py") && !f.startsWith("_"))
     .filter((f) => !opts.only || f.includes(opts.only)).map((f) => join(dir, f));
@@ -682,3 +712,5 @@ export async function runBenchCli(argv) {
   console.log(`[bench] written to ${opts.out} (load average at start ${loadStart.join(" ")}, at end ${report.machine.load_end.join(" ")})`);
   return peerErrors.length ? 1 : 0;
 }
+
+if (isMain(import.meta.url)) process.exit(await runBenchCli(process.argv.slice(2))); // the site built already

@@ -7,6 +7,7 @@ import { existsSync, mkdirSync, readFileSync, readdirSync, renameSync, rmSync, s
 import { dirname, join, relative } from "node:path";
 import os from "node:os";
 import { fileURLToPath } from "node:url";
+import { parseCommandLine, parseOrUsage, UsageError } from "./args.mjs";
 import { VENV, venvPython } from "./venv.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
@@ -258,18 +259,21 @@ async function testCpus(args) {
   log("the CPython suite passed under every CPU variant");
 }
 
-async function lessons(args) {
+// The subcommands read their own command lines first, so that a bad option is told at once,
+// with the usage, and not after the set-up and the build.
+const prepare = () => {
   setup();
   build();
+};
+
+async function lessons(args) {
   const { runLessonsCli } = await import("./run-lessons.mjs");
-  process.exit(await runLessonsCli(args));
+  process.exit(await runLessonsCli(args, { prepare }));
 }
 
 async function grade(args) {
-  setup();
-  build();
   const { runGradeCli } = await import("./grade.mjs");
-  process.exit(await runGradeCli(args));
+  process.exit(await runGradeCli(args, { prepare }));
 }
 
 async function bench(args) {
@@ -277,10 +281,8 @@ async function bench(args) {
     const { runReadmeCli } = await import("./bench-readme.mjs");
     process.exit(runReadmeCli(args));
   }
-  setup();
-  build();
   const { runBenchCli } = await import("./bench.mjs");
-  process.exit(await runBenchCli(args));
+  process.exit(await runBenchCli(args, { prepare }));
 }
 
 // Watch lessons/, py/, site/ and rebuild only what changed (tools/dev.mjs).
@@ -291,21 +293,41 @@ async function devCmd() {
   await dev({ port: Number(process.env.PORT || 8000) });
 }
 
+const CLI_USAGE = `usage: node tools/cli.mjs COMMAND [options]   (npm start, npm test, npm run COMMAND)
+  start                  set up, build if needed, serve the course (PORT, default 8000)
+  dev                    the same, rebuilding what changes in lessons/, py/, site/ (tools/dev.mjs)
+  test                   pytest, vitest and Playwright, with a time report
+  test-cpus [PYTEST ARGS]  the CPython suite under forced CPU kernels (RLF_CPU_VARIANTS)
+  build [--force]        the site into dist/ (--force: even when up to date)
+  setup                  the npm packages and the Python venv only
+  lessons [...]          run lessons headless (npm run lessons -- --help)
+  grade [...]            grade submissions headless (npm run grade -- --help)
+  bench [...]            benchmarks (npm run bench -- --help)
+Exit status: 2 on a bad command line; otherwise the command's own.`;
+
+// name -> [what it does with its arguments, the options it takes]; `null` options: the command
+// reads its arguments itself (or passes them on: test-cpus to pytest).
 const commands = {
-  start,
-  dev: devCmd,
-  test,
-  lessons,
-  grade,
-  bench,
-  "test-cpus": testCpus,
-  build: () => {
+  start: [start, {}],
+  dev: [devCmd, {}],
+  test: [test, {}],
+  lessons: [lessons, null],
+  grade: [grade, null],
+  bench: [bench, null],
+  "test-cpus": [testCpus, null],
+  build: [(_, v) => {
     setup();
-    build({ force: process.argv.includes("--force") });
-  },
-  setup,
+    build({ force: Boolean(v.force) });
+  }, { force: { type: "boolean" } }],
+  setup: [setup, {}],
 };
 
 const [cmd, ...rest] = process.argv.slice(2);
-if (!commands[cmd]) die(`unknown command ${cmd}; one of: ${Object.keys(commands).join(", ")}`);
-await commands[cmd](rest);
+const { opts, exit } = parseOrUsage(() => {
+  if (cmd === "--help" || cmd === "-h") return { help: true };
+  if (!Object.hasOwn(commands, cmd ?? "")) throw new UsageError(cmd ? `unknown command ${cmd}` : "give a command");
+  const options = commands[cmd][1];
+  return options ? parseCommandLine(rest, { options }).values : {};
+}, CLI_USAGE);
+if (exit !== undefined) process.exit(exit);
+await commands[cmd][0](rest, opts);

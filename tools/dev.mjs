@@ -10,6 +10,7 @@
 import { spawn } from "node:child_process";
 import { cpSync, createReadStream, existsSync, mkdirSync, readFileSync, rmSync, statSync } from "node:fs";
 import { basename, join, relative, resolve, sep } from "node:path";
+import { isMain, parseCommandLine, parseOrUsage } from "./args.mjs";
 import { jsonLinesChild } from "./json-lines.mjs";
 import { watchTree } from "./watch.mjs";
 import { venvPython } from "./venv.mjs";
@@ -252,6 +253,12 @@ export async function dev({ root = ROOT, dist = join(ROOT, "dist"), overlay = jo
   };
 }
 
-if (import.meta.url === `file://${process.argv[1]}`) {
+const USAGE = `usage: node tools/dev.mjs   (serves dist/ at PORT, default 8000, rebuilding what changes;
+       npm run dev builds dist/ first)
+  --help                 this text`;
+
+if (isMain(import.meta.url)) {
+  const { exit } = parseOrUsage(() => parseCommandLine(process.argv.slice(2)).values, USAGE);
+  if (exit !== undefined) process.exit(exit);
   await dev({ port: Number(process.env.PORT || 8000) }); // `npm run dev` builds dist/ first
 }

@@ -1,15 +1,5 @@
-// Headless grading in the students' own runtime:
-//   npm run grade -- <files or folders> [--out DIR] [--shard i/n] [--jobs N] [--grader-dir DIR]
-//                    [--cell-timeout S] [--notebook-timeout S] [--student-from metadata|filename]
-//                    [--lesson ID]   (grade every file against lesson ID, e.g. one folder per lesson)
-//                    [--marks FILE]  (merge rubric marks, CSV or JSON; without submissions: only
-//                                     merge them into OUT's gradebook, no re-grading)
-//                    [--lms-points authoritative|all]  (the LMS exports without the advisory points
-//                                     of instant-feedback exercises, the default, or with every point)
-//                    [--ahead N]     (N fresh browser contexts opened ahead of need; default 0:
-//                                     each attempt's own browser on its job's emptied profile)
-//                    [--no-scan]     (leave out the static scan of answer cells: for testing that
-//                                     the judge split alone keeps grades honest; never for a class)
+// Headless grading in the students' own runtime: `npm run grade -- <files or folders> [options]`
+// (GRADE_USAGE below, or `npm run grade -- --help`).
 //
 // Execute untrusted, judge trusted (py/rlf/grading/judge.py). A judge process (CPython, never
 // runs student code) plans each submission from the instructor's master file (build/grader/,
@@ -38,47 +28,61 @@ import { execute, loadKernelPage, openKernelHost, startKernel } from "./kernel-e
 import { printable, reportedBy } from "./run-lessons.mjs";
 import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
+import { numberOption, parseCommandLine, parseOrUsage, UsageError } from "./args.mjs";
 import { jsonLinesChild } from "./json-lines.mjs";
 import { whoSubmitted } from "./submission-id.mjs";
 import { venvPython } from "./venv.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 
+export const GRADE_USAGE = `usage: npm run grade -- <files or folders of .ipynb> [options]
+       (or node tools/grade-main.mjs …, on a machine where the site is built already)
+  --out DIR              where records, gradebook and feedback go (default: grades)
+  --shard i/n            grade the i-th of n equal parts of the batch (default 1/1)
+  --jobs N               submissions graded at a time (default 2)
+  --ahead N              N fresh browser contexts opened ahead of need (default 0: each attempt's
+                         own browser on its job's emptied profile)
+  --grader-dir DIR       the masters (default: build/grader)
+  --cell-timeout S       seconds a cell may run (default 60)
+  --notebook-timeout S   seconds a submission may run (default 600)
+  --student-from metadata|filename   where the student id comes from (default metadata)
+  --lesson ID            grade every file against lesson ID (e.g. one folder per lesson)
+  --marks FILE           merge rubric marks, CSV or JSON (repeatable); without submissions: only
+                         merge them into OUT's gradebook, no re-grading
+  --lms-points authoritative|all     the LMS exports without the advisory points of
+                         instant-feedback exercises (the default) or with every point
+  --no-resume            grade everything again (default: keep the records already in OUT)
+  --no-scan              leave out the static scan of answer cells: for testing that the judge
+                         split alone keeps grades honest; never for a class
+  --help                 this text
+Exit status: 0 when every submission got a grade (whatever the grade), 2 when grading itself
+failed for some submission, 1 on bad arguments.`;
+
+const GRADE_OPTIONS = {
+  out: { type: "string" }, shard: { type: "string" }, jobs: { type: "string" }, ahead: { type: "string" },
+  "grader-dir": { type: "string" }, "cell-timeout": { type: "string" }, "notebook-timeout": { type: "string" },
+  "student-from": { type: "string" }, lesson: { type: "string" }, marks: { type: "string", multiple: true },
+  "lms-points": { type: "string" }, "no-resume": { type: "boolean" }, "no-scan": { type: "boolean" },
+};
+
+// The grader's options from its command line; a bad one throws a UsageError.
 export function parseArgs(argv) {
-  const opts = { inputs: [], out: resolve("grades"), shard: [1, 1], jobs: 2, graderDir: join(ROOT, "build", "grader"),
-    cellTimeout: 60, notebookTimeout: 600, studentFrom: "metadata", marks: [], resume: true, scan: true,
-    lmsPoints: "authoritative", ahead: 0 };
-  for (let i = 0; i < argv.length; i++) {
-    const a = argv[i];
-    const next = () => {
-      if (i + 1 >= argv.length) throw new Error(`${a} needs a value`);
-      return argv[++i];
-    };
-    if (a === "--") continue; // `node tools/cli.mjs grade -- …` passes it through
-    if (a === "--out") opts.out = resolve(next());
-    else if (a === "--shard") {
-      const m = /^(\d+)\/(\d+)$/.exec(next());
-      if (!m || +m[1] < 1 || +m[1] > +m[2]) throw new Error("--shard takes i/n with 1 <= i <= n, e.g. --shard 2/8");
-      opts.shard = [+m[1], +m[2]];
-    } else if (a === "--jobs") opts.jobs = Math.max(1, Number(next()));
-    else if (a === "--ahead") opts.ahead = Math.max(0, Number(next()));
-    else if (a === "--grader-dir") opts.graderDir = resolve(next());
-    else if (a === "--cell-timeout") opts.cellTimeout = Number(next());
-    else if (a === "--notebook-timeout") opts.notebookTimeout = Number(next());
-    else if (a === "--student-from") opts.studentFrom = next();
-    else if (a === "--lesson") opts.lesson = next();
-    else if (a === "--marks") opts.marks.push(resolve(next()));
-    else if (a === "--lms-points") {
-      opts.lmsPoints = next();
-      if (!["all", "authoritative"].includes(opts.lmsPoints)) throw new Error(`--lms-points is all or authoritative, not ${opts.lmsPoints}`);
-    }
-    else if (a === "--no-resume") opts.resume = false;
-    else if (a === "--no-scan") opts.scan = false;
-    else if (a.startsWith("--")) throw new Error(`unknown option ${a}`);
-    else opts.inputs.push(resolve(a));
+  const { values: v, positionals } = parseCommandLine(argv, { options: GRADE_OPTIONS, positionals: true });
+  if (v.help) return { help: true };
+  const opts = { inputs: positionals.map((p) => resolve(p)), out: resolve(v.out ?? "grades"), shard: [1, 1],
+    jobs: Math.max(1, numberOption(v, "jobs") ?? 2), graderDir: v["grader-dir"] ? resolve(v["grader-dir"]) : join(ROOT, "build", "grader"),
+    cellTimeout: numberOption(v, "cell-timeout") ?? 60, notebookTimeout: numberOption(v, "notebook-timeout") ?? 600,
+    studentFrom: v["student-from"] ?? "metadata", marks: (v.marks ?? []).map((m) => resolve(m)), resume: !v["no-resume"],
+    scan: !v["no-scan"], lmsPoints: v["lms-points"] ?? "authoritative", ahead: Math.max(0, numberOption(v, "ahead") ?? 0),
+    ...(v.lesson !== undefined ? { lesson: v.lesson } : {}) };
+  if (v.shard !== undefined) {
+    const m = /^(\d+)\/(\d+)$/.exec(v.shard);
+    if (!m || +m[1] < 1 || +m[1] > +m[2]) throw new UsageError("--shard takes i/n with 1 <= i <= n, e.g. --shard 2/8");
+    opts.shard = [+m[1], +m[2]];
   }
-  if (!opts.inputs.length && !opts.marks.length) throw new Error("give the submissions to grade: files or folders of .ipynb");
-  if (!["metadata", "filename"].includes(opts.studentFrom)) throw new Error("--student-from is metadata or filename");
+  if (!["all", "authoritative"].includes(opts.lmsPoints)) throw new UsageError(`--lms-points is all or authoritative, not ${opts.lmsPoints}`);
+  if (!opts.inputs.length && !opts.marks.length) throw new UsageError("give the submissions to grade: files or folders of .ipynb");
+  if (!["metadata", "filename"].includes(opts.studentFrom)) throw new UsageError("--student-from is metadata or filename");
   return opts;
 }
 
@@ -694,14 +698,12 @@ export function gradingSlot(proxyUrl, { quiet = false } = {}) {
   };
 }
 
-export async function runGradeCli(argv) {
-  let opts;
-  try {
-    opts = parseArgs(argv);
-  } catch (err) {
-    process.stderr.write(`[grade] ${err.message}\n`);
-    return 1;
-  }
+// The grader's command line (tools/cli.mjs, tools/grade-main.mjs, the specs). `prepare` runs
+// once the arguments are known to be good (tools/cli.mjs: set-up and build).
+export async function runGradeCli(argv, { prepare } = {}) {
+  const { opts, exit } = parseOrUsage(() => parseArgs(argv), GRADE_USAGE, 1);
+  if (exit !== undefined) return exit;
+  prepare?.();
   if (!opts.inputs.length) return writeGradebook(opts) ? 0 : 1; // --marks only: merge, no re-grading
   // SIGTERM (a CI runner's cancel, `kill`, a container stop) stops the grader as Ctrl+C does:
   // every record written so far is kept and the same command resumes from them. Without this,

@@ -2,15 +2,14 @@
 // every code cell through the notebook's own commands, and reports errors by lesson, cell index
 // and traceback. Writes per-lesson timings (navigation -> kernel idle, run-all) as JSON.
 //
-//   npm run lessons                         every built lesson
-//   npm run lessons -- path/to/x.md|.ipynb  any notebook (uploaded into the browser's storage)
-//   options: --out FILE (default reports/lessons.json)  --cell-timeout S  --lesson-timeout S
+// `npm run lessons [-- options] [notebooks]` (LESSONS_USAGE below).
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { createServer } from "node:net";
 import { tmpdir } from "node:os";
 import { basename, dirname, extname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import { spawnSync } from "node:child_process";
+import { isMain, numberOption, parseCommandLine, parseOrUsage } from "./args.mjs";
 import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
 import { venvPython } from "./venv.mjs";
@@ -365,15 +364,27 @@ export function formatFailure(r) {
   return [`FAIL ${printable(r.lesson)} (${where}): ${printable(r.error.ename, 200)}: ${printable(r.error.evalue, 2000)}`, ...tb].join("\n");
 }
 
-export async function runLessonsCli(argv) {
-  const opts = { out: join(ROOT, "reports", "lessons.json"), files: [], cellTimeout: 300, kernelTimeout: 240 };
-  for (let i = 0; i < argv.length; i++) {
-    const a = argv[i];
-    if (a === "--out") opts.out = resolve(argv[++i]);
-    else if (a === "--cell-timeout") opts.cellTimeout = Number(argv[++i]);
-    else if (a === "--kernel-timeout") opts.kernelTimeout = Number(argv[++i]);
-    else opts.files.push(resolve(a));
-  }
+export const LESSONS_USAGE = `usage: npm run lessons [-- [options] [path/to/x.md|x.ipynb ...]]
+  (no notebooks: every built lesson; a notebook given is uploaded into the browser's storage)
+  --out FILE             the report (default reports/lessons.json)
+  --cell-timeout S       seconds a cell may run (default 300)
+  --kernel-timeout S     seconds until the kernel is idle (default 240)
+  --help                 this text
+Exit status: 0 when every notebook ran, 1 when one failed, 2 on bad arguments.`;
+
+// The runner's options from its command line; a bad one throws a UsageError.
+export function parseLessonsArgs(argv) {
+  const { values: v, positionals } = parseCommandLine(argv, { positionals: true, options: {
+    out: { type: "string" }, "cell-timeout": { type: "string" }, "kernel-timeout": { type: "string" } } });
+  return { help: v.help, out: v.out ? resolve(v.out) : join(ROOT, "reports", "lessons.json"), files: positionals.map((f) => resolve(f)),
+    cellTimeout: numberOption(v, "cell-timeout") ?? 300, kernelTimeout: numberOption(v, "kernel-timeout") ?? 240 };
+}
+
+// `prepare` runs once the arguments are known to be good (tools/cli.mjs: set-up and build).
+export async function runLessonsCli(argv, { prepare } = {}) {
+  const { opts, exit } = parseOrUsage(() => parseLessonsArgs(argv), LESSONS_USAGE);
+  if (exit !== undefined) return exit;
+  prepare?.();
   const lessons = opts.files.length
     ? opts.files.map((f) => ({ name: basename(f).replace(/\.(md|ipynb)$/, ""), notebook: readNotebook(f) }))
     : builtLessons();
@@ -399,3 +410,5 @@ export async function runLessonsCli(argv) {
   console.log(`[lessons] report written to ${opts.out}`);
   return reports.every((r) => r.ok) ? 0 : 1;
 }
+
+if (isMain(import.meta.url)) process.exit(await runLessonsCli(process.argv.slice(2))); // the site built already

@@ -8,6 +8,7 @@ import { createReadStream, existsSync, readFileSync, readdirSync, statSync } fro
 import { createServer } from "node:http";
 import { extname, join, normalize, sep } from "node:path";
 import { gzip } from "node:zlib";
+import { isMain, parseCommandLine, parseOrUsage, UsageError } from "./args.mjs";
 
 const COMPRESSIBLE = new Set([".html", ".js", ".mjs", ".css", ".json", ".ipynb", ".wasm", ".svg", ".map", ".txt",
   ".md", ".webmanifest"]);
@@ -221,7 +222,15 @@ export function serve({ root, port = 8000, host = "127.0.0.1", announce = false,
   });
 }
 
-if (import.meta.url === `file://${process.argv[1]}`) {
-  const root = process.argv[2] || "dist";
-  await serve({ root: normalize(join(process.cwd(), root)), port: Number(process.env.PORT || 8000), announce: true });
+const USAGE = `usage: node tools/serve.mjs [ROOT]   (the folder to serve, default dist; PORT, default 8000)
+  --help                 this text`;
+
+if (isMain(import.meta.url)) {
+  const { opts, exit } = parseOrUsage(() => {
+    const { values, positionals } = parseCommandLine(process.argv.slice(2), { positionals: true });
+    if (positionals.length > 1) throw new UsageError(`unexpected argument ${positionals[1]}`);
+    return { help: values.help, root: positionals[0] || "dist" };
+  }, USAGE);
+  if (exit !== undefined) process.exit(exit);
+  await serve({ root: normalize(join(process.cwd(), opts.root)), port: Number(process.env.PORT || 8000), announce: true });
 }

@@ -6,15 +6,20 @@
 // (seconds after navigation). To compare with an older commit:
 //   git worktree add /tmp/old <commit> && cd /tmp/old && ln -s "$OLDPWD"/{node_modules,.venv,.cache} .
 //   node tools/cli.mjs build && cd - && node tools/startup-ab.mjs /tmp/old/dist dist
+import { parseCommandLine, parseOrUsage, UsageError } from "./args.mjs";
 import { median } from "./bench-summary.mjs";
 import { builtLessons, launchBrowser, waitForKernel } from "./run-lessons.mjs";
 import { precompress, serve } from "./serve.mjs";
 
-const roots = process.argv.slice(2);
-if (!roots.length) {
-  console.error("usage: node tools/startup-ab.mjs DIST_A [DIST_B ...]   (env N: warm visits, default 5)");
-  process.exit(2);
-}
+const USAGE = `usage: node tools/startup-ab.mjs DIST_A [DIST_B ...]   (env N: warm visits, default 5)
+  --help                 this text`;
+const { opts, exit } = parseOrUsage(() => {
+  const { values, positionals } = parseCommandLine(process.argv.slice(2), { positionals: true });
+  if (!values.help && !positionals.length) throw new UsageError("give the built sites to compare");
+  return { help: values.help, roots: positionals };
+}, USAGE);
+if (exit !== undefined) process.exit(exit);
+const { roots } = opts;
 const N = Number(process.env.N || 5);
 const id = builtLessons()[0].name;
 const browser = await launchBrowser();

@@ -4,8 +4,9 @@
 // before it is forwarded; every response body then shares one link of `mbit` Mbit/s with the
 // others, in 16 KB slices taken in turn from each response in flight (as TCP connections share
 // a link, roughly), so a small file asked for during a large download is not stuck behind it.
-//   node tools/throttle-proxy.mjs 10mbit [UPSTREAM_URL] [PORT]   (a person can try it too)
+//   node tools/throttle-proxy.mjs [NETWORK [UPSTREAM_URL [PORT]]]   (a person can try it too; --help)
 import { createServer, request as httpRequest } from "node:http";
+import { isMain, numberOption, parseCommandLine, parseOrUsage, UsageError } from "./args.mjs";
 
 export const NETWORKS = {
   localhost: { mbit: Infinity, latency_ms: 0, what: "no throttle (the same proxy, passing through)" },
@@ -109,8 +110,25 @@ export function throttleProxy(upstream, network = "10mbit", { port = 0, host = "
   });
 }
 
-if (import.meta.url === `file://${process.argv[1]}`) {
-  const [network = "10mbit", upstream = "http://127.0.0.1:8000/", port = "8010"] = process.argv.slice(2);
-  const { url, network: net } = await throttleProxy(upstream, network, { port: Number(port) });
-  process.stdout.write(`[rlf] ${upstream} through a ${net.what} at ${url}  (Ctrl+C to stop)\n`);
+const USAGE = `usage: node tools/throttle-proxy.mjs [NETWORK [UPSTREAM_URL [PORT]]]
+  NETWORK                ${Object.keys(NETWORKS).join(", ")} (default 10mbit)
+  UPSTREAM_URL           the site's server (default http://127.0.0.1:8000/)
+  PORT                   where the proxy listens (default 8010)
+  --help                 this text`;
+
+// NETWORK, UPSTREAM_URL and PORT from the command line; a bad one throws a UsageError.
+export function parseProxyArgs(argv) {
+  const { values, positionals } = parseCommandLine(argv, { positionals: true });
+  const [network = "10mbit", upstream = "http://127.0.0.1:8000/", port = "8010", ...more] = positionals;
+  if (more.length) throw new UsageError(`unexpected argument ${more[0]}`);
+  if (!Object.hasOwn(NETWORKS, network)) throw new UsageError(`no network ${network}: one of ${Object.keys(NETWORKS).join(", ")}`);
+  const p = numberOption({ port }, "port");
+  return { help: values.help, network, upstream, port: p };
+}
+
+if (isMain(import.meta.url)) {
+  const { opts, exit } = parseOrUsage(() => parseProxyArgs(process.argv.slice(2)), USAGE);
+  if (exit !== undefined) process.exit(exit);
+  const { url, network: net } = await throttleProxy(opts.upstream, opts.network, { port: opts.port });
+  process.stdout.write(`[rlf] ${opts.upstream} through a ${net.what} at ${url}  (Ctrl+C to stop)\n`);
 }
