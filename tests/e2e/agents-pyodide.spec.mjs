@@ -6,6 +6,7 @@ import { spawnSync } from "node:child_process";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 import { expect, test } from "@playwright/test";
+import { venvPython } from "../../tools/venv.mjs";
 
 const ROOT = join(dirname(fileURLToPath(import.meta.url)), "..", "..");
 
@@ -14,7 +15,6 @@ const SCRIPT = `
 import json
 import numpy as np
 import gymnasium as gym
-import { venvPython } from "../../tools/venv.mjs";
 from rlf.agents import train
 
 RUNS = {

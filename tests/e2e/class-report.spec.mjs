@@ -9,11 +9,11 @@ import { join } from "node:path";
 import { pathToFileURL } from "node:url";
 import { expect, test } from "@playwright/test";
 import { ROOT, seriousA11yViolations } from "./shell-helpers.mjs";
+import { venvPython } from "../../tools/venv.mjs";
 
 // A made-up class of 12 (tests/py/test_class_report.py checks the statistics by hand).
 const MAKE = String.raw`
 import sys
-import { venvPython } from "../../tools/venv.mjs";
 sys.path[:0] = ["tools", "py"]
 from class_report import write_class_report
 from rlf.grading.results import CheckResult, GradeReport

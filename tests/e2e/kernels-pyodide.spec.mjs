@@ -3,12 +3,12 @@
 import { spawnSync } from "node:child_process";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
+import { venvPython } from "../../tools/venv.mjs";
 
 const ROOT = join(import.meta.dirname, "..", "..");
 
 const PROGRAM = `
 import json, numpy as np, gymnasium as gym
-import { venvPython } from "../../tools/venv.mjs";
 from rlf.envs import FastFrozenLake, tabular_model, corridor
 from rlf.tabular import ROBUST_FROZEN_LAKE, q_learning, sarsa, value_iteration, success_probability
 from rlf.bandits import UCB1, ThompsonBernoulli, run_testbed

@@ -4,6 +4,7 @@
 import { spawnSync } from "node:child_process";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
+import { venvPython } from "../../tools/venv.mjs";
 
 const ROOT = join(import.meta.dirname, "..", "..");
 const AXE = join(ROOT, "node_modules", "axe-core", "axe.min.js");
@@ -203,7 +204,6 @@ test("bandit: pulled arms increment their counts (mouse and keyboard); compariso
 
   const expected = cpython(`
 import json
-import { venvPython } from "../../tools/venv.mjs";
 from rlf import playground as pg
 pg.bandit_compare_new("gaussian", k=10, n_runs=50, n_steps=300, seed=0)
 out = [pg.bandit_compare_run(s, p) for s, p in (("eps", 0.1), ("ucb", 1.414), ("boltzmann", 0.1), ("thompson", None))][-1]
