@@ -1,4 +1,4 @@
-// Benchmarks: `npm run bench [-- --only NAME] [--skip-pyodide] [--peers] [--out FILE]`.
+// Benchmarks: `npm run bench [-- options]` (BENCH_USAGE below, or `npm run bench -- --help`).
 // Every bench/*.py exposes run_benchmarks() -> list[dict]; each is run in CPython (.venv) and
 // inside Pyodide in headless Chromium (the site's own self-hosted Pyodide), side by side in one
 // run, plus the start-up of a lesson in the real JupyterLite UI. With --peers, the PyTorch peers
@@ -11,28 +11,43 @@ import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from 
 import { loadavg } from "node:os";
 import { basename, dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
+import { isMain, numberOption, parseCommandLine, parseOrUsage } from "./args.mjs";
 import { deepSummary, formatSummary, median } from "./bench-summary.mjs";
 import { machine as describeMachine } from "./test-times.mjs";
 import { builtLessons, launchBrowser, waitForKernel } from "./run-lessons.mjs";
 import { precompress, serve } from "./serve.mjs";
 import { lessonStartNetwork } from "./bench-network.mjs";
+import { venvPython } from "./venv.mjs";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
-const PY = join(ROOT, ".venv", "bin", "python");
+const PY = venvPython();
 const PEERS_VENV = process.env.RLF_PEERS_VENV ? resolve(process.env.RLF_PEERS_VENV) : join(ROOT, ".venv-peers");
-const PEERS_PY = join(PEERS_VENV, "bin", "python");
+const PEERS_PY = venvPython(PEERS_VENV);
 const PEERS_DIR = join(ROOT, "bench", "peers");
 
 const load = () => loadavg().map((x) => +x.toFixed(2));
 
+// A bench file's function run in a Python process: `fn(**kwargs)` of `file`, its JSON result
+// printed after RESULT on stdout, whatever else the file prints (progress, warnings).
+const RESULT = "@@RESULT@@";
+function benchCall(file, kwargs, fn, { rlf }) {
+  const code = `import json, runpy, sys; ${rlf ? 'sys.path.insert(0, "py"); ' : ""}m = runpy.run_path(sys.argv[1], run_name="bench");`
+    + ` print(${JSON.stringify(RESULT)} + json.dumps(m[sys.argv[3]](**json.loads(sys.argv[2]))))`;
+  return ["-c", code, file, JSON.stringify(kwargs), fn];
+}
+
+// What a bench call returned: the JSON after RESULT; `failure()` is thrown when it exited
+// with an error or printed no result.
+export function benchResult(status, stdout, failure) {
+  const line = (stdout || "").split("\n").find((l) => l.startsWith(RESULT));
+  if (status !== 0 || !line) throw new Error(failure());
+  return JSON.parse(line.slice(RESULT.length));
+}
+
 function cpythonRun(file, kwargs, fn = "run_benchmarks") {
-  const code = `import json, runpy, sys; sys.path.insert(0, "py"); m = runpy.run_path(sys.argv[1], run_name="bench");`
-    + ` print("@@RESULT@@" + json.dumps(m[sys.argv[3]](**json.loads(sys.argv[2]))))`;
-  const r = spawnSync(PY, ["-c", code, file, JSON.stringify(kwargs), fn], { cwd: ROOT, encoding: "utf8",
+  const r = spawnSync(PY, benchCall(file, kwargs, fn, { rlf: true }), { cwd: ROOT, encoding: "utf8",
     env: { ...process.env, OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1" }, maxBuffer: 1 << 26 });
-  const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
-  if (r.status !== 0 || !line) throw new Error(`${basename(file)} failed in CPython:\n${(r.stderr || "").slice(-3000)}`);
-  return JSON.parse(line.slice("@@RESULT@@".length));
+  return benchResult(r.status, r.stdout, () => `${basename(file)} failed in CPython:\n${(r.stderr || "").slice(-3000)}`);
 }
 
 // .venv-peers: torch, stable-baselines3 (never in .venv, never a course dependency). Returns the
@@ -63,18 +78,25 @@ function ensurePeersVenv() {
   return PEERS_PY;
 }
 
-// One peer script in .venv-peers. Progress goes to the terminal (stderr); no OMP/MKL thread
-// variables, so that torch's default thread count is its own (the rows say which was used).
+// One peer script in .venv-peers; resolves to its rows. Progress goes to the terminal (stderr);
+// no OMP/MKL thread variables, so that torch's default thread count is its own (the rows say
+// which was used).
 function peerRun(python, file, kwargs) {
-  const code = `import json, runpy, sys; m = runpy.run_path(sys.argv[1], run_name="bench");`
-    + ` print("@@RESULT@@" + json.dumps(m["run_benchmarks"](**json.loads(sys.argv[2]))))`;
   const env = { ...process.env };
   for (const k of ["OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"]) delete env[k];
-  const r = spawnSync(python, ["-c", code, file, JSON.stringify(kwargs)], { cwd: ROOT, encoding: "utf8", env,
-    stdio: ["ignore", "pipe", "inherit"], maxBuffer: 1 << 26 });
-  const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
-  if (r.status !== 0 || !line) throw new Error(`${basename(file)} failed in .venv-peers (exit ${r.status}; its traceback is above)`);
-  return JSON.parse(line.slice("@@RESULT@@".length));
+  return new Promise((res, rej) => {
+    const child = spawn(python, benchCall(file, kwargs, "run_benchmarks", { rlf: false }), { cwd: ROOT, env, stdio: ["ignore", "pipe", "inherit"] });
+    let out = "";
+    child.stdout.on("data", (d) => { out += d; });
+    child.on("error", rej);
+    child.on("close", (status) => {
+      try {
+        res(benchResult(status, out, () => `${basename(file)} failed in .venv-peers (exit ${status}; its traceback is above)`));
+      } catch (err) {
+        rej(err);
+      }
+    });
+  });
 }
 
 // One Pyodide kept open for many calls (the interleaved deep-RL rounds): loaded once, then
@@ -131,7 +153,7 @@ async function deepInterleaved({ file, spec, browser, url, python, opts, results
       for (const [name, peerSpec] of i < nPeer ? peers : []) {
         try {
           const pk = { ...(peerSpec.kwargs || {}), seeds: [seed], ...(opts.peerAgents && "agents" in (peerSpec.kwargs || {}) ? { agents: opts.peerAgents } : {}) };
-          for (const row of peerRun(python, join(PEERS_DIR, name), pk)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
+          for (const row of await peerRun(python, join(PEERS_DIR, name), pk)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
         } catch (err) {
           console.error(`[bench] ${err.message}`);
           peerErrors.push({ file: `peers/${name}`, seed, error: err.message });
@@ -145,24 +167,6 @@ async function deepInterleaved({ file, spec, browser, url, python, opts, results
     if (session) await session.close();
   }
   return peers.map(([name]) => name);
-}
-
-// peerRun, asynchronously (for --parallel): resolves to its rows.
-function peerRunAsync(python, file, kwargs) {
-  const code = `import json, runpy, sys; m = runpy.run_path(sys.argv[1], run_name="bench");`
-    + ` print("@@RESULT@@" + json.dumps(m["run_benchmarks"](**json.loads(sys.argv[2]))))`;
-  const env = { ...process.env };
-  for (const k of ["OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"]) delete env[k];
-  return new Promise((res, rej) => {
-    const child = spawn(python, ["-c", code, file, JSON.stringify(kwargs)], { cwd: ROOT, env, stdio: ["ignore", "pipe", "inherit"] });
-    let out = "";
-    child.stdout.on("data", (d) => { out += d; });
-    child.on("close", (status) => {
-      const line = out.split("\n").find((l) => l.startsWith("@@RESULT@@"));
-      if (status !== 0 || !line) rej(new Error(`${basename(file)} failed in .venv-peers (exit ${status}; its traceback is above)`));
-      else res(JSON.parse(line.slice("@@RESULT@@".length)));
-    });
-  });
 }
 
 // --parallel: every (seed, side) run at once -- one Pyodide page per seed for ours, one process
@@ -188,7 +192,7 @@ async function deepParallel({ file, spec, browser, url, python, opts, results, p
     }
     for (const [name, peerSpec] of i < nPeer ? peers : []) {
       const pk = { ...(peerSpec.kwargs || {}), seeds: [seed], ...(opts.peerAgents && "agents" in (peerSpec.kwargs || {}) ? { agents: opts.peerAgents } : {}) };
-      jobs.push(peerRunAsync(python, join(PEERS_DIR, name), pk).then(
+      jobs.push(peerRun(python, join(PEERS_DIR, name), pk).then(
         (rows) => { for (const row of rows) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}`, parallel: true }); },
         (err) => { console.error(`[bench] ${err.message}`); peerErrors.push({ file: `peers/${name}`, seed, error: err.message }); }));
     }
@@ -436,19 +440,17 @@ async function widgetLatency(browser, baseUrl, log) {
     });
 
     if (external.length) throw new Error(`requests off the site: ${external.slice(0, 5).join(", ")}`);
+    const latency = (name, what, ms, goal) => ({ name, runtime: "jupyterlite", what, n: ms.length,
+      median_ms: pct(ms, 0.5), p95_ms: pct(ms, 0.95), ...(goal ? { goal_median_ms: goal } : {}) });
+    const rate = (name, what, updates, episodes) => ({ name, runtime: "jupyterlite", what,
+      updates_per_s: +updates.toFixed(1), episodes_per_s: Math.round(episodes), goal_updates_per_s: 10 });
     const rows = [
-      { name: "widget-click", runtime: "jupyterlite", what: "state click -> Q-values + backup redrawn", n: r.click.length,
-        median_ms: pct(r.click, 0.5), p95_ms: pct(r.click, 0.95), goal_median_ms: 100 },
-      { name: "widget-slider", runtime: "jupyterlite", what: "alpha change -> 1,000 episodes retrained, redrawn", n: r.slider.length,
-        median_ms: pct(r.slider, 0.5), p95_ms: pct(r.slider, 0.95) },
-      { name: "widget-play", runtime: "jupyterlite", what: "redraws per second while Play trains", updates_per_s: +r.updates_per_s.toFixed(1),
-        episodes_per_s: Math.round(r.episodes_per_s), goal_updates_per_s: 10 },
-      { name: "widget-backup-click", runtime: "jupyterlite", what: "BackupWidget: state click -> its backup diagram redrawn (5x5 grid)", n: r.backupClick.length,
-        median_ms: pct(r.backupClick, 0.5), p95_ms: pct(r.backupClick, 0.95), goal_median_ms: 100 },
-      { name: "widget-bandit-pull", runtime: "jupyterlite", what: "BanditWidget: arm pull -> its Plotly charts redrawn (5 arms)", n: r.pulls.length,
-        median_ms: pct(r.pulls, 0.5), p95_ms: pct(r.pulls, 0.95) },
-      { name: "widget-curve-play", runtime: "jupyterlite", what: "LearningCurveWidget: redraws per second while Play runs", updates_per_s: +r.curve_updates_per_s.toFixed(1),
-        episodes_per_s: Math.round(r.curve_episodes_per_s), goal_updates_per_s: 10 },
+      latency("widget-click", "state click -> Q-values + backup redrawn", r.click, 100),
+      latency("widget-slider", "alpha change -> 1,000 episodes retrained, redrawn", r.slider),
+      rate("widget-play", "redraws per second while Play trains", r.updates_per_s, r.episodes_per_s),
+      latency("widget-backup-click", "BackupWidget: state click -> its backup diagram redrawn (5x5 grid)", r.backupClick, 100),
+      latency("widget-bandit-pull", "BanditWidget: arm pull -> its Plotly charts redrawn (5 arms)", r.pulls),
+      rate("widget-curve-play", "LearningCurveWidget: redraws per second while Play runs", r.curve_updates_per_s, r.curve_episodes_per_s),
     ].map((row) => ({ ...row, load_start: l0, load_end: load() }));
     for (const row of rows) console.log(`[bench]   ${row.name}: ${row.median_ms != null ? `median ${row.median_ms} ms, p95 ${row.p95_ms} ms` : `${row.updates_per_s} updates/s, ${row.episodes_per_s} episodes/s`}`);
     return rows;
@@ -569,32 +571,61 @@ async function gradeThroughput(opts) {
   return rows;
 }
 
-export async function runBenchCli(argv) {
-  const opts = { out: join(ROOT, "reports", "bench.json"), only: null, pyodide: true, repeats: 3 };
-  for (let i = 0; i < argv.length; i++) {
-    if (argv[i] === "--out") opts.out = resolve(argv[++i]);
-    else if (argv[i] === "--only") opts.only = argv[++i];
-    else if (argv[i] === "--skip-pyodide") opts.pyodide = false;
-    else if (argv[i] === "--parallel") opts.parallel = true; // deep_bench: all seeds' runs at once (ours in Pyodide, peers)
-    else if (argv[i] === "--skip-cpython") opts.cpython = false; // deep_bench: ours in Pyodide only
-    else if (argv[i] === "--repeats") opts.repeats = Number(argv[++i]);
-    else if (argv[i] === "--peers") opts.peers = true;
-    else if (argv[i] === "--peer") opts.peer = argv[++i]; // only peer files whose name contains this
-    else if (argv[i] === "--peer-agents") opts.peerAgents = argv[++i].split(","); // e.g. ppo
-    else if (argv[i] === "--seeds") opts.seeds = Number(argv[++i]); // held-out seeds for ours (deep_bench)
-    else if (argv[i] === "--peer-seeds") opts.peerSeeds = Number(argv[++i]); // of those, how many the peers run
-    else if (argv[i] === "--budget") opts.budget = Number(argv[++i]); // override our step budget (smoke runs)
-    else if (argv[i] === "--agents") opts.agents = argv[++i].split(","); // deep_bench agents, e.g. dqn,ppo
-    else if (argv[i] === "--jobs") opts.jobs = Number(argv[++i]); // grade: submissions at a time
-    else if (argv[i] === "--grade-n") opts.gradeN = Number(argv[++i]); // grade: copies of each of the 5 kinds
-    else if (argv[i] === "--ahead") opts.ahead = Number(argv[++i]); // grade: only this --ahead (default: 0 and --jobs, interleaved)
-    else if (argv[i] === "--grade-repeats") opts.gradeRepeats = Number(argv[++i]); // grade: runs of each setting (default 2)
-    else if (argv[i] === "--network") opts.network = argv[++i].split(","); // lesson-start: 10mbit, 3g (tools/bench-network.mjs)
-    else if (argv[i] === "--throttled-repeats") opts.throttledRepeats = Number(argv[++i]); // lesson-start --network: visits per slow link (default 1)
-    else if (argv[i] === "--lesson") opts.lesson = argv[++i]; // lesson-start: which lesson (default the first)
-    else if (argv[i] === "--root") opts.root = resolve(argv[++i]); // serve another built site (a before/after run)
-    else if (argv[i] === "--baseline") opts.baseline = argv[++i]; // grade: this revision's grader against the current one
-  }
+export const BENCH_USAGE = `usage: npm run bench [-- options]
+  --out FILE             the report (default reports/bench.json)
+  --only NAME            only the bench files whose name contains NAME, or one of lesson-start,
+                         widget, print-flood, grade (default: everything)
+  --skip-pyodide         no browser: CPython only
+  --repeats N            lesson start-up visits (default 3)
+  --root DIR             serve another built site (a before/after run)
+ deep RL (bench/deep_bench.py):
+  --agents A,B           which agents, e.g. dqn,ppo
+  --seeds N              held-out seeds for ours
+  --budget STEPS         our step budget (smoke runs)
+  --parallel             all seeds' runs at once (ours in Pyodide, peers)
+  --skip-cpython         ours in Pyodide only
+  --peers                also the PyTorch peers (bench/peers, in .venv-peers)
+  --peer NAME            only peer files whose name contains NAME
+  --peer-agents A,B      the peers' agents, e.g. ppo
+  --peer-seeds N         of the held-out seeds, how many the peers run
+ grading (--only grade):
+  --jobs N               submissions at a time (default 2)
+  --grade-n N            copies of each of the 5 kinds of submission (default 4)
+  --ahead N              only this --ahead (default: 0 and --jobs, interleaved)
+  --grade-repeats N      runs of each setting (default 2)
+  --baseline REV         REV's grader against the current one
+ lesson start-up (--only lesson-start):
+  --network A,B          over throttled links: 10mbit, 3g (tools/bench-network.mjs)
+  --throttled-repeats N  visits per slow link (default 1)
+  --lesson ID            which lesson (default the first)
+ README figures: npm run bench -- --readme [--from REPORT] [--check]  (tools/bench-readme.mjs)
+  --help                 this text
+Exit status: 0, 1 when a peer failed, 2 on bad arguments.`;
+
+const BENCH_OPTIONS = Object.fromEntries([
+  ...["out", "only", "repeats", "root", "agents", "seeds", "budget", "peer", "peer-agents", "peer-seeds", "jobs", "grade-n",
+    "ahead", "grade-repeats", "baseline", "network", "throttled-repeats", "lesson"].map((k) => [k, { type: "string" }]),
+  ...["skip-pyodide", "parallel", "skip-cpython", "peers"].map((k) => [k, { type: "boolean" }]),
+]);
+
+// The bench's options from its command line; a bad one throws a UsageError.
+export function parseBenchArgs(argv) {
+  const { values: v } = parseCommandLine(argv, { options: BENCH_OPTIONS });
+  const list = (k) => (v[k] === undefined ? undefined : v[k].split(","));
+  const opts = { help: v.help, out: v.out ? resolve(v.out) : join(ROOT, "reports", "bench.json"), only: v.only ?? null,
+    pyodide: !v["skip-pyodide"], repeats: numberOption(v, "repeats") ?? 3, parallel: v.parallel, cpython: v["skip-cpython"] ? false : undefined,
+    peers: v.peers, peer: v.peer, peerAgents: list("peer-agents"), seeds: numberOption(v, "seeds"), peerSeeds: numberOption(v, "peer-seeds"),
+    budget: numberOption(v, "budget"), agents: list("agents"), jobs: numberOption(v, "jobs"), gradeN: numberOption(v, "grade-n"),
+    ahead: numberOption(v, "ahead"), gradeRepeats: numberOption(v, "grade-repeats"), network: list("network"),
+    throttledRepeats: numberOption(v, "throttled-repeats"), lesson: v.lesson, root: v.root ? resolve(v.root) : undefined, baseline: v.baseline };
+  return Object.fromEntries(Object.entries(opts).filter(([, x]) => x !== undefined)); // as if never given
+}
+
+// `prepare` runs once the arguments are known to be good (tools/cli.mjs: set-up and build).
+export async function runBenchCli(argv, { prepare } = {}) {
+  const { opts, exit } = parseOrUsage(() => parseBenchArgs(argv), BENCH_USAGE);
+  if (exit !== undefined) return exit;
+  prepare?.();
   const dir = join(ROOT, "bench");
   const files = (existsSync(dir) ? readdirSync(dir) : []).filter((f) => f.endsWith(".py") && !f.startsWith("_"))
     .filter((f) => !opts.only || f.includes(opts.only)).map((f) => join(dir, f));
@@ -639,7 +670,7 @@ export async function runBenchCli(argv) {
       console.log(`[bench] peers/${name}: CPython + PyTorch (.venv-peers, native)`);
       try {
         const kwargs = { ...(spec.kwargs || {}), ...(opts.peerAgents ? { agents: opts.peerAgents } : {}) };
-        for (const row of peerRun(python, file, kwargs)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
+        for (const row of await peerRun(python, file, kwargs)) results.push({ ...row, peer: true, runtime: "cpython-torch", file: `peers/${name}` });
       } catch (err) {
         console.error(`[bench] ${err.message}`);
         peerErrors.push({ file: `peers/${name}`, error: err.message });
@@ -681,3 +712,5 @@ export async function runBenchCli(argv) {
   console.log(`[bench] written to ${opts.out} (load average at start ${loadStart.join(" ")}, at end ${report.machine.load_end.join(" ")})`);
   return peerErrors.length ? 1 : 0;
 }
+
+if (isMain(import.meta.url)) process.exit(await runBenchCli(process.argv.slice(2))); // the site built already

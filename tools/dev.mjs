@@ -9,9 +9,11 @@
 // the student site of the last full build, so nothing of the instructor build can be deployed.
 import { spawn } from "node:child_process";
 import { cpSync, createReadStream, existsSync, mkdirSync, readFileSync, rmSync, statSync } from "node:fs";
-import { createInterface } from "node:readline";
-import { basename, extname, join, relative, resolve, sep } from "node:path";
+import { basename, join, relative, resolve, sep } from "node:path";
+import { isMain, parseCommandLine, parseOrUsage } from "./args.mjs";
+import { jsonLinesChild } from "./json-lines.mjs";
 import { watchTree } from "./watch.mjs";
+import { venvPython } from "./venv.mjs";
 
 const ROOT = resolve(import.meta.dirname, "..");
 const log = (msg) => process.stdout.write(`[dev] ${msg}\n`);
@@ -79,48 +81,25 @@ export function injectClient(html) {
   return html.includes("</body>") ? html.replace("</body>", `${tag}</body>`) : html + tag;
 }
 
-// The Python worker: one JSON request per line, one JSON answer per line, in order.
+// The Python worker (tools/dev_worker.py): JSON lines both ways. A worker that died answers
+// every request with its exit, as a failed rebuild.
 function startWorker(python) {
-  const child = spawn(python, [join(ROOT, "tools", "dev_worker.py")], { cwd: ROOT, stdio: ["pipe", "pipe", "inherit"] });
-  const waiting = [];
-  let markReady;
-  const ready = new Promise((r) => (markReady = r));
-  createInterface({ input: child.stdout }).on("line", (line) => {
-    if (line === '{"ready": true}') return markReady();
-    const w = waiting.shift();
-    if (!w) return;
-    try {
-      w.resolve(JSON.parse(line));
-    } catch {
-      w.resolve({ ok: false, error: `dev worker said: ${line}` });
-    }
-  });
-  child.on("exit", (code) => {
-    markReady();
-    for (const w of waiting.splice(0)) w.resolve({ ok: false, error: `the dev worker exited (${code})` });
-  });
+  const worker = jsonLinesChild(python, [join(ROOT, "tools", "dev_worker.py")], { cwd: ROOT, name: "the dev worker",
+    onOther: (line) => process.stderr.write(`[dev] the dev worker said: ${line}\n`) });
   return {
-    ready,
-    ask(req) {
-      return new Promise((res) => {
-        waiting.push({ resolve: res });
-        child.stdin.write(JSON.stringify(req) + "\n");
-      });
-    },
-    stop: () => child.kill(),
+    ready: worker.ready,
+    ask: (req) => worker.ask(req).catch((err) => ({ ok: false, error: err.message })),
+    stop: worker.kill,
   };
 }
-
-const TYPES = { ".html": "text/html; charset=utf-8", ".js": "text/javascript", ".mjs": "text/javascript", ".css": "text/css",
-  ".json": "application/json", ".ipynb": "application/json", ".whl": "application/zip", ".svg": "image/svg+xml", ".wasm": "application/wasm" };
 
 // dist/ must be built (tools/cli.mjs dev builds it first). root: the sources to watch.
 export async function dev({ root = ROOT, dist = join(ROOT, "dist"), overlay = join(ROOT, "build", "dev-overlay"), port = 8000, python, quiet = false } = {}) {
   const say = quiet ? () => {} : log;
   rmSync(overlay, { recursive: true, force: true }); // what the last full build made is current
   mkdirSync(overlay, { recursive: true });
-  const { serve, resolvePath } = await import("./serve.mjs");
-  const worker = startWorker(python ?? join(ROOT, ".venv", "bin", "python"));
+  const { contentType, serve, resolvePath } = await import("./serve.mjs");
+  const worker = startWorker(python ?? venvPython());
   await worker.ready; // jupytext and the grading pipeline imported once, before the first edit
   const clients = new Set();
   const errors = new Map(); // file -> error message
@@ -160,7 +139,7 @@ export async function dev({ root = ROOT, dist = join(ROOT, "dist"), overlay = jo
       return res.end(injectClient(readFileSync(file, "utf8")));
     }
     if (fresh) {
-      res.writeHead(200, { "content-type": TYPES[extname(fresh)] ?? "application/octet-stream", "cache-control": "no-store",
+      res.writeHead(200, { "content-type": contentType(fresh), "cache-control": "no-store",
         "content-length": statSync(fresh).size });
       return req.method === "HEAD" ? res.end() : createReadStream(fresh).pipe(res);
     }
@@ -274,6 +253,12 @@ export async function dev({ root = ROOT, dist = join(ROOT, "dist"), overlay = jo
   };
 }
 
-if (import.meta.url === `file://${process.argv[1]}`) {
+const USAGE = `usage: node tools/dev.mjs   (serves dist/ at PORT, default 8000, rebuilding what changes;
+       npm run dev builds dist/ first)
+  --help                 this text`;
+
+if (isMain(import.meta.url)) {
+  const { exit } = parseOrUsage(() => parseCommandLine(process.argv.slice(2)).values, USAGE);
+  if (exit !== undefined) process.exit(exit);
   await dev({ port: Number(process.env.PORT || 8000) }); // `npm run dev` builds dist/ first
 }

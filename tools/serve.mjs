@@ -8,6 +8,7 @@ import { createReadStream, existsSync, readFileSync, readdirSync, statSync } fro
 import { createServer } from "node:http";
 import { extname, join, normalize, sep } from "node:path";
 import { gzip } from "node:zlib";
+import { isMain, parseCommandLine, parseOrUsage, UsageError } from "./args.mjs";
 
 const COMPRESSIBLE = new Set([".html", ".js", ".mjs", ".css", ".json", ".ipynb", ".wasm", ".svg", ".map", ".txt",
   ".md", ".webmanifest"]);
@@ -37,6 +38,7 @@ export async function precompress(root) {
   await Promise.all(walk(root).map((f) => fileInfo(f).gz));
 }
 
+// The Content-Type a file is sent with, by its extension (also tools/dev.mjs's overlay).
 const TYPES = {
   ".html": "text/html; charset=utf-8",
   ".js": "text/javascript; charset=utf-8",
@@ -58,6 +60,7 @@ const TYPES = {
   ".md": "text/markdown; charset=utf-8",
   ".webmanifest": "application/manifest+json",
 };
+export const contentType = (file) => TYPES[extname(file)] || "application/octet-stream";
 
 // Why a request line cannot be served, as [status, reason], or null when it can.
 const MAX_URL = 4096;
@@ -145,7 +148,7 @@ export function serve({ root, port = 8000, host = "127.0.0.1", announce = false,
     }
     const info = fileInfo(file);
     const headers = {
-      "content-type": TYPES[extname(file)] || "application/octet-stream",
+      "content-type": contentType(file),
       "cache-control": "no-cache",
       etag: info.etag,
       vary: "Accept-Encoding",
@@ -219,7 +222,15 @@ export function serve({ root, port = 8000, host = "127.0.0.1", announce = false,
   });
 }
 
-if (import.meta.url === `file://${process.argv[1]}`) {
-  const root = process.argv[2] || "dist";
-  await serve({ root: normalize(join(process.cwd(), root)), port: Number(process.env.PORT || 8000), announce: true });
+const USAGE = `usage: node tools/serve.mjs [ROOT]   (the folder to serve, default dist; PORT, default 8000)
+  --help                 this text`;
+
+if (isMain(import.meta.url)) {
+  const { opts, exit } = parseOrUsage(() => {
+    const { values, positionals } = parseCommandLine(process.argv.slice(2), { positionals: true });
+    if (positionals.length > 1) throw new UsageError(`unexpected argument ${positionals[1]}`);
+    return { help: values.help, root: positionals[0] || "dist" };
+  }, USAGE);
+  if (exit !== undefined) process.exit(exit);
+  await serve({ root: normalize(join(process.cwd(), opts.root)), port: Number(process.env.PORT || 8000), announce: true });
 }

@@ -6,6 +6,7 @@ import { spawnSync } from "node:child_process";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 import { expect, test } from "@playwright/test";
+import { venvPython } from "../../tools/venv.mjs";
 
 const ROOT = join(dirname(fileURLToPath(import.meta.url)), "..", "..");
 
@@ -48,7 +49,7 @@ json.dumps(out)
 function cpython() {
   const code = `import sys; sys.path.insert(0, "py")\nexec(compile(sys.stdin.read(), "agents", "exec"))\n`
     + `print("@@RESULT@@" + json.dumps(out))`;
-  const r = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c", code], { cwd: ROOT, input: SCRIPT, encoding: "utf8",
+  const r = spawnSync(venvPython(), ["-c", code], { cwd: ROOT, input: SCRIPT, encoding: "utf8",
     env: { ...process.env, OMP_NUM_THREADS: "1", OPENBLAS_NUM_THREADS: "1" }, maxBuffer: 1 << 26 });
   const line = (r.stdout || "").split("\n").find((l) => l.startsWith("@@RESULT@@"));
   if (r.status !== 0 || !line) throw new Error(`CPython run failed:\n${(r.stderr || "").slice(-3000)}`);

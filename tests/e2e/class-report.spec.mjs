@@ -9,6 +9,7 @@ import { join } from "node:path";
 import { pathToFileURL } from "node:url";
 import { expect, test } from "@playwright/test";
 import { ROOT, seriousA11yViolations } from "./shell-helpers.mjs";
+import { venvPython } from "../../tools/venv.mjs";
 
 // A made-up class of 12 (tests/py/test_class_report.py checks the statistics by hand).
 const MAKE = String.raw`
@@ -35,7 +36,7 @@ print(write_class_report(reps, sys.argv[1]))
 
 test("the class report opens from file:// with no network, worst exercise first, charts drawn, accessible, fits a phone", async ({ browser }) => {
   const dir = mkdtempSync(join(tmpdir(), "rlf-report-"));
-  const made = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c", MAKE, dir], { cwd: ROOT, encoding: "utf8" });
+  const made = spawnSync(venvPython(), ["-c", MAKE, dir], { cwd: ROOT, encoding: "utf8" });
   expect(made.status, made.stderr).toBe(0);
   const file = join(dir, "report.html");
   const stats = JSON.parse(readFileSync(join(dir, "report.json"), "utf8"));

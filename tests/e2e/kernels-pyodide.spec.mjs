@@ -3,6 +3,7 @@
 import { spawnSync } from "node:child_process";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
+import { venvPython } from "../../tools/venv.mjs";
 
 const ROOT = join(import.meta.dirname, "..", "..");
 
@@ -33,7 +34,7 @@ print(json.dumps(out))
 
 test("tabular kernels, bandits and student parameters: identical in CPython and Pyodide", async ({ page }) => {
   test.setTimeout(10 * 60_000);
-  const native = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c", PROGRAM], {
+  const native = spawnSync(venvPython(), ["-c", PROGRAM], {
     cwd: ROOT, encoding: "utf8", env: { ...process.env, PYTHONPATH: join(ROOT, "py") } });
   expect(native.status, native.stderr).toBe(0);
   const cpython = JSON.parse(native.stdout.trim().split("\n").pop());

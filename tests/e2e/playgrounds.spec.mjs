@@ -4,6 +4,7 @@
 import { spawnSync } from "node:child_process";
 import { join } from "node:path";
 import { expect, test } from "@playwright/test";
+import { venvPython } from "../../tools/venv.mjs";
 
 const ROOT = join(import.meta.dirname, "..", "..");
 const AXE = join(ROOT, "node_modules", "axe-core", "axe.min.js");
@@ -11,7 +12,7 @@ const READY = 180_000;
 
 // Run Python in CPython with py/ on the path; the script prints one JSON value.
 function cpython(code) {
-  const r = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c", code], { cwd: ROOT, encoding: "utf8", env: { ...process.env, PYTHONPATH: join(ROOT, "py") } });
+  const r = spawnSync(venvPython(), ["-c", code], { cwd: ROOT, encoding: "utf8", env: { ...process.env, PYTHONPATH: join(ROOT, "py") } });
   if (r.status !== 0) throw new Error(`CPython failed:\n${r.stderr}`);
   return JSON.parse(r.stdout.trim().split("\n").pop());
 }
