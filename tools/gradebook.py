@@ -1,12 +1,16 @@
 """Turn the headless grader's per-submission records into the gradebook (run by tools/grade.mjs).
 
-    python tools/gradebook.py OUT_DIR [--marks FILE ...]
+    python tools/gradebook.py OUT_DIR [--marks FILE ...] [--lms-points authoritative|all]
+                              [--canvas-ids FILE] [--canvas-id-column "SIS Login ID"|"SIS User ID"]
 
 Reads OUT_DIR/records/*.json (one per submission: the session's rlf.grade/1 report, or the
 reason grading failed, plus what the browser runner itself observed) and writes
   OUT_DIR/gradebook.csv, gradebook.json   one row per item (see rlf.grading.gradebook)
   OUT_DIR/gradebook-canvas.csv, gradebook-moodle.csv   points per student and lesson, for an LMS:
-                       the authoritative points only (--lms-points all: the advisory ones too)
+                       the authoritative points only (--lms-points all: the advisory ones too);
+                       Canvas titles are lesson ids, `s3 (4417)` where --canvas-ids FILE maps s3
+                       to Canvas assignment 4417 (rlf.grading.gradebook.parse_canvas_ids)
+  OUT_DIR/gradebook-moodle-items.csv   each Moodle grade item's maximum grade, to set up first
   OUT_DIR/gradebook-advisory.csv   the advisory (instant-feedback) points, apart
   OUT_DIR/feedback/<student>__<lesson>.txt   what the student is told (a plain id is its own
                        name; any other a bounded slug and hash: rlf.grading.ids.id_file_stem)
@@ -18,6 +22,8 @@ A missing or disagreeing student id (the runner's `identity` problems), an empty
 control characters, two files of one student and lesson, and two spellings of one id (one rule:
 rlf.grading.ids.student_key) are error verdicts, so they show in the gradebook's `errors` column.
 One record this cannot read is that submission's error verdict: every output is still written.
+A bad marks or Canvas ids file changes nothing (exit 1). Every console line is escaped
+(rlf.grading.ids.printable): a student's id or text cannot colour it or start a line of its own.
 """
 
 from __future__ import annotations
@@ -27,13 +33,24 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
-from rlf.grading.gradebook import LMS_POINTS, advisory_csv, flag_ids, lms_csv, write_csv, write_json  # noqa: E402
+from rlf.grading.gradebook import (CANVAS_ID_COLUMNS, LMS_POINTS, CanvasIdsError, advisory_csv,  # noqa: E402
+                                   check_canvas_ids, flag_ids, lms_csv, load_canvas_ids, moodle_items_csv, write_csv,
+                                   write_json)
 from rlf.grading.ids import id_file_stem, printable  # noqa: E402
 from rlf.grading.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
 from rlf.grading.results import GradeReport, Verdict, clean_data  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from class_report import write_class_report  # noqa: E402
+
+
+def say(text: str, err: bool = False, lines: bool = False) -> None:
+    """One ``[grade]`` console line, every control and format character of ``text`` escaped
+    (a line break too): student text shows as data and cannot start a line of its own. With
+    ``lines``, one line per line break of ``text`` (the grader's own, in a multi-line error
+    whose parts quote the student's text with ``repr``)."""
+    for line in str(text).split("\n") if lines else [str(text)]:
+        print(f"[grade] {printable(line)}", file=sys.stderr if err else sys.stdout, flush=True)
 
 
 def identity_verdicts(rec: dict) -> list[Verdict]:
@@ -104,7 +121,8 @@ def write_feedback(records, reports, folder: Path) -> list[str]:
     return failed
 
 
-def main(out: Path, marks_files=(), lms_points: str = "authoritative") -> int:
+def main(out: Path, marks_files=(), lms_points: str = "authoritative", canvas_ids_file=None,
+         canvas_id_column: str = "SIS Login ID") -> int:
     batch = out / "batch.json"  # this batch's records (an earlier batch may have left others)
     if batch.exists():
         paths = [out / "records" / n for n in json.loads(batch.read_text())["records"]]
@@ -115,37 +133,50 @@ def main(out: Path, marks_files=(), lms_points: str = "authoritative") -> int:
     # of one student and lesson (the LMS exports keep only one, so neither is silently the grade),
     # two spellings of one id: each flagged for a person.
     flag_ids(reports, [r.get("file") for r in records])
+    try:
+        canvas_ids = load_canvas_ids(canvas_ids_file) if canvas_ids_file else {}
+        check_canvas_ids(canvas_ids, reports)
+    except CanvasIdsError as e:
+        say(f"Canvas ids not used, nothing changed:\n{e}", err=True, lines=True)
+        return 1
     store = out / "marks.json"
     try:
         marks = load_marks(store) if store.exists() else {}
         for f in marks_files:
             new = load_marks(f)
             marks = merge_marks(marks, new)
-            print(f"[grade] {len(new)} marks from {f}", flush=True)
+            say(f"{len(new)} marks from {f}")
     except MarksError as e:
-        print(f"[grade] marks not merged, nothing changed:\n{e}", file=sys.stderr, flush=True)
+        say(f"marks not merged, nothing changed:\n{e}", err=True, lines=True)
         return 1
     if marks_files:
         save_marks(marks, store)
     for note in apply_marks(reports, marks, {i: r.get("lesson") for i, r in enumerate(records)}):
-        print(f"[grade] {printable(note)}", flush=True)
+        say(note)
     waiting = sum(1 for rep in reports for r in rep.results if r.kind == "rubric" and r.status == "manual")
     if waiting:
-        print(f"[grade] {waiting} rubric answers await a mark: see {out / 'manual'}/", flush=True)
+        say(f"{waiting} rubric answers await a mark: see {out / 'manual'}/")
     write_csv(reports, out / "gradebook.csv")
     write_json(reports, out / "gradebook.json")
     for shape in ("canvas", "moodle"):
-        (out / f"gradebook-{shape}.csv").write_text(lms_csv(reports, shape, lms_points), encoding="utf-8", errors="replace")
+        text = lms_csv(reports, shape, lms_points, canvas_ids=canvas_ids, canvas_id_column=canvas_id_column)
+        (out / f"gradebook-{shape}.csv").write_text(text, encoding="utf-8", errors="replace")
+    (out / "gradebook-moodle-items.csv").write_text(moodle_items_csv(reports, lms_points), encoding="utf-8",
+                                                     errors="replace")
     (out / "gradebook-advisory.csv").write_text(advisory_csv(reports), encoding="utf-8", errors="replace")
+    lessons = {r.lesson for r in reports}
+    if lessons - set(canvas_ids):
+        say(f"gradebook-canvas.csv: {len(lessons - set(canvas_ids))} lesson(s) without a Canvas assignment id: "
+            "Canvas matches them by title or makes new assignments (--canvas-ids FILE maps them)")
     write_manual_exports(reports, out / "manual")
     failed = write_feedback(records, reports, out / "feedback")
     for f in failed:
-        print(f"[grade] feedback file not written: {f}", file=sys.stderr, flush=True)
+        say(f"feedback file not written: {f}", err=True)
     try:
         report = write_class_report(reports, out)
-        print(f"[grade] class report (item analysis): {report}", flush=True)
+        say(f"class report (item analysis): {report}")
     except Exception as e:  # noqa: BLE001 - the gradebook is written; say what the report lacks
-        print(f"[grade] class report not written: {type(e).__name__}: {e}", file=sys.stderr, flush=True)
+        say(f"class report not written: {type(e).__name__}: {e}", err=True)
         failed.append("report.html")
     return 1 if failed else 0
 
@@ -159,5 +190,10 @@ if __name__ == "__main__":
     ap.add_argument("--lms-points", choices=LMS_POINTS, default="authoritative",
                     help="points in the LMS exports: the authoritative ones (default; the advisory instant-feedback "
                     "points go to gradebook-advisory.csv), or all")
+    ap.add_argument("--canvas-ids", type=Path, metavar="FILE",
+                    help="CSV (lesson,canvas_id) or JSON ({\"s3\": 4417}) mapping lesson ids to Canvas assignment ids: "
+                    "the Canvas titles become `s3 (4417)`, which Canvas imports into that assignment")
+    ap.add_argument("--canvas-id-column", choices=CANVAS_ID_COLUMNS, default="SIS Login ID",
+                    help="the Canvas column that holds the course's student id (default: SIS Login ID)")
     args = ap.parse_args()
-    sys.exit(main(args.out, args.marks, args.lms_points))
+    sys.exit(main(args.out, args.marks, args.lms_points, args.canvas_ids, args.canvas_id_column))

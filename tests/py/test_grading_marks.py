@@ -1,5 +1,13 @@
 """Manual marks, identity errors, LMS exports and CSV escaping in the gradebook (tools/gradebook.py).
 
+The LMS files follow what the vendors' importers read: Canvas's
+(https://community.canvaslms.com/t5/Instructor-Guide/How-do-I-import-grades-in-the-Gradebook/ta-p/807,
+canvas-lms app/models/gradebook_importer.rb: the identity columns ``Student, ID, SIS User ID,
+SIS Login ID, Section``, a ``Points Possible`` row, ``Title (id)`` parsed as assignment id) and
+Moodle's (https://docs.moodle.org/en/Grade_import; grade/import/csv/classes/load_data.php: the
+user matched on the field chosen under "Map to", a new grade item named after its column with
+the grade_item default maximum of 100).
+
 The records are what tools/grade.mjs writes: a real rlf.grade/1 report from grading the example
 lesson's instructor build in CPython, plus what the runner observed (here: identity problems).
 """
@@ -7,6 +15,7 @@ lesson's instructor build in CPython, plus what the runner observed (here: ident
 import csv
 import io
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -19,6 +28,8 @@ from rlf.grading.autograde import grade_submission
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 import gradebook as GB  # noqa: E402  (tools/gradebook.py)
+from rlf.grading.gradebook import CanvasIdsError, gradebook_rows, parse_canvas_ids, to_csv  # noqa: E402
+from rlf.grading.results import CheckResult, GradeReport  # noqa: E402
 
 FIX = ROOT / "tests" / "fixtures" / "grading"
 
@@ -150,9 +161,9 @@ def test_csv_cells_cannot_be_formulas_and_the_lms_exports_hold_points(tmp_path, 
     full = json.loads((out / "gradebook.json").read_text())["totals"]
     alice = next(t for t in full if t["student"] == "alice")
     auth_max, auth = alice["max_points"] - 3.0, alice["points"] - alice["advisory_points"]  # (authoritative only)
-    assert canvas[0][:5] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
-    assert canvas[0][5] == f"s3 ({auth_max:g})" and canvas[1][0] == "Points Possible"
-    assert next(r for r in canvas if r[0] == "alice")[5] == f"{auth:g}"
+    assert canvas[0] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section", "s3"]
+    assert canvas[1] == ["Points Possible", "", "", "", "", f"{auth_max:g}"]
+    assert next(r for r in canvas if r[0] == "alice") == ["alice", "", "", "alice", "", f"{auth:g}"]
     assert alice["points"] == next(t for t in full if t["student"] != "alice")["points"] + 2  # the mark counts
     moodle = list(csv.reader(io.StringIO((out / "gradebook-moodle.csv").read_text())))
     assert moodle[0] == ["ID number", "s3"] and ["alice", f"{auth:g}"] in moodle
@@ -184,3 +195,107 @@ def test_lms_exports_hold_the_authoritative_points_and_the_advisory_ones_apart(t
     canvas = list(csv.reader(io.StringIO((out / "gradebook-canvas.csv").read_text())))
     assert next(r for r in canvas if r[0] == "alice")[5] == f"{full['points']:g}"
     assert canvas[1][5] == f"{full['max_points']:g}"
+
+
+# ---------------------------------------------------------------- LMS files that import as written
+#: what canvas-lms reads as "title (assignment id)": Assignment.title_and_id
+CANVAS_TITLE_ID = re.compile(r"\A(.*)\s\((\d+)\)\Z", re.S)
+
+
+def _csv(path):
+    return list(csv.reader(io.StringIO(path.read_text(encoding="utf-8"))))
+
+
+def test_the_canvas_file_has_canvas_s_columns_a_points_possible_row_and_no_assignment_id(tmp_path, reports):
+    """On d67e460 the title was `s3 (13)`: Canvas read it as assignment 13 (the points possible
+    taken for an id), so the import went into whatever assignment 13 is, or failed."""
+    assert CANVAS_TITLE_ID.match("s3 (13)")[2] == "13"  # the old title, as Canvas reads it
+    out = tmp_path / "grades"
+    bob = {**_rec(reports, "alice"), "student": "bob", "report": {**reports["alice"], "student": "bob"}}
+    _write_records(out, [_rec(reports, "alice"), bob])
+    assert GB.main(out) == 0
+    canvas = _csv(out / "gradebook-canvas.csv")
+    auth_max = next(t for t in json.loads((out / "gradebook.json").read_text())["totals"])["max_points"] - 3.0
+    assert canvas[0] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section", "s3"]
+    assert canvas[1] == ["Points Possible", "", "", "", "", f"{auth_max:g}"]
+    assert [r[:5] for r in canvas[2:]] == [["alice", "", "", "alice", ""], ["bob", "", "", "bob", ""]]
+    assert not [t for t in canvas[0][5:] if CANVAS_TITLE_ID.match(t)]
+    # the course's student id may go to SIS User ID instead (an institution that sets it)
+    assert GB.main(out, canvas_id_column="SIS User ID") == 0
+    assert [r[:5] for r in _csv(out / "gradebook-canvas.csv")[2:]] == [["alice", "", "alice", "", ""],
+                                                                       ["bob", "", "bob", "", ""]]
+
+
+@pytest.mark.parametrize("fmt", ["csv", "json"])
+def test_canvas_ids_map_a_lesson_to_its_assignment_as_title_and_id(tmp_path, reports, fmt):
+    out = tmp_path / "grades"
+    _write_records(out, [_rec(reports, "alice")])
+    ids = tmp_path / f"ids.{fmt}"
+    ids.write_text("lesson,canvas_id\ns3,4417\n" if fmt == "csv" else '{"s3": 4417}')
+    assert GB.main(out, canvas_ids_file=ids) == 0
+    title = _csv(out / "gradebook-canvas.csv")[0][5]
+    assert title == "s3 (4417)" and CANVAS_TITLE_ID.match(title).groups() == ("s3", "4417")
+    assert _csv(out / "gradebook-moodle.csv")[0] == ["ID number", "s3"]  # Moodle: no Canvas id
+
+
+def test_a_lesson_title_that_looks_like_title_and_id_is_not_read_as_one():
+    rep = GradeReport("lab (11)", "ada", [CheckResult("s3-b1", "numeric", 1, 2, "partial")])
+    title = list(csv.reader(io.StringIO(GB.lms_csv([rep], "canvas"))))[0][5]
+    assert title == "lab (#11)" and not CANVAS_TITLE_ID.match(title)
+
+
+@pytest.mark.parametrize("text, says", [
+    ("lesson,canvas_id\ns7,4417\n", "lessons this gradebook does not hold: s7 (it holds s3)"),
+    ("lesson,canvas_id\ns3,12.5\n", "line 2: the Canvas assignment id must be a whole number > 0, got '12.5'"),
+    ("lesson,canvas_id\ns3,abc\n", "got 'abc'"),
+    ("lesson,canvas_id\ns3,0\n", "got '0'"),
+    ('{"s3": "4417x"}', "entry 's3': the Canvas assignment id must be a whole number > 0, got '4417x'"),
+    ('{"s3": true}', "got True"),
+    ("lesson,canvas_id\n03-mdp,4417\n", "line 2: '03-mdp' is not a lesson id"),
+    ("lesson,id\ns3,4417\n", "the header needs the columns lesson, canvas_id (missing: canvas_id)"),
+    ("lesson,canvas_id\ns3,4417\ns3,4418\n", "line 3: s3 is mapped twice (4417 and 4418)"),
+    ("lesson,canvas_id\ns3,4417\ns12,4417\n", "Canvas assignment 4417 is mapped to both s3 and s12"),
+])
+def test_a_bad_canvas_ids_file_says_what_is_wrong_and_changes_nothing(tmp_path, reports, capsys, text, says):
+    out = tmp_path / "grades"
+    _write_records(out, [_rec(reports, "alice")])
+    assert GB.main(out) == 0
+    before = {p.name: p.read_text() for p in out.glob("gradebook*")}
+    capsys.readouterr()
+    ids = tmp_path / ("ids.json" if text.startswith("{") else "ids.csv")
+    ids.write_text(text)
+    assert GB.main(out, canvas_ids_file=ids) == 1
+    err = capsys.readouterr().err
+    assert "[grade] Canvas ids not used, nothing changed:" in err and says in err, err
+    assert {p.name: p.read_text() for p in out.glob("gradebook*")} == before
+
+
+def test_parse_canvas_ids_skips_blank_lines_and_ignores_other_columns():
+    text = "\ufefflesson,title,canvas_id\ns3,Lesson 3,4417\n,,\n s12 ,Lesson 12, 4418 \n"
+    assert parse_canvas_ids(text) == {"s3": 4417, "s12": 4418}
+    with pytest.raises(CanvasIdsError, match="not valid JSON"):
+        parse_canvas_ids('{"s3": 44', "x.json")
+
+
+def test_moodle_items_carry_each_lessons_maximum(tmp_path, reports):
+    """Moodle's CSV import cannot set a maximum: a column mapped to "New grade item" becomes an
+    item of maximum 100. gradebook-moodle-items.csv says what to make first."""
+    out = tmp_path / "grades"
+    _write_records(out, [_rec(reports, "alice")])
+    assert GB.main(out) == 0
+    total = json.loads((out / "gradebook.json").read_text())["totals"][0]
+    moodle = _csv(out / "gradebook-moodle.csv")
+    assert moodle[0] == ["ID number", "s3"] and len(moodle) == 2  # no row could carry a maximum
+    items = _csv(out / "gradebook-moodle-items.csv")
+    assert items == [["Item name", "Maximum grade"], ["s3", f"{total['max_points'] - 3.0:g}"]]
+    assert total["max_points"] - 3.0 != 100
+    assert GB.main(out, lms_points="all") == 0  # the advisory points back in: their maximum too
+    assert _csv(out / "gradebook-moodle-items.csv")[1] == ["s3", f"{total['max_points']:g}"]
+
+
+def test_an_open_book_exercise_is_marked_in_the_gradebook_s_open_book_column():
+    sentence = "rlf.bandits.UCB1, given these counts and values, selects the same arm"
+    rep = GradeReport("s10", "ada", [CheckResult("s10-c1", "code", 2, 2, "correct", details={"open_book": sentence}),
+                                     CheckResult("s10-b1", "numeric", 1, 1, "correct")])
+    rows = list(csv.DictReader(io.StringIO(to_csv(gradebook_rows([rep])))))
+    assert [(r["exercise"], r["open_book"]) for r in rows] == [("s10-c1", sentence), ("s10-b1", "")]

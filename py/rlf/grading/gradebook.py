@@ -2,13 +2,14 @@
 
 One row per graded item (exercise answer or test cell) and student::
 
-    student, lesson, exercise, grade_id, kind, points, max_points, status, advisory,
+    student, lesson, exercise, grade_id, kind, points, max_points, status, advisory, open_book,
     report_status, feedback, errors, response
 
 ``advisory`` is ``yes`` for an exercise with instant feedback: its key shipped to the student
 as a digest (``rlf.grading.keys``), which a student can search, so its points show what the
 student submitted but are not proof of the work. Exercises judged on submission (the default)
-have an empty ``advisory``.
+have an empty ``advisory``. ``open_book`` holds the exercise's ``open_book`` sentence (the
+shipped library can answer it: AUTHORING.md), empty for a closed-book exercise.
 
 ``feedback`` joins the item's feedback lines; ``errors`` joins the submission's
 verdicts of severity error/tamper (the same on every row of that report), so a
@@ -23,10 +24,17 @@ Student ids follow one rule (:func:`rlf.grading.ids.student_key`): :func:`flag_i
 error verdict to an empty id or one with control characters, to two submissions of one student
 and lesson, and to different spellings of one id (``roß`` and ``ross``) in one batch.
 
-:func:`lms_csv` writes the totals in the shape an LMS imports: ``canvas`` (``Student, ID,
-SIS User ID, SIS Login ID, Section``, one column per lesson named ``<lesson> (<points>)``, a
-``Points Possible`` row) or ``moodle`` (``ID number``, one column per lesson), with only the
-authoritative points by default; :func:`advisory_csv` lists the advisory ones apart.
+:func:`lms_csv` writes the totals in the shape an LMS imports, with only the authoritative points
+by default (:func:`advisory_csv` lists the advisory ones apart):
+
+* ``canvas``: ``Student, ID, SIS User ID, SIS Login ID, Section``, then one column per lesson,
+  titled by its lesson id, and a ``Points Possible`` row; the student id goes into ``Student``
+  and ``SIS Login ID`` (or ``SIS User ID``). Canvas reads a title ``Name (123)`` as assignment
+  id 123 (canvas-lms ``Assignment.title_and_id``), so a title carries a bracketed number only
+  when ``canvas_ids`` maps its lesson to a Canvas assignment (:func:`parse_canvas_ids`).
+* ``moodle``: ``ID number``, one column per lesson. Moodle's CSV import cannot carry an item's
+  maximum (a new grade item gets 100): :func:`moodle_items_csv` lists each lesson's maximum,
+  for the grade items to be made before the import.
 
 >>> from rlf.grading.results import CheckResult, GradeReport
 >>> rep = GradeReport("s3", "alice", [CheckResult("s3-b1", "numeric", 2, 2, "correct")])
@@ -34,12 +42,12 @@ authoritative points by default; :func:`advisory_csv` lists the advisory ones ap
 >>> rows[0]["exercise"], rows[0]["points"], rows[0]["max_points"]
 ('s3-b1', 2.0, 2.0)
 >>> print(to_csv(rows).splitlines()[0])
-student,lesson,exercise,grade_id,kind,points,max_points,status,advisory,report_status,feedback,errors,response
+student,lesson,exercise,grade_id,kind,points,max_points,status,advisory,open_book,report_status,feedback,errors,response
 >>> print(lms_csv([rep], "moodle"), end="")
 ID number,s3
 alice,2
 >>> to_csv([{"student": "=cmd|'/c calc'!A1", "feedback": "ok\x1b[2J"}]).splitlines()[1]
-"'=cmd|'/c calc'!A1,,,,,,,,,,ok\\\\x1b[2J,,"
+"'=cmd|'/c calc'!A1,,,,,,,,,,,ok\\\\x1b[2J,,"
 """
 
 from __future__ import annotations
@@ -47,17 +55,19 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
 from pathlib import Path
 
-from .ids import printable, student_id_problem, student_key
+from .ids import is_lesson_id, printable, student_id_problem, student_key
 from .marks import csv_cell
 from .results import GradeReport, Verdict, json_text
 
 COLUMNS = ["student", "lesson", "exercise", "grade_id", "kind", "points", "max_points", "status",
-           "advisory", "report_status", "feedback", "errors", "response"]
+           "advisory", "open_book", "report_status", "feedback", "errors", "response"]
 
 __all__ = ["COLUMNS", "gradebook_rows", "totals", "to_csv", "write_csv", "write_json", "lms_csv", "advisory_csv",
-           "LMS_POINTS", "flag_ids", "csv_cell", "main"]
+           "moodle_items_csv", "CANVAS_COLUMNS", "CANVAS_ID_COLUMNS", "CanvasIdsError", "parse_canvas_ids",
+           "load_canvas_ids", "check_canvas_ids", "canvas_title", "LMS_POINTS", "flag_ids", "csv_cell", "main"]
 
 
 
@@ -76,7 +86,8 @@ def gradebook_rows(reports) -> list[dict]:
         if not rep.results:
             rows.append({"student": rep.student, "lesson": rep.lesson, "exercise": "", "grade_id": "",
                          "kind": "", "points": 0.0, "max_points": 0.0, "status": rep.status, "advisory": "",
-                         "report_status": rep.status, "feedback": "", "errors": errors, "response": ""})
+                         "open_book": "", "report_status": rep.status, "feedback": "", "errors": errors,
+                         "response": ""})
         for r in rep.results:
             rubric = r.kind == "rubric"
             rows.append({
@@ -85,6 +96,7 @@ def gradebook_rows(reports) -> list[dict]:
                 "max_points": r.max_points,
                 "status": "awaiting-mark" if rubric and r.status == "manual" else r.status,
                 "advisory": "yes" if r.details.get("advisory") else "",
+                "open_book": str(r.details.get("open_book") or ""),
                 "report_status": rep.status, "feedback": " | ".join(r.feedback), "errors": errors,
                 "response": r.details.get("response", "") if rubric else "",
             })
@@ -176,7 +188,121 @@ def _lms_table(reports, points: str):
     return lessons, worth, table, shown
 
 
-def lms_csv(reports, shape: str = "canvas", points: str = "authoritative") -> str:
+CANVAS_COLUMNS = ["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
+"""The identity columns of a Canvas gradebook CSV, in the order Canvas reads them (canvas-lms
+``GradebookImporter#update_column_count``: ``Student``, ``ID``, then ``SIS User ID`` and
+``SIS Login ID``, ``Section`` last); every later column is an assignment."""
+
+CANVAS_ID_COLUMNS = ("SIS Login ID", "SIS User ID")
+"""Where the course's student id may go in the Canvas CSV: Canvas matches a row by its ``ID``
+(Canvas's own user number, which the grader does not know), then by ``SIS User ID``, then by
+``SIS Login ID`` (a login: every user has one), then by the name in ``Student``. The default is
+``SIS Login ID``."""
+
+#: what Canvas reads as "title (assignment id)" (canvas-lms Assignment.title_and_id)
+_CANVAS_TITLE_ID_RE = re.compile(r"\A(.*)\s\((\d+)\)\Z", re.S)
+
+
+class CanvasIdsError(ValueError):
+    """A ``--canvas-ids`` file that cannot be used: every problem, one a line."""
+
+
+def canvas_title(lesson: str, canvas_id: int | None = None) -> str:
+    """The Canvas column title of a lesson: its escaped id, and `` (<canvas_id>)`` when mapped.
+    Unmapped, a title Canvas would read as ``title (id)`` gets a ``#`` in the brackets.
+
+    >>> canvas_title("s3"), canvas_title("s3", 4417), canvas_title("lab (11)"), canvas_title("=s3")
+    ('s3', 's3 (4417)', 'lab (#11)', "'=s3")
+    """
+    title = csv_cell(str(lesson))
+    if canvas_id is not None:
+        return f"{title} ({int(canvas_id)})"
+    m = _CANVAS_TITLE_ID_RE.match(title)
+    return f"{m[1]} (#{m[2]})" if m else title
+
+
+def parse_canvas_ids(text: str, name: str = "<canvas ids>") -> dict[str, int]:
+    """``{lesson id: Canvas assignment id}`` from a ``--canvas-ids`` file: CSV with the columns
+    ``lesson`` and ``canvas_id`` (other columns ignored), or a JSON object ``{"s3": 4417}``. A lesson
+    is a lesson id (``s3``, the gradebook's ``lesson`` column); an id is a positive whole number
+    (the ``/assignments/<id>`` of the assignment's Canvas address). Raises :class:`CanvasIdsError`
+    naming every bad line.
+
+    >>> parse_canvas_ids("lesson,canvas_id\\ns3,4417\\ns12, 4418\\n")
+    {'s3': 4417, 's12': 4418}
+    >>> parse_canvas_ids('{"s3": 4417}')
+    {'s3': 4417}
+    >>> parse_canvas_ids("lesson,canvas_id\\n03-mdp,12.5\\n", "ids.csv")
+    Traceback (most recent call last):
+    ...
+    rlf.grading.gradebook.CanvasIdsError: ids.csv: line 2: '03-mdp' is not a lesson id (s3, s12: the gradebook's lesson column)
+    ids.csv: line 2: the Canvas assignment id must be a whole number > 0, got '12.5'
+    """
+    stripped = text.lstrip("\ufeff").strip()
+    pairs, problems = [], []
+    if stripped.startswith("{"):
+        try:
+            data = json.loads(stripped)
+        except json.JSONDecodeError as e:
+            raise CanvasIdsError(f"{name}: not valid JSON (line {e.lineno}: {e.msg})") from None
+        pairs = [(f"entry {k!r}", k, v) for k, v in data.items()]
+    else:
+        reader = csv.DictReader(io.StringIO(stripped))
+        missing = {"lesson", "canvas_id"} - {str(f).strip() for f in reader.fieldnames or []}
+        if missing:
+            raise CanvasIdsError(f"{name}: the header needs the columns lesson, canvas_id "
+                                 f"(missing: {', '.join(sorted(missing))})")
+        for i, row in enumerate(reader):
+            row = {str(k).strip(): v for k, v in row.items() if k is not None}
+            if not any((v or "").strip() for v in row.values() if isinstance(v, str)):
+                continue  # a blank line
+            pairs.append((f"line {i + 2}", (row.get("lesson") or "").strip(), (row.get("canvas_id") or "").strip()))
+    out: dict[str, int] = {}
+    seen: dict[int, str] = {}
+    for at, lesson, cid in pairs:
+        if not is_lesson_id(lesson):
+            problems.append(f"{name}: {at}: {printable(repr(lesson))} is not a lesson id (s3, s12: the gradebook's "
+                            "lesson column)")
+        if isinstance(cid, bool) or not (isinstance(cid, int) or (isinstance(cid, str) and cid.isascii()
+                                                                 and cid.isdigit())) or int(cid) <= 0:
+            problems.append(f"{name}: {at}: the Canvas assignment id must be a whole number > 0, got "
+                            f"{printable(repr(cid))}")
+            continue
+        if not is_lesson_id(lesson):
+            continue
+        cid = int(cid)
+        if lesson in out and out[lesson] != cid:
+            problems.append(f"{name}: {at}: {lesson} is mapped twice ({out[lesson]} and {cid})")
+        elif cid in seen and seen[cid] != lesson:
+            problems.append(f"{name}: {at}: Canvas assignment {cid} is mapped to both {seen[cid]} and {lesson}")
+        out[lesson], seen[cid] = cid, lesson
+    if problems:
+        raise CanvasIdsError("\n".join(problems))
+    return out
+
+
+def load_canvas_ids(path) -> dict[str, int]:
+    """:func:`parse_canvas_ids` of a file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise CanvasIdsError(f"{path}: cannot read it ({getattr(e, 'strerror', None) or e})") from None
+    return parse_canvas_ids(text, str(path))
+
+
+def check_canvas_ids(canvas_ids: dict[str, int], reports) -> None:
+    """Raise :class:`CanvasIdsError` if the mapping names a lesson this gradebook does not hold
+    (a typo would otherwise leave the lesson unmapped without a word)."""
+    lessons = sorted({r.lesson for r in map(_as_report, reports)})
+    unknown = sorted(set(canvas_ids) - set(lessons))
+    if unknown:
+        raise CanvasIdsError(f"the Canvas ids name lessons this gradebook does not hold: {', '.join(unknown)} "
+                             f"(it holds {', '.join(printable(x) for x in lessons) or 'none'})")
+
+
+def lms_csv(reports, shape: str = "canvas", points: str = "authoritative", *, canvas_ids: dict | None = None,
+            canvas_id_column: str = "SIS Login ID") -> str:
     """Points per student and lesson, in the columns Canvas or Moodle import (one row per student
     under :func:`rlf.grading.ids.student_key`; the last report of a student and lesson wins, as a
     resubmission would).
@@ -186,6 +312,10 @@ def lms_csv(reports, shape: str = "canvas", points: str = "authoritative") -> st
     possible drop by those exercises, which :func:`advisory_csv` lists apart. ``points="all"``
     exports every point the grader gave.
 
+    Canvas: the student id goes into ``Student`` and ``canvas_id_column`` (one of
+    :data:`CANVAS_ID_COLUMNS`); a lesson's title is :func:`canvas_title` with its id from
+    ``canvas_ids`` (checked by :func:`check_canvas_ids`).
+
     Example:
         >>> from rlf.grading.results import CheckResult, GradeReport
         >>> rep = GradeReport(lesson="s3", student="ada", results=[
@@ -194,26 +324,56 @@ def lms_csv(reports, shape: str = "canvas", points: str = "authoritative") -> st
         >>> print(lms_csv([rep], "moodle"), end="")
         ID number,s3
         ada,1
-        >>> print(lms_csv([rep], "canvas", points="all").splitlines()[1])
+        >>> print(lms_csv([rep], "canvas", points="all"), end="")
+        Student,ID,SIS User ID,SIS Login ID,Section,s3
         Points Possible,,,,,5
+        ada,,,ada,,3
+        >>> print(lms_csv([rep], "canvas", canvas_ids={"s3": 4417}).splitlines()[0])
+        Student,ID,SIS User ID,SIS Login ID,Section,s3 (4417)
     """
     lessons, worth, table, shown = _lms_table(reports, points)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     num = lambda x: f"{x:g}"  # noqa: E731
     if shape == "canvas":
-        w.writerow(["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
-                   + [f"{csv_cell(lesson)} ({num(worth[lesson])})" for lesson in lessons])
+        if canvas_id_column not in CANVAS_ID_COLUMNS:
+            raise ValueError(f"unknown Canvas id column {canvas_id_column!r} (one of {', '.join(CANVAS_ID_COLUMNS)})")
+        canvas_ids = dict(canvas_ids or {})
+        check_canvas_ids(canvas_ids, reports)
+        at = CANVAS_COLUMNS.index(canvas_id_column)
+        w.writerow(CANVAS_COLUMNS + [canvas_title(lesson, canvas_ids.get(lesson)) for lesson in lessons])
         w.writerow(["Points Possible", "", "", "", ""] + [num(worth[lesson]) for lesson in lessons])
         for key in sorted(table):
-            w.writerow([csv_cell(shown[key]), "", csv_cell(shown[key]), "", ""]
-                       + [num(table[key][x]) if x in table[key] else "" for x in lessons])
+            who = ["", "", "", "", ""]
+            who[0] = who[at] = csv_cell(shown[key])
+            w.writerow(who + [num(table[key][x]) if x in table[key] else "" for x in lessons])
     elif shape == "moodle":
         w.writerow(["ID number"] + [csv_cell(x) for x in lessons])
         for key in sorted(table):
             w.writerow([csv_cell(shown[key])] + [num(table[key][x]) if x in table[key] else "" for x in lessons])
     else:
         raise ValueError(f"unknown LMS shape {shape!r} (canvas or moodle)")
+    return buf.getvalue()
+
+
+def moodle_items_csv(reports, points: str = "authoritative") -> str:
+    """The grade items ``gradebook-moodle.csv`` needs, with their maxima (``Item name, Maximum
+    grade``): Moodle's CSV import names a new grade item after its column and gives it the
+    maximum 100 (its ``grade_item`` default), so make these items first (Gradebook setup, Add
+    grade item) and map each column to its item.
+
+    >>> from rlf.grading.results import CheckResult, GradeReport
+    >>> rep = GradeReport(lesson="s3", student="ada", results=[CheckResult("s3-b1", "numeric", 1, 3, "partial")])
+    >>> print(moodle_items_csv([rep]), end="")
+    Item name,Maximum grade
+    s3,3
+    """
+    lessons, worth, _, _ = _lms_table(reports, points)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["Item name", "Maximum grade"])
+    for lesson in lessons:
+        w.writerow([csv_cell(lesson), f"{worth[lesson]:g}"])
     return buf.getvalue()
 
 
