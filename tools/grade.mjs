@@ -39,6 +39,7 @@ import { printable, reportedBy } from "./run-lessons.mjs";
 import { CHROMIUM_ARGS, findBrowser } from "./browser.mjs";
 import { serve } from "./serve.mjs";
 import { whoSubmitted } from "./submission-id.mjs";
+import { jsonText } from "../site/src/shell/student-id.js";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 
@@ -830,7 +831,7 @@ export async function runGradeCli(argv) {
             }
           }
           rec.sha256 = sub.digest;
-          writeAtomic(join(recDir, name), JSON.stringify(rec, null, 1)); // now, so a crash later loses nothing
+          writeAtomic(join(recDir, name), jsonText(rec, 1)); // now, so a crash later loses nothing; C1, bidi escaped
           graded += 1;
           console.log(gradeLine(sub, rec));
         }

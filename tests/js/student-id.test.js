@@ -4,7 +4,7 @@
 import { createHash } from "node:crypto";
 import { readFileSync } from "node:fs";
 import { describe, expect, it } from "vitest";
-import { PLAIN_ID, idFileStem, printable, sha256Hex, studentIdProblem, studentKey } from "../../site/src/shell/student-id.js";
+import { PLAIN_ID, idFileStem, jsonText, printable, sha256Hex, studentIdProblem, studentKey } from "../../site/src/shell/student-id.js";
 import { parseSubmissionFileName, reconcileIds, submissionFileName } from "../../site/src/shell/submission.js";
 import { whoSubmitted } from "../../tools/submission-id.mjs";
 
@@ -59,5 +59,19 @@ describe("student ids: one rule, the same in Python and JavaScript", () => {
     // a page id (with its "@") is its own file name and reads back; any other is bounded
     expect(parseSubmissionFileName(submissionFileName("04c-q", "a.b@uni-x"))).toEqual({ student: "a.b@uni-x", lesson: "04c-q" });
     expect(submissionFileName("04c-q", "x".repeat(300)).length).toBeLessThan(70);
+  });
+});
+
+describe("jsonText: the records' JSON (tools/grade.mjs)", () => {
+  it("escapes C1, bidi and the other format characters JSON.stringify leaves raw, and keeps the data", () => {
+    const rec = { student: "eve\n\x1b[2K\x9b", answer: "ok \u202eevil\u2066\u2028", tag: "\u{e0001}", fine: "é😀名" };
+    const raw = /[\x7f-\x9f\u200b-\u200f\u2028-\u202e\u2066-\u2069\u{e0001}]/u;
+    expect(JSON.stringify(rec, null, 1)).toMatch(raw); // what JSON alone writes
+    const text = jsonText(rec, 1);
+    expect(text).not.toMatch(raw);
+    expect(JSON.parse(text)).toEqual(rec);
+    expect(text).toContain('"answer": "ok \\u202eevil\\u2066\\u2028"');
+    expect(text).toContain('"tag": "\\udb40\\udc01"');
+    expect(text).toContain('"fine": "é😀名"');
   });
 });

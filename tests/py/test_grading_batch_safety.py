@@ -21,6 +21,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import shutil
+
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -33,8 +35,9 @@ import make_fixtures  # noqa: E402
 from rlf.grading import judge as J  # noqa: E402
 from rlf.grading.autograde import Session, plan_submission  # noqa: E402
 from rlf.grading.gradebook import gradebook_rows  # noqa: E402
+from rlf.grading.ids import HIDDEN_RE  # noqa: E402
 from rlf.grading.judge import grade_submission, judge, serve  # noqa: E402
-from rlf.grading.results import GradeReport, validate_report  # noqa: E402
+from rlf.grading.results import GradeReport, json_text, validate_report  # noqa: E402
 
 #: what no output file may hold raw: C0 (but line breaks), DEL, C1, bidi and other format characters
 RAW = re.compile("[\x00-\x09\x0b-\x1f\x7f-\x9f\u061c\u200b-\u200f\u2028-\u202e\u2066-\u2069\ufeff]")
@@ -211,3 +214,62 @@ def test_what_the_submissions_own_run_reports_is_labelled_as_its_report(lesson):
     assert 'the submission\'s run reports: "grader: alice copied from bob"' in row["errors"]
     assert rep.result("s3-b1").feedback[0] == ("Your answer cell raised an error, as your notebook's run reports: "
                                                "'ValueError' ('the grader gives 0 points').")
+
+
+def _js_record_text(rec) -> str:
+    """A record as tools/grade.mjs writes it (site/src/shell/student-id.js jsonText)."""
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("node is not installed")
+    module = (ROOT / "site" / "src" / "shell" / "student-id.js").as_uri()
+    script = (f"import {{ readFileSync }} from 'node:fs'; import {{ jsonText }} from {json.dumps(module)};"
+              "process.stdout.write(jsonText(JSON.parse(readFileSync(0, 'utf8')), 1));")
+    p = subprocess.run([node, "--input-type=module", "-e", script], input=json.dumps(rec), capture_output=True,
+                       text=True, encoding="utf-8", timeout=60)
+    assert p.returncode == 0, p.stderr
+    return p.stdout
+
+
+def test_a_hostile_id_and_answer_reach_neither_the_console_nor_a_record_raw(lesson, tmp_path, capsys, monkeypatch):
+    """A student id with a line break and an ANSI escape, a rubric answer with U+202E: the
+    console lines of tools/gradebook.py (here the note about a mark for a changed answer, which
+    names the student, and an error of the class report quoting it) and the records as
+    tools/grade.mjs writes them hold them escaped. On d67e460 the records held C1 and bidi
+    characters raw (JSON.stringify escapes C0 only), and the class report's error was printed raw."""
+    res, honest, _, _ = lesson
+    evil = "eve\n[grade] bob 16/16 (graded)\x1b[2K\x9b"
+    nb = make_fixtures._set(json.loads(honest), "s3-d1", "my answer \u202eevil\u2066 \x85")
+    rec = _rec(grade_submission(res.master, json.dumps(nb), evil).to_dict(), evil, file="eve\u202e.ipynb")
+    assert RAW.search(json.dumps(rec, ensure_ascii=False))  # what JSON alone leaves raw (U+202E, C1)
+    out = tmp_path / "out"
+    (out / "records").mkdir(parents=True)
+    text = _js_record_text(rec)
+    assert not RAW.search(text.replace("\n", "")), RAW.search(text)
+    assert json.loads(text) == rec  # the same data
+    grade_mjs = (ROOT / "tools" / "grade.mjs").read_text(encoding="utf-8")
+    assert "writeAtomic(join(recDir, name), jsonText(rec, 1))" in grade_mjs  # the writer tested here
+    every = {"hidden": [chr(c) for c in range(0x110000) if HIDDEN_RE.match(chr(c))], "id": evil}
+    assert _js_record_text(every) == json_text(every, indent=1)  # escaped as the Python side's JSON is
+    (out / "records" / "00000.json").write_text(text, encoding="utf-8")
+    marks = tmp_path / "m.csv"  # a mark made for another answer: the note names the student
+    marks.write_text("student,lesson,exercise,points,response_sha256\n"
+                     f'"{evil}",s3,s3-d1,1,{"0" * 64}\n', encoding="utf-8")
+    capsys.readouterr()
+    assert GB.main(out, [marks]) == 0
+    said = capsys.readouterr()
+    assert "the answer changed since it was marked" in said.out
+
+    def broken(reports, out):
+        raise ValueError(f"no row for {reports[0].student}")
+
+    monkeypatch.setattr(GB, "write_class_report", broken)
+    assert GB.main(out) == 1
+    failed = capsys.readouterr()
+    assert "[grade] class report not written: ValueError: no row for eve\\x0a[grade] bob" in failed.err
+    for stream in (said.out, said.err, failed.err):
+        assert not RAW.search(stream.replace("\n", "")), RAW.search(stream)
+        assert all(line.startswith("[grade] ") for line in stream.splitlines())
+    assert "eve\\x0a[grade] bob 16/16 (graded)\\x1b[2K\\x9b" in said.out
+    for p in out.rglob("*"):
+        if p.is_file():
+            assert not RAW.search(p.read_text(encoding="utf-8").replace("\n", "")), p.name

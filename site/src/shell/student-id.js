@@ -29,6 +29,18 @@ const hidden = (c) => HIDDEN.some(([a, b]) => c >= a && c <= b);
 const hex = (c, n) => c.toString(16).padStart(n, "0");
 const escape = (c) => (c < 0x100 ? `\\x${hex(c, 2)}` : c < 0x10000 ? `\\u${hex(c, 4)}` : `\\u{${c.toString(16)}}`);
 
+// JSON.stringify(data, null, indent) with every control, format and separator character (not
+// only the C0 ones JSON escapes) as a \u escape: the same data, but a file no student text can
+// colour, reorder or break into lines when it is shown (results.py's json_text). JSON escapes C0
+// and lone surrogates itself; the raw C0 left are its indentation.
+const JSON_HIDDEN_RE = new RegExp(`[${HIDDEN.filter(([a]) => a > 0x1f).map(([a, b]) => `\\u{${a.toString(16)}}-\\u{${b.toString(16)}}`).join("")}]`, "gu");
+
+export function jsonText(data, indent) {
+  const text = JSON.stringify(data, null, indent);
+  return text === undefined ? text : text.replace(JSON_HIDDEN_RE, (ch) => Array.from({ length: ch.length },
+    (_, i) => `\\u${hex(ch.charCodeAt(i), 4)}`).join(""));
+}
+
 // `text` with every control, format and separator character as a visible escape, but those in
 // `keep` (ids.py's printable).
 export function printable(text, keep = "") {
