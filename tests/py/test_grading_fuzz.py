@@ -251,7 +251,7 @@ verdicts = st.builds(Verdict, texts, st.sampled_from(["info", "warning", "error"
 reports = st.builds(
     lambda student, lesson, results, vs, status: GradeReport(lesson, student, results, vs, status=status),
     st.sampled_from(["ross", "roß", "ROSS", "alice", "", " ", "a.b@uni-x", "x" * 300]) | texts,
-    st.sampled_from(["s3", "s12", "=s3"]),
+    st.sampled_from(["s3", "s12", "=s3", "lab (11)"]),
     st.tuples(*[_result(i) for i in range(3)]).map(list) | st.just([]),
     st.lists(verdicts, max_size=3),
     st.sampled_from(["graded", "rejected", "tampered"]))
@@ -274,7 +274,9 @@ def test_every_gradebook_file_is_written_parses_back_and_holds_no_raw_control_or
     assert len(_csv_ok(to_csv(gradebook_rows(reps)), "gradebook.csv")) == n_rows + 1
     for points in ("authoritative", "all"):
         for shape in ("canvas", "moodle"):
-            _csv_ok(lms_csv(reps, shape, points), shape)
+            rows = _csv_ok(lms_csv(reps, shape, points), shape)
+            if shape == "canvas":  # no title Canvas would read as "title (assignment id)"
+                assert not [t for t in rows[0][5:] if re.match(r"\A(.*)\s\((\d+)\)\Z", t, re.S)], rows[0]
     _csv_ok(advisory_csv(reps), "advisory")
     with tempfile.TemporaryDirectory() as d:
         out = Path(d)
