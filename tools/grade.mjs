@@ -583,12 +583,14 @@ export function parsePyStr(s) {
 
 // The console line of one graded submission. Its file name, student id and lesson are the
 // student's text (a file name may hold a newline or an escape sequence): printable, so that no
-// submission can end this line or print one that looks like the grader's.
+// submission can end this line or print one that looks like the grader's. Rubric points are not
+// in the judge's points; the gradebook step applies OUT/marks.json and says what still awaits one.
 export function gradeLine(sub, rec) {
   const r = rec.report;
   const num = (x) => (Number.isFinite(Number(x)) ? String(Number(x)) : "?");
   return `[grade] ${printable(sub.rel, 200)}: ${printable(sub.student, 100)} ${printable(sub.lesson || "?", 100)} `
-    + (r ? `${num(r.points)}/${num(r.max_points)} (${printable(r.status, 40)}${r.manual_points > 0 ? `; ${num(r.manual_points)} of them for a person to mark` : ""})`
+    + (r ? `${num(r.points)}/${num(r.max_points)} (${printable(r.status, 40)}${r.manual_points > 0
+      ? `; ${num(r.manual_points)} of them rubric points, counted once marked: the gradebook applies the marks` : ""})`
       : `not graded: ${printable(rec.error, 500)}`);
 }
 

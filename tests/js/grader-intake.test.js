@@ -137,6 +137,14 @@ describe("the student's text in the grader's console", () => {
     expect(failed.split("\n")).toHaveLength(1);
   });
 
+  test("a grade line does not say rubric points wait for a person: the gradebook applies the marks", () => {
+    const line = gradeLine({ rel: "a.ipynb", student: "a", lesson: "99-graded-example" },
+      { report: { points: 12, max_points: 16, status: "graded", manual_points: 2 } });
+    expect(line).toBe("[grade] a.ipynb: a 99-graded-example 12/16 (graded; 2 of them rubric points, counted once marked: "
+      + "the gradebook applies the marks)");
+    expect(line).not.toContain("for a person to mark"); // (d67e460: said so even when marks.json had them)
+  });
+
   test("a failing lesson's traceback is indented under the runner's line, escaped", () => {
     const text = formatFailure({ lesson: `x${forged}`, error: { cell: 3, ename: "E\n[lessons] ok", evalue: forged, traceback: forged } });
     const lines = text.split("\n");
