@@ -34,8 +34,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
 from rlf.grading.gradebook import (CANVAS_ID_COLUMNS, LMS_POINTS, CanvasIdsError, advisory_csv,  # noqa: E402
-                                   check_canvas_ids, flag_ids, lms_csv, load_canvas_ids, moodle_items_csv, write_csv,
-                                   write_json)
+                                   check_canvas_ids, flag_ids, lms_csv, lms_lessons, load_canvas_ids, moodle_items_csv,
+                                   write_csv, write_json)
 from rlf.grading.ids import id_file_stem, printable  # noqa: E402
 from rlf.grading.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
 from rlf.grading.results import GradeReport, Verdict, clean_data  # noqa: E402
@@ -164,10 +164,16 @@ def main(out: Path, marks_files=(), lms_points: str = "authoritative", canvas_id
     (out / "gradebook-moodle-items.csv").write_text(moodle_items_csv(reports, lms_points), encoding="utf-8",
                                                      errors="replace")
     (out / "gradebook-advisory.csv").write_text(advisory_csv(reports), encoding="utf-8", errors="replace")
-    lessons = {r.lesson for r in reports}
-    if lessons - set(canvas_ids):
-        say(f"gradebook-canvas.csv: {len(lessons - set(canvas_ids))} lesson(s) without a Canvas assignment id: "
-            "Canvas matches them by title or makes new assignments (--canvas-ids FILE maps them)")
+    exported = lms_lessons(reports, lms_points)
+    left_out = sorted({r.lesson for r in reports} - set(exported))
+    if left_out:
+        say(f"the LMS files leave out {len(left_out)} lesson(s) with no {lms_points} points possible "
+            f"({', '.join(left_out[:8])}{', ...' if len(left_out) > 8 else ''}): their points, if any, are advisory"
+            + (" (gradebook-advisory.csv; --lms-points all exports them)" if lms_points == "authoritative" else ""))
+    unmapped = [x for x in exported if x not in canvas_ids]
+    if unmapped:
+        say(f"gradebook-canvas.csv: {len(unmapped)} lesson(s) without a Canvas assignment id: Canvas matches "
+            "them by title or makes new assignments (--canvas-ids FILE maps them)")
     write_manual_exports(reports, out / "manual")
     failed = write_feedback(records, reports, out / "feedback")
     for f in failed:

@@ -28,7 +28,8 @@ from rlf.grading.autograde import grade_submission
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 import gradebook as GB  # noqa: E402  (tools/gradebook.py)
-from rlf.grading.gradebook import CanvasIdsError, gradebook_rows, parse_canvas_ids, to_csv  # noqa: E402
+from rlf.grading.gradebook import (CanvasIdsError, gradebook_rows, lms_csv, moodle_items_csv,  # noqa: E402
+                                   parse_canvas_ids, to_csv)
 from rlf.grading.results import CheckResult, GradeReport  # noqa: E402
 
 FIX = ROOT / "tests" / "fixtures" / "grading"
@@ -240,7 +241,7 @@ def test_canvas_ids_map_a_lesson_to_its_assignment_as_title_and_id(tmp_path, rep
 
 def test_a_lesson_title_that_looks_like_title_and_id_is_not_read_as_one():
     rep = GradeReport("lab (11)", "ada", [CheckResult("s3-b1", "numeric", 1, 2, "partial")])
-    title = list(csv.reader(io.StringIO(GB.lms_csv([rep], "canvas"))))[0][5]
+    title = list(csv.reader(io.StringIO(lms_csv([rep], "canvas"))))[0][5]
     assert title == "lab (#11)" and not CANVAS_TITLE_ID.match(title)
 
 
@@ -299,3 +300,14 @@ def test_an_open_book_exercise_is_marked_in_the_gradebook_s_open_book_column():
                                      CheckResult("s10-b1", "numeric", 1, 1, "correct")])
     rows = list(csv.DictReader(io.StringIO(to_csv(gradebook_rows([rep])))))
     assert [(r["exercise"], r["open_book"]) for r in rows] == [("s10-c1", sentence), ("s10-b1", "")]
+
+
+def test_a_lesson_with_no_points_possible_is_no_lms_item():
+    """A lesson of instant-feedback exercises only has no authoritative points: on d67e460 it was
+    a Canvas column of 0 points possible and would have been a Moodle item out of 0."""
+    reps = [GradeReport("s3", "ada", [CheckResult("s3-a1", "mcq", 2, 2, "correct", details={"advisory": True})]),
+            GradeReport("s4", "ada", [CheckResult("s4-b1", "numeric", 1, 2, "partial")])]
+    canvas = list(csv.reader(io.StringIO(lms_csv(reps, "canvas"))))
+    assert canvas[0][5:] == ["s4"] and canvas[1][5:] == ["2"] and canvas[2] == ["ada", "", "", "ada", "", "1"]
+    assert moodle_items_csv(reps) == "Item name,Maximum grade\ns4,2\n"
+    assert list(csv.reader(io.StringIO(lms_csv(reps, "canvas", "all"))))[0][5:] == ["s3", "s4"]

@@ -36,6 +36,9 @@ by default (:func:`advisory_csv` lists the advisory ones apart):
   maximum (a new grade item gets 100): :func:`moodle_items_csv` lists each lesson's maximum,
   for the grade items to be made before the import.
 
+A lesson with no points possible in the export (only instant-feedback exercises, under the
+default points) has no column: :func:`lms_lessons` names those that do.
+
 >>> from rlf.grading.results import CheckResult, GradeReport
 >>> rep = GradeReport("s3", "alice", [CheckResult("s3-b1", "numeric", 2, 2, "correct")])
 >>> rows = gradebook_rows([rep])
@@ -66,7 +69,7 @@ COLUMNS = ["student", "lesson", "exercise", "grade_id", "kind", "points", "max_p
            "advisory", "open_book", "report_status", "feedback", "errors", "response"]
 
 __all__ = ["COLUMNS", "gradebook_rows", "totals", "to_csv", "write_csv", "write_json", "lms_csv", "advisory_csv",
-           "moodle_items_csv", "CANVAS_COLUMNS", "CANVAS_ID_COLUMNS", "CanvasIdsError", "parse_canvas_ids",
+           "moodle_items_csv", "lms_lessons", "CANVAS_COLUMNS", "CANVAS_ID_COLUMNS", "CanvasIdsError", "parse_canvas_ids",
            "load_canvas_ids", "check_canvas_ids", "canvas_title", "LMS_POINTS", "flag_ids", "csv_cell", "main"]
 
 
@@ -185,7 +188,21 @@ def _lms_table(reports, points: str):
         key = student_key(rep.student)  # one row per student (spellings that fold together: flag_ids)
         table.setdefault(key, {})[rep.lesson] = got
         shown[key] = rep.student  # the last report's spelling, as its points
-    return lessons, worth, table, shown
+    # a lesson with no points possible here (only instant-feedback exercises, or no report that
+    # could be read) is no LMS item: Canvas would make a 0-point assignment, Moodle an item out of 0
+    return [x for x in lessons if worth[x] > 0], worth, table, shown
+
+
+def lms_lessons(reports, points: str = "authoritative") -> list[str]:
+    """The lessons the LMS files have a column for: those with points possible under ``points``.
+
+    >>> from rlf.grading.results import CheckResult, GradeReport
+    >>> reps = [GradeReport("s3", "ada", [CheckResult("s3-a1", "mcq", 2, 2, "correct", details={"advisory": True})]),
+    ...         GradeReport("s4", "ada", [CheckResult("s4-b1", "numeric", 1, 2, "partial")])]
+    >>> lms_lessons(reps), lms_lessons(reps, "all")
+    (['s4'], ['s3', 's4'])
+    """
+    return _lms_table(reports, points)[0]
 
 
 CANVAS_COLUMNS = ["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
