@@ -47,8 +47,21 @@ test("every graded lesson: reference solutions get full marks, the student versi
   }
   for (const id of untouched) expect(recs[`untouched__${id}`].report.status, id).toBe("graded");
   const gradebook = readFileSync(join(out, "gradebook.csv"), "utf8").trim().split("\n");
-  expect(gradebook[0]).toBe("student,lesson,exercise,grade_id,kind,points,max_points,status,advisory,report_status,feedback,errors,response");
+  expect(gradebook[0]).toBe("student,lesson,exercise,grade_id,kind,points,max_points,status,advisory,open_book,report_status,feedback,errors,response");
   expect(gradebook.length).toBeGreaterThan(masters.length + untouched.length);
+  // the LMS files as Canvas and Moodle read them (README, Importing into Canvas / Moodle)
+  const canvas = readFileSync(join(out, "gradebook-canvas.csv"), "utf8").trim().split("\n").map((l) => l.split(","));
+  const lessons = new Set(Object.values(recs).map((r) => r.report.lesson));
+  const titles = canvas[0].slice(5); // lesson ids with points possible: no "(number)" Canvas reads as an id
+  expect(canvas[0].slice(0, 5)).toEqual(["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]);
+  expect(titles.length).toBeGreaterThan(2);
+  expect(titles.filter((t) => !lessons.has(t))).toEqual([]);
+  expect(canvas[1].slice(0, 5)).toEqual(["Points Possible", "", "", "", ""]);
+  expect(canvas[1].slice(5).filter((x) => !(Number(x) > 0))).toEqual([]);
+  const items = readFileSync(join(out, "gradebook-moodle-items.csv"), "utf8").trim().split("\n").map((l) => l.split(","));
+  expect(items[0]).toEqual(["Item name", "Maximum grade"]);
+  expect(items.slice(1).map((r) => r[0])).toEqual(titles);
+  expect(items.slice(1).map((r) => r[1])).toEqual(canvas[1].slice(5));
 });
 
 test("hostile submissions: clear verdicts, no score above honest work, the batch goes on @heavy", async () => {
