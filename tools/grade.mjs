@@ -32,6 +32,7 @@ import { numberOption, parseCommandLine, parseOrUsage, UsageError } from "./args
 import { jsonLinesChild } from "./json-lines.mjs";
 import { whoSubmitted } from "./submission-id.mjs";
 import { venvPython } from "./venv.mjs";
+import { jsonText } from "../site/src/shell/student-id.js";
 
 const ROOT = dirname(dirname(fileURLToPath(import.meta.url)));
 
@@ -51,6 +52,10 @@ export const GRADE_USAGE = `usage: npm run grade -- <files or folders of .ipynb>
                          merge them into OUT's gradebook, no re-grading
   --lms-points authoritative|all     the LMS exports without the advisory points of
                          instant-feedback exercises (the default) or with every point
+  --canvas-ids FILE      map lessons to Canvas assignment ids (CSV lesson,canvas_id or JSON):
+                         those columns are titled "lesson (id)", the others the lesson id alone
+  --canvas-id-column "SIS Login ID"|"SIS User ID"   the Canvas column that carries the course's
+                         student id (default SIS Login ID)
   --no-resume            grade everything again (default: keep the records already in OUT)
   --no-scan              leave out the static scan of answer cells: for testing that the judge
                          split alone keeps grades honest; never for a class
@@ -62,7 +67,7 @@ const GRADE_OPTIONS = {
   out: { type: "string" }, shard: { type: "string" }, jobs: { type: "string" }, ahead: { type: "string" },
   "grader-dir": { type: "string" }, "cell-timeout": { type: "string" }, "notebook-timeout": { type: "string" },
   "student-from": { type: "string" }, lesson: { type: "string" }, marks: { type: "string", multiple: true },
-  "lms-points": { type: "string" }, "no-resume": { type: "boolean" }, "no-scan": { type: "boolean" },
+  "lms-points": { type: "string" }, "canvas-ids": { type: "string" }, "canvas-id-column": { type: "string" }, "no-resume": { type: "boolean" }, "no-scan": { type: "boolean" },
 };
 
 // The grader's options from its command line; a bad one throws a UsageError.
@@ -74,6 +79,7 @@ export function parseArgs(argv) {
     cellTimeout: numberOption(v, "cell-timeout") ?? 60, notebookTimeout: numberOption(v, "notebook-timeout") ?? 600,
     studentFrom: v["student-from"] ?? "metadata", marks: (v.marks ?? []).map((m) => resolve(m)), resume: !v["no-resume"],
     scan: !v["no-scan"], lmsPoints: v["lms-points"] ?? "authoritative", ahead: Math.max(0, numberOption(v, "ahead") ?? 0),
+    canvasIds: v["canvas-ids"] !== undefined ? resolve(v["canvas-ids"]) : null, canvasIdColumn: v["canvas-id-column"] ?? null,
     ...(v.lesson !== undefined ? { lesson: v.lesson } : {}) };
   if (v.shard !== undefined) {
     const m = /^(\d+)\/(\d+)$/.exec(v.shard);
@@ -82,6 +88,9 @@ export function parseArgs(argv) {
   }
   if (!["all", "authoritative"].includes(opts.lmsPoints)) throw new UsageError(`--lms-points is all or authoritative, not ${opts.lmsPoints}`);
   if (!opts.inputs.length && !opts.marks.length) throw new UsageError("give the submissions to grade: files or folders of .ipynb");
+  if (opts.canvasIdColumn !== null && !["SIS Login ID", "SIS User ID"].includes(opts.canvasIdColumn)) {
+    throw new UsageError(`--canvas-id-column is "SIS Login ID" or "SIS User ID", not ${opts.canvasIdColumn}`);
+  }
   if (!["metadata", "filename"].includes(opts.studentFrom)) throw new UsageError("--student-from is metadata or filename");
   return opts;
 }
@@ -551,12 +560,14 @@ export function parsePyStr(s) {
 
 // The console line of one graded submission. Its file name, student id and lesson are the
 // student's text (a file name may hold a newline or an escape sequence): printable, so that no
-// submission can end this line or print one that looks like the grader's.
+// submission can end this line or print one that looks like the grader's. Rubric points are not
+// in the judge's points; the gradebook step applies OUT/marks.json and says what still awaits one.
 export function gradeLine(sub, rec) {
   const r = rec.report;
   const num = (x) => (Number.isFinite(Number(x)) ? String(Number(x)) : "?");
   return `[grade] ${printable(sub.rel, 200)}: ${printable(sub.student, 100)} ${printable(sub.lesson || "?", 100)} `
-    + (r ? `${num(r.points)}/${num(r.max_points)} (${printable(r.status, 40)}${r.manual_points > 0 ? `; ${num(r.manual_points)} of them for a person to mark` : ""})`
+    + (r ? `${num(r.points)}/${num(r.max_points)} (${printable(r.status, 40)}${r.manual_points > 0
+      ? `; ${num(r.manual_points)} of them rubric points, counted once marked: the gradebook applies the marks` : ""})`
       : `not graded: ${printable(rec.error, 500)}`);
 }
 
@@ -570,7 +581,8 @@ function writeGradebook(opts) {
     return false;
   }
   const args = [join(ROOT, "tools", "gradebook.py"), opts.out, ...opts.marks.flatMap((m) => ["--marks", m]),
-    "--lms-points", opts.lmsPoints];
+    "--lms-points", opts.lmsPoints, ...(opts.canvasIds ? ["--canvas-ids", opts.canvasIds] : []),
+    ...(opts.canvasIdColumn ? ["--canvas-id-column", opts.canvasIdColumn] : [])];
   return spawnSync(venvPython(), args, { cwd: ROOT, stdio: "inherit" }).status === 0;
 }
 
@@ -797,7 +809,7 @@ export async function runGradeCli(argv, { prepare } = {}) {
             }
           }
           rec.sha256 = sub.digest;
-          writeAtomic(join(recDir, name), JSON.stringify(rec, null, 1)); // now, so a crash later loses nothing
+          writeAtomic(join(recDir, name), jsonText(rec, 1)); // now, so a crash later loses nothing; C1, bidi escaped
           graded += 1;
           console.log(gradeLine(sub, rec));
         }

@@ -67,6 +67,11 @@ describe("the options each tool knows", () => {
     expect(parseGradeArgs(["x"])).toMatchObject({ jobs: 2, ahead: 0, shard: [1, 1], resume: true, scan: true, lmsPoints: "authoritative" });
     expect(() => parseGradeArgs(["x", "--out"])).toThrow("--out needs a value");
     expect(() => parseGradeArgs(["x", "--jobs", "two"])).toThrow("--jobs takes a number, not two");
+    // the LMS options are passed on to tools/gradebook.py (README "Importing into Canvas / Moodle")
+    expect(parseGradeArgs(["x", "--canvas-ids", "ids.csv", "--canvas-id-column", "SIS User ID"]))
+      .toMatchObject({ canvasIds: resolve("ids.csv"), canvasIdColumn: "SIS User ID" });
+    expect(parseGradeArgs(["x"])).toMatchObject({ canvasIds: null, canvasIdColumn: null });
+    expect(() => parseGradeArgs(["x", "--canvas-id-column", "Email"])).toThrow('--canvas-id-column is "SIS Login ID" or "SIS User ID"');
   });
 
   test("bench", () => {
