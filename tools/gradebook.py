@@ -4,13 +4,13 @@
 
 Reads OUT_DIR/records/*.json (one per submission: the session's rlf.grade/1 report, or the
 reason grading failed, plus what the browser runner itself observed) and writes
-  OUT_DIR/gradebook.csv, gradebook.json   one row per item (see rlf.grading.gradebook)
+  OUT_DIR/gradebook.csv, gradebook.json   one row per item (see rlf.judge.gradebook)
   OUT_DIR/gradebook-canvas.csv, gradebook-moodle.csv   points per student and lesson, for an LMS:
                        the authoritative points only (--lms-points all: the advisory ones too)
   OUT_DIR/gradebook-advisory.csv   the advisory (instant-feedback) points, apart
   OUT_DIR/feedback/<student>__<lesson>.txt   what the student is told (a plain id is its own
                        name; any other a bounded slug and hash: rlf.grading.ids.id_file_stem)
-  OUT_DIR/manual/<lesson>__<exercise>.csv    every rubric answer, to mark (rlf.grading.marks)
+  OUT_DIR/manual/<lesson>__<exercise>.csv    every rubric answer, to mark (rlf.judge.marks)
   OUT_DIR/report.html, report.json   the class report: item analysis (tools/class_report.py)
   OUT_DIR/marks.json   the instructor's marks merged so far (--marks FILE adds to it); applied
                        on every run, so marks survive re-grading into the same OUT_DIR
@@ -27,9 +27,9 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
-from rlf.grading.gradebook import LMS_POINTS, advisory_csv, flag_ids, lms_csv, write_csv, write_json  # noqa: E402
+from rlf.judge.gradebook import LMS_POINTS, advisory_csv, flag_ids, lms_csv, write_csv, write_json  # noqa: E402
 from rlf.grading.ids import id_file_stem, printable  # noqa: E402
-from rlf.grading.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
+from rlf.judge.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
 from rlf.grading.results import GradeReport, Verdict, clean_data  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from rlf.grading import autograde as AG
-from rlf.grading import gradebook as GB
+from rlf.judge import gradebook as GB
 from rlf.grading import guard
 from rlf.grading import judge as J
 from rlf.grading.exercises import Exercise

@@ -32,7 +32,7 @@ import make_fixtures  # noqa: E402
 
 from rlf.grading import judge as J  # noqa: E402
 from rlf.grading.autograde import Session, plan_submission  # noqa: E402
-from rlf.grading.gradebook import gradebook_rows  # noqa: E402
+from rlf.judge.gradebook import gradebook_rows  # noqa: E402
 from rlf.grading.judge import grade_submission, judge, serve  # noqa: E402
 from rlf.grading.results import GradeReport, validate_report  # noqa: E402
 

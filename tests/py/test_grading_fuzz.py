@@ -37,9 +37,9 @@ import gradebook as GB  # noqa: E402  (tools/gradebook.py)
 import make_fixtures  # noqa: E402
 
 from rlf.grading.autograde import Session, plan_submission  # noqa: E402
-from rlf.grading.gradebook import advisory_csv, flag_ids, gradebook_rows, lms_csv, to_csv, write_json  # noqa: E402
+from rlf.judge.gradebook import advisory_csv, flag_ids, gradebook_rows, lms_csv, to_csv, write_json  # noqa: E402
 from rlf.grading.judge import judge, serve  # noqa: E402
-from rlf.grading.marks import write_manual_exports  # noqa: E402
+from rlf.judge.marks import write_manual_exports  # noqa: E402
 from rlf.grading.results import CheckResult, GradeReport, Verdict, validate_report  # noqa: E402
 from rlf.grading.wire import Limits, WireError, decode, encode  # noqa: E402
 

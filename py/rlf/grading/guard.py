@@ -144,7 +144,7 @@ FORBIDDEN_IMPORTS = {
 GRADER_MODULES = ("rlf.grading.autograde", "rlf.grading.guard", "rlf.grading.assign",
                   "rlf.grading.metadata", "rlf.grading.keys", "rlf.grading.results",
                   "rlf.grading.exercises", "rlf.grading.tolerance", "rlf.grading.ids",
-                  "rlf.grading.formative", "rlf.grading.gradebook")
+                  "rlf.grading.formative", "rlf.judge.gradebook")
 ALLOWED_GRADING_NAMES = {"check", "check_answer", "params", "set_student", "get_student",
                          "show_choices", "label_for"}
 PROTECTED_NAMES = ALLOWED_GRADING_NAMES | {"install_key", "np", "numpy"}

@@ -35,8 +35,8 @@ import json
 import math
 from pathlib import Path
 
-from .ids import id_file_stem, normalise_student_id, printable
-from .results import GradeReport, json_text, status_for
+from rlf.grading.ids import id_file_stem, normalise_student_id, printable
+from rlf.grading.results import GradeReport, json_text, status_for
 
 MARKS_SCHEMA = "rlf.marks/1"
 EXPORT_COLUMNS = ["student", "lesson", "exercise", "max_points", "points", "comment", "response_sha256", "response"]

@@ -14,10 +14,10 @@ have an empty ``advisory``.
 verdicts of severity error/tamper (the same on every row of that report), so a
 spreadsheet filter on ``errors`` finds every submission that needs a human.
 ``status`` is ``awaiting-mark`` for a rubric answer nobody has marked yet, and ``response``
-holds a rubric answer's text (see :mod:`rlf.grading.marks`). Student text is data: every text
+holds a rubric answer's text (see :mod:`rlf.judge.marks`). Student text is data: every text
 cell of a CSV has its control characters escaped (:func:`rlf.grading.ids.printable`; a rubric
 answer keeps its line breaks, inside its quoted cell) and is escaped against formula injection
-(:func:`rlf.grading.marks.csv_safe`); the JSON keeps the text and escapes the same characters.
+(:func:`rlf.judge.marks.csv_safe`); the JSON keeps the text and escapes the same characters.
 
 Student ids follow one rule (:func:`rlf.grading.ids.student_key`): :func:`flag_ids` gives an
 error verdict to an empty id or one with control characters, to two submissions of one student
@@ -49,9 +49,9 @@ import io
 import json
 from pathlib import Path
 
-from .ids import printable, student_id_problem, student_key
+from rlf.grading.ids import printable, student_id_problem, student_key
 from .marks import csv_cell
-from .results import GradeReport, Verdict, json_text
+from rlf.grading.results import GradeReport, Verdict, json_text
 
 COLUMNS = ["student", "lesson", "exercise", "grade_id", "kind", "points", "max_points", "status",
            "advisory", "report_status", "feedback", "errors", "response"]
@@ -256,10 +256,10 @@ def write_json(reports, path) -> Path:
 
 
 def main(argv=None) -> int:
-    """``python -m rlf.grading.gradebook REPORT.json... [--csv OUT.csv] [--json OUT.json]``"""
+    """``python -m rlf.judge.gradebook REPORT.json... [--csv OUT.csv] [--json OUT.json]``"""
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m rlf.grading.gradebook")
+    ap = argparse.ArgumentParser(prog="python -m rlf.judge.gradebook")
     ap.add_argument("reports", nargs="+")
     ap.add_argument("--csv")
     ap.add_argument("--json")
