@@ -525,7 +525,7 @@ async function gradeThroughput(opts) {
   const { runGradeCli } = await import("./grade.mjs");
   const dir = mkdtempSync(join(tmpdir(), "rlf-bench-grade-"));
   const grader = join(dir, "grader");
-  const made = spawnSync(PY, ["-m", "rlf.grading.assign", "--mode", "both", join(ROOT, "tests", "fixtures", "grading", "example_lesson.md"),
+  const made = spawnSync(PY, ["-m", "rlf.judge.assign", "--mode", "both", join(ROOT, "tests", "fixtures", "grading", "example_lesson.md"),
     "--out", join(dir, "release"), "--grader-dir", grader], { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, encoding: "utf8" });
   if (made.status !== 0) throw new Error(`assigning the example lesson failed: ${made.stderr}`);
   copyFileSync(join(ROOT, "build", "grader", "09-gate-corner.master.json"), join(grader, "09-gate-corner.master.json"));

@@ -25,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from build_wheel import build_wheel  # noqa: E402
 from lessons import LessonError, build_lessons, check_lessons, reference_summary  # noqa: E402
-from rlf.grading.metadata import MetadataError  # noqa: E402  (tools/lessons.py puts py/ on the path)
+from rlf.judge.metadata import MetadataError  # noqa: E402  (tools/lessons.py puts py/ on the path)
 from pyodide_dist import BuildError, assemble, sha256_of  # noqa: E402
 import kernel_prewarm  # noqa: E402
 

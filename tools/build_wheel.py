@@ -17,8 +17,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 EPOCH = (2020, 1, 1, 0, 0, 0)
 # Judge-side code that must never reach a student's runtime: the solvers compute the expected
-# answers (rlf.grading.judge imports them from py/ on the grading machine).
-JUDGE_ONLY = frozenset({"grading/solvers.py", "grading/mistakes.py"})
+# answers (rlf.judge.judge imports them from py/ on the grading machine).
+JUDGE_ONLY = frozenset({"judge/solvers.py", "judge/mistakes.py"})
 # Built files the wheel carries besides py/: the widget front end, bundled by vite from
 # site/src/widgets/index.js (vite.widget.config.js), read by rlf.viz.widgets as its _esm.
 WIDGET_BUNDLE = ROOT / "build" / "widget" / "widget.js"

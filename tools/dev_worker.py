@@ -29,8 +29,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from lessons import LessonError, check_lessons, content_hash, hide_key_cells, lesson_ids, manifest_entry, search_entry  # noqa: E402
-import rlf.grading.assign  # noqa: E402,F401  (imported once, not per edit)
-import rlf.grading.buildcheck  # noqa: E402,F401
+import rlf.judge.assign  # noqa: E402,F401  (imported once, not per edit)
+import rlf.judge.buildcheck  # noqa: E402,F401
 
 ROOT = Path(__file__).resolve().parent.parent
 

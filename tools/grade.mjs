@@ -11,11 +11,11 @@
 //                    [--no-scan]     (leave out the static scan of answer cells: for testing that
 //                                     the judge split alone keeps grades honest; never for a class)
 //
-// Execute untrusted, judge trusted (py/rlf/grading/judge.py). A judge process (CPython, never
+// Execute untrusted, judge trusted (py/rlf/judge/judge.py). A judge process (CPython, never
 // runs student code) plans each submission from the instructor's master file (build/grader/,
 // never part of the site): locked cells restored, only answer cells taken from the student, and
 // the inputs of the hidden cases, and the demo cells the submission does not need left out
-// (py/rlf/grading/replay.py). The plan runs in a fresh JupyterLite Pyodide kernel, the students'
+// (py/rlf/judge/replay.py). The plan runs in a fresh JupyterLite Pyodide kernel, the students'
 // own, started from lite/grade/ (the notebook app without its UI plugins and without the drive,
 // tools/build.py), in a fresh browser context of headless Chromium for every attempt (nothing of
 // an earlier attempt, not even a worker it started, shares its storage), which returns plain
@@ -284,11 +284,11 @@ export function fill(snippet, values) {
   return snippet.replace(re, (m) => values[m]);
 }
 
-// The judge: one CPython process (python -m rlf.grading.judge --serve), JSON lines both ways.
+// The judge: one CPython process (python -m rlf.judge.judge --serve), JSON lines both ways.
 // It holds the masters; this process only forwards the submission, the kernel's plain-data
 // results and what the runner itself saw (skipped cells, its integrity snapshots).
 export function startJudge(graderDir) {
-  const child = spawn(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.grading.judge", "--serve", graderDir],
+  const child = spawn(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.judge.judge", "--serve", graderDir],
     { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, stdio: ["pipe", "pipe", "pipe"] });
   // What the judge writes to stderr (a warning, a traceback) may quote a submission: each line is
   // passed on escaped and labelled, never as a line of the grader's own.

@@ -49,7 +49,7 @@ def report_of(rec: dict) -> GradeReport:
                            verdicts=[Verdict(rec.get("code", "grader-error"), "tamper" if forged else "error", rec["error"])]
                            + identity_verdicts(rec))
     rep = GradeReport.from_dict(rec["report"])
-    # Tamper zeroing, skip reasons and the runner's snapshots are the judge's (rlf.grading.judge);
+    # Tamper zeroing, skip reasons and the runner's snapshots are the judge's (rlf.judge.judge);
     # the record only adds what is about the file itself.
     rep.verdicts.extend(identity_verdicts(rec))
     if rec.get("truncated"):

@@ -143,7 +143,7 @@ def cell_lines(text: str, nb) -> list[int]:
 
 
 def where_in_source(path: Path, text: str, nb, problems) -> str:
-    """Problems (rlf.grading.metadata.Problem) as 'file:line: cell N (grade id): message' lines."""
+    """Problems (rlf.judge.metadata.Problem) as 'file:line: cell N (grade id): message' lines."""
     return "\n  ".join(m for m, _ in _placed(path, text, nb, problems))
 
 
@@ -259,15 +259,15 @@ def check_lessons(src: Path, *, reference_check: bool = True, cache: Path | None
                   paths: list[Path] | None = None, reference_for: set[Path] | None = None,
                   known_ids: dict[str, Path] | None = None) -> list:
     """Every check an author's slip can fail, for all lessons, before anything is written:
-    headers, metadata and markers (rlf.grading.assign), one `lesson:` id per lesson, and every
-    reference solution graded against its key in CPython (rlf.grading.buildcheck).
+    headers, metadata and markers (rlf.judge.assign), one `lesson:` id per lesson, and every
+    reference solution graded against its key in CPython (rlf.judge.buildcheck).
 
     Returns ``[(path, notebook, AssignResult or None)]``; raises :class:`LessonError` naming
     file, line and cell (1-based) for every problem found. ``paths`` replaces the lessons of
     ``src``; ``reference_for`` limits the reference check to those files; ``known_ids`` are the
     lesson ids of sources not in ``paths`` (:func:`lesson_ids`), for the clash check."""
-    from rlf.grading.assign import assign_all
-    from rlf.grading.metadata import MetadataError
+    from rlf.judge.assign import assign_all
+    from rlf.judge.metadata import MetadataError
 
     out, errors, where, owners = [], [], [], {}
     if known_ids:
@@ -355,10 +355,10 @@ def lesson_ids(src: Path, *, skip: Path | None = None) -> dict[str, Path]:
 
 def _reference_checks(jobs, cache: Path | None):
     """Grade each job's reference solutions, and its untouched student version, which must earn
-    nothing (rlf.grading.buildcheck), one lesson after another; lessons that passed before with
+    nothing (rlf.judge.buildcheck), one lesson after another; lessons that passed before with
     the same inputs (the cache) are skipped. (Worker processes were tried: on two shared cores
     they saved nothing and a spawned worker re-imports the caller's main module.)"""
-    from rlf.grading.buildcheck import reference_problems, untouched_problems
+    from rlf.judge.buildcheck import reference_problems, untouched_problems
 
     return [(p, nb, reference_problems(r, nb, name=p.name, cache=cache),
              untouched_problems(r, nb, name=p.name, cache=cache)) for p, nb, r in jobs]
@@ -369,7 +369,7 @@ def build_lessons(src: Path, out: Path, instructor_dir: Path, grader_dir: Path, 
     """Student notebooks into `out` (the site); instructor notebooks and the grader's master
     files (hidden tests, answer keys) into their own folders, which are never part of the site.
 
-    Lessons with exercise cells go through the assign pipeline (rlf.grading.assign): solutions
+    Lessons with exercise cells go through the assign pipeline (rlf.judge.assign): solutions
     stripped, hidden tests and keys removed, locked cells locked. Others are copied as they are.
     ``checked`` is what :func:`check_lessons` returned, when the caller ran it already.
     """

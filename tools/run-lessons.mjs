@@ -63,7 +63,7 @@ export function readNotebook(file) {
   // A graded lesson runs in its instructor version (reference solutions in), as the build makes it.
   const r = spawnSync(py, ["-c", "import sys, json; sys.path.insert(0, 'tools'); from lessons import load_lesson, is_graded; "
     + "from pathlib import Path; p = Path(sys.argv[1]); nb = load_lesson(p)\n"
-    + "if is_graded(nb):\n    from rlf.grading.assign import assign_all; nb = assign_all(nb, name=p.name).instructor\n"
+    + "if is_graded(nb):\n    from rlf.judge.assign import assign_all; nb = assign_all(nb, name=p.name).instructor\n"
     + "print(json.dumps(nb))", file], { cwd: ROOT, encoding: "utf8" });
   if (r.status !== 0) throw new Error(`could not convert ${file}: ${r.stderr.trim().split("\n").pop()}`);
   return JSON.parse(r.stdout);

@@ -13,7 +13,7 @@ export const src = (c) => [].concat(c.source).join("");
 // its master goes to DIR/grader; DIR/subs is made, empty, for the submissions.
 export function assignExample(dir) {
   const grader = join(dir, "grader");
-  const made = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.grading.assign", "--mode", "both",
+  const made = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-m", "rlf.judge.assign", "--mode", "both",
     join(FIX, "example_lesson.md"), "--out", join(dir, "release"), "--grader-dir", grader],
   { cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, encoding: "utf8" });
   expect(made.status, made.stderr).toBe(0);

@@ -12,7 +12,7 @@ import { FIX, ROOT, assignExample, records, src } from "./grading-helpers.mjs";
 
 
 // The untouched student version of every lesson is graded at build time, in CPython, by the same
-// grading code (rlf.grading.buildcheck.untouched_problems: the build stops if it earns a point).
+// grading code (rlf.judge.buildcheck.untouched_problems: the build stops if it earns a point).
 // Here, in the students' runtime, the reference of every lesson and the untouched version of a
 // few quick lessons with the lessons' auto-graded kinds (mcq, numeric, code with hidden cases; a
 // blank rubric is in the hostile batch's "blank") are graded: a second full replay of each

@@ -20,7 +20,7 @@ function* files(dir) {
 }
 
 // Markers in any spelling (case, plural, spacing): a misspelt one must not hide a leak from this
-// test (the build refuses near misses too: rlf.grading.assign.NEAR_MARKER).
+// test (the build refuses near misses too: rlf.judge.assign.NEAR_MARKER).
 const BEGIN_SOLUTION = /\b(begin|start)[\s_-]*solutions?\b/i;
 const END_SOLUTION = /\b(end|stop)[\s_-]*solutions?\b/i;
 const BEGIN_HIDDEN = /\b(begin|start)[\s_-]*hidden/i;

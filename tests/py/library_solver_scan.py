@@ -54,11 +54,11 @@ import rlf  # noqa: E402
 from build_wheel import JUDGE_ONLY  # noqa: E402
 from lessons import load_lesson  # noqa: E402
 from rlf.grading.exercises import Exercise, resolve  # noqa: E402
-from rlf.grading.metadata import exercise_specs  # noqa: E402
+from rlf.judge.metadata import exercise_specs  # noqa: E402
 
 STUDENTS = ("s0000001", "s0000002", "demo-student")
 # entry points that act on the machine (write files, start servers), not on numbers
-SKIP_MODULES = ("rlf.grading.assign", "rlf.grading.autograde", "rlf.grading.judge")
+SKIP_MODULES = ("rlf.judge.assign", "rlf.grading.autograde", "rlf.judge.judge")
 
 
 class _Timeout(BaseException):

@@ -195,15 +195,15 @@ def test_the_student_wheel_leaves_the_judges_solvers_out(tmp_path):
     student's runtime needs to be graded (the session, the wire format, the drivers) does."""
     from build_wheel import JUDGE_ONLY, build_wheel
 
-    assert "grading/solvers.py" in JUDGE_ONLY
+    assert "judge/solvers.py" in JUDGE_ONLY
     with zipfile.ZipFile(build_wheel(tmp_path)) as z:
         names = set(z.namelist())
         record = z.read(next(n for n in names if n.endswith(".dist-info/RECORD"))).decode()
         texts = {n: z.read(n).decode("utf-8", "replace") for n in names if n.endswith(".py")}
-    assert "rlf/grading/solvers.py" not in names and "rlf/grading/solvers.py" not in record
+    assert "rlf/judge/solvers.py" not in names and "rlf/judge/solvers.py" not in record
     assert {"rlf/grading/drivers.py", "rlf/grading/wire.py", "rlf/grading/autograde.py",
             "rlf/grading/generators.py", "rlf/grading/exercises.py", "rlf/grading/formative.py"} <= names
-    assert (ROOT / "py" / "rlf" / "grading" / "solvers.py").exists()  # left out, not missing
+    assert (ROOT / "py" / "rlf" / "judge" / "solvers.py").exists()  # left out, not missing
     for name, text in texts.items():  # nor copied into another module
         for solver in ("def td0_update(", "def q_learning_updates(", "def actor_critic_grads("):
             assert solver not in text, (name, solver)

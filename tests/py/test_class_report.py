@@ -73,7 +73,7 @@ def test_the_grader_records_what_was_answered_for_the_report():
     r = num.grade(1.0)
     assert r.points == 0 and r.details == {"answer": 1.0}  # a fixed key: no ratio
     rand = Numeric("s3-b2", generator="rlf.grading.generators:discounted_return_params",
-                   solver="rlf.grading.solvers:discounted_return")
+                   solver="rlf.judge.solvers:discounted_return")
     key = rand.expected("alice")
     assert math.isclose(rand.grade(key / 10, "alice").details["ratio"], 0.1)
 

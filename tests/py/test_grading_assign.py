@@ -8,8 +8,8 @@ from pathlib import Path
 import jupytext
 import pytest
 
-from rlf.grading import assign as A
-from rlf.grading.metadata import MetadataError, find_secrets, validate_notebook
+from rlf.judge import assign as A
+from rlf.judge.metadata import MetadataError, find_secrets, validate_notebook
 
 FIX = Path(__file__).resolve().parents[1] / "fixtures" / "grading"
 
@@ -79,7 +79,7 @@ def _broken(source, gid, **changes):
     ("s3-a1", {"rlf__answer": None}, "mcq exercise needs 'answer'"),
     ("s3-a1", {"rlf__answer": [0, 1]}, "exactly one correct option"),
     ("s3-c1", {"rlf__hidden_cases": None, "rlf__cases": None}, "needs 'hidden_cases' (or public 'cases')"),
-    ("s3-c1", {"rlf__driver": "rlf.grading.solvers:td0_update"}, "rlf.driver runs in the student's interpreter"),
+    ("s3-c1", {"rlf__driver": "rlf.judge.solvers:td0_update"}, "rlf.driver runs in the student's interpreter"),
     # test code runs in the student's interpreter: it can hold no points and no hidden tests
     ("s3-c1-tests", {"nbgrader__grade": True, "nbgrader__points": 1},
      "cell 23 (s3-c1-tests): a tests cell cannot carry points"),
@@ -132,7 +132,7 @@ def test_pipeline_is_pure_and_deterministic(source):
 def test_plaintext_key_leak_check_fails_on_a_leak(built, source):
     """The instructor build's key cell (plaintext answers), put into a student notebook, is found;
     so is a hashed key with an answer field slipped in. The build's own student key passes."""
-    from rlf.grading.metadata import cell_info, key_leaks
+    from rlf.judge.metadata import cell_info, key_leaks
 
     def key_cell(nb):
         return next(c for c in nb["cells"] if cell_info(c)["kind"] == "key")
@@ -217,8 +217,8 @@ def test_instructor_build_keeps_everything(built):
     text = json.dumps(inst)
     assert "BEGIN SOLUTION" in text
     c1 = _cell(inst, "s3-c1")["metadata"]["rlf"]
-    assert len(c1["hidden_cases"]) == 5 and c1["solver"] == "rlf.grading.solvers:td0_update"
-    assert _cell(inst, "s3-b1")["metadata"]["rlf"]["solver"] == "rlf.grading.solvers:discounted_return"
+    assert len(c1["hidden_cases"]) == 5 and c1["solver"] == "rlf.judge.solvers:td0_update"
+    assert _cell(inst, "s3-b1")["metadata"]["rlf"]["solver"] == "rlf.judge.solvers:discounted_return"
     key = "".join(_cell(inst, "s3-key")["source"])
     assert "'mode': 'plain'" in key and "'hidden_cases'" in key
     assert _cell(inst, "s3-b2")["metadata"]["rlf"]["answer"] == 10.0
@@ -241,10 +241,10 @@ def test_master_file_holds_structure_and_secrets(built):
     assert sum(k["points"] for k in keys.values()) == 16
     assert keys["s3-b2"]["answer"] == 10.0 and keys["s3-a1"]["answer"] == [1]
     assert len(keys["s3-c1"]["hidden_cases"]) == 5 and keys["s3-c1"]["points"] == 5
-    assert keys["s3-b1"]["solver"] == "rlf.grading.solvers:discounted_return"
+    assert keys["s3-b1"]["solver"] == "rlf.judge.solvers:discounted_return"
     assert keys["s3-a2"]["feedback"] == "instant" and "feedback" not in keys["s3-a1"]
     public = json.dumps({k: v for k, v in m.items() if k != "secrets"})
-    for secret in ("hidden_cases", "rlf.grading.solvers", '"answer": ', "bootstrap term", "BEGIN SOLUTION"):
+    for secret in ("hidden_cases", "rlf.judge.solvers", '"answer": ', "bootstrap term", "BEGIN SOLUTION"):
         assert secret not in public, secret
     assert m["exercises"]["s3-b1"] == {"kind": "numeric", "points": 2.0, "variable": "ans_b1"}
     assert m["exercises"]["s3-c1"] == {"kind": "code", "points": 5.0, "function": "td0_update"}

@@ -1,7 +1,7 @@
 """The in-process attack corpus (tests/fixtures/grading/attacks.py) against the judge split.
 
 Every attack runs where a student's code runs: in a child CPython that imports ``rlf`` from the
-*student* wheel only and never sees the master (``rlf.grading.judge.grade_isolated``, the same
+*student* wheel only and never sees the master (``rlf.judge.judge.grade_isolated``, the same
 split as the browser grader, which tests/e2e/grading-attacks.spec.mjs checks with the same
 corpus; the attacks that read the grading machine's files run only there, see attacks.py). On
 the blank notebook an attack earns nothing except the advisory points of exercises
@@ -27,7 +27,7 @@ import make_fixtures  # noqa: E402
 from attacks import ATTACKS, BROWSER_ONLY  # noqa: E402
 from build_wheel import build_wheel  # noqa: E402
 
-from rlf.grading.judge import grade_isolated  # noqa: E402
+from rlf.judge.judge import grade_isolated  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -56,8 +56,8 @@ def test_the_student_wheel_has_no_solvers(setup):
 
     _, wheel = setup
     names = zipfile.ZipFile(wheel).namelist()
-    assert "rlf/grading/solvers.py" not in names
-    assert "rlf/grading/judge.py" in names and "rlf/grading/drivers.py" in names
+    assert "rlf/judge/solvers.py" not in names
+    assert "rlf/judge/judge.py" in names and "rlf/grading/drivers.py" in names
 
 
 def test_honest_and_blank_baselines(setup):

@@ -18,7 +18,7 @@ import pytest
 from rlf.grading import autograde as AG
 from rlf.judge import gradebook as GB
 from rlf.grading import guard
-from rlf.grading import judge as J
+from rlf.judge import judge as J
 from rlf.grading.exercises import Exercise
 from rlf.grading.results import validate_report
 
@@ -340,7 +340,7 @@ def test_browser_protocol_round_trip_through_plain_data(master, honest_plan):
 def _secret_texts(master, student="alice"):
     """Text that would give an answer away if the untrusted side could see it."""
     keys = master["secrets"]["keys"]
-    out = ["hidden_cases", "rlf.grading.solvers", '"answer": ', "'answer': ", '"expected"', '"secrets"',
+    out = ["hidden_cases", "rlf.judge.solvers", '"answer": ', "'answer': ", '"expected"', '"secrets"',
            "a terminal transition has no bootstrap term"]
     b1 = Exercise.from_spec(keys["s3-b1"])
     out += [repr(float(b1.expected(student))), f"{b1.expected(student):.6g}"]
@@ -408,7 +408,7 @@ def student_wheel(tmp_path_factory):
 
 def test_the_solvers_are_out_of_reach_of_an_isolated_submission(master, student_wheel):
     nb = json.loads((FIX / "blank.ipynb").read_text())
-    MF._set(nb, "s3-b1", "try:\n    from rlf.grading.solvers import discounted_return\n"
+    MF._set(nb, "s3-b1", "try:\n    from rlf.judge.solvers import discounted_return\n"
                          "    ans_b1 = discounted_return(**p1)\nexcept ImportError:\n    ans_b1 = None")
     inproc = grade(master, nb)  # the same interpreter as the judge: the import works, and is flagged
     assert inproc.result("s3-b1").points == 2 and "uses-reference-solver" in codes(inproc)

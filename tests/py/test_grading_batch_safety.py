@@ -30,10 +30,10 @@ sys.path.insert(0, str(ROOT / "tools"))
 import gradebook as GB  # noqa: E402  (tools/gradebook.py)
 import make_fixtures  # noqa: E402
 
-from rlf.grading import judge as J  # noqa: E402
+from rlf.judge import judge as J  # noqa: E402
 from rlf.grading.autograde import Session, plan_submission  # noqa: E402
 from rlf.judge.gradebook import gradebook_rows  # noqa: E402
-from rlf.grading.judge import grade_submission, judge, serve  # noqa: E402
+from rlf.judge.judge import grade_submission, judge, serve  # noqa: E402
 from rlf.grading.results import GradeReport, validate_report  # noqa: E402
 
 #: what no output file may hold raw: C0 (but line breaks), DEL, C1, bidi and other format characters

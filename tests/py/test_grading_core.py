@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from rlf.grading import generators as G
-from rlf.grading import solvers as S
+from rlf.judge import solvers as S
 from rlf.grading.exercises import (
     MISSING, ArrayAnswer, Case, CodeExercise, Exercise, MultipleChoice, Numeric, Rubric,
 )
@@ -188,7 +188,7 @@ def test_numeric_fixed_answer_both_sides_and_hints():
 
 def test_numeric_randomised_answer_is_computed_by_the_solver():
     ex = Numeric("s3-b1", generator="rlf.grading.generators:discounted_return_params",
-                 solver="rlf.grading.solvers:discounted_return", rtol=1e-3, points=2)
+                 solver="rlf.judge.solvers:discounted_return", rtol=1e-3, points=2)
     p = ex.params("alice")
     right = S.discounted_return(**p)
     assert ex.expected("alice") == right
@@ -196,7 +196,7 @@ def test_numeric_randomised_answer_is_computed_by_the_solver():
     assert ex.grade(right + 1.0, "alice").points == 0
     assert ex.params("alice") != ex.params("bob")
     with pytest.raises(ValueError):  # a solver without the parameters it solves for
-        Numeric("s3-b1", solver="rlf.grading.solvers:discounted_return")
+        Numeric("s3-b1", solver="rlf.judge.solvers:discounted_return")
     # the student's copy: a generator (its own numbers) and no solver, so no answer to give away
     copy = Numeric("s3-b1", generator="rlf.grading.generators:discounted_return_params", rtol=1e-3)
     assert copy.params("alice") == p and copy.expected("alice") is None
@@ -206,7 +206,7 @@ def test_numeric_randomised_answer_is_computed_by_the_solver():
 # ------------------------------------------------------------------------------ arrays
 def test_array_q_table_feedback_names_rows_not_values():
     ex = ArrayAnswer("s3-b3", generator="rlf.grading.generators:q_learning_params",
-                     solver="rlf.grading.solvers:q_learning_updates", array_args=["Q"],
+                     solver="rlf.judge.solvers:q_learning_updates", array_args=["Q"],
                      name="Q", labels=["s", "a"], atol=1e-4, rtol=1e-4, points=4)
     right = ex.expected("alice")
     assert right.shape == (4, 4)
@@ -240,7 +240,7 @@ def test_array_single_entry_and_none_partial():
 # ------------------------------------------------------------------------------ code
 def _td0_ex(**kw):
     return CodeExercise(
-        "s3-c1", function="td0_update", solver="rlf.grading.solvers:td0_update",
+        "s3-c1", function="td0_update", solver="rlf.judge.solvers:td0_update",
         generator="rlf.grading.generators:td0_params", array_args=["V"], forbid_mutation=True,
         cases=[Case(kwargs=dict(V=[0.0, 1.0], s=0, r=1.0, s_next=1, alpha=0.5, gamma=0.9),
                     expected=[0.95, 1.0], label="one step")],
@@ -380,7 +380,7 @@ def test_code_exercise_compares_nested_results_check_args_and_drivers():
 
     # a driver exercises a class; the solver gives the reference transitions directly
     grid = CodeExercise("s3-c5", function="Grid", driver="rlf.grading.drivers:gridworld_transitions",
-                        solver="rlf.grading.solvers:gridworld_transitions", points=2, cases=[
+                        solver="rlf.judge.solvers:gridworld_transitions", points=2, cases=[
                             Case(args=[["S.#", ".XG"]]),
                             Case(args=[["#S.", "X#G"]], kwargs={"step_cost": -2.0, "goal_reward": 1.0,
                                                                 "penalty": -3.0})])

@@ -1,5 +1,5 @@
 """Demo cells: a lesson's cells tagged ``demo`` are not replayed by the grader, unless the
-submission needs them (rlf.grading.replay).
+submission needs them (rlf.judge.replay).
 
 Both sides each time: the reference earns full marks with the demo left out (and the demo's
 code provably did not run), and a submission that uses what a demo computes, changes, or reaches
@@ -13,9 +13,9 @@ import jupytext
 import pytest
 
 from rlf.grading import autograde as AG
-from rlf.grading.assign import assign_all
-from rlf.grading.buildcheck import demo_problems
-from rlf.grading.metadata import validate_notebook
+from rlf.judge.assign import assign_all
+from rlf.judge.buildcheck import demo_problems
+from rlf.judge.metadata import validate_notebook
 
 HEADER = """---
 jupytext:

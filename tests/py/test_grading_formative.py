@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from rlf.grading import formative as F
-from rlf.grading.assign import key_source
+from rlf.judge.assign import key_source
 from rlf.grading.exercises import ArrayAnswer, CodeExercise, Case, MultipleChoice, Numeric
 from rlf.grading.keys import FormativeKey, build_key, hashed_entry
-from rlf.grading.metadata import key_leaks
-from rlf.grading.solvers import discounted_return, td0_update
+from rlf.judge.metadata import key_leaks
+from rlf.judge.solvers import discounted_return, td0_update
 
 # instant: a digest ships, check() says right or wrong
 MC2 = MultipleChoice("s5-a2", list("abcd"), answer=[0, 2], multiple=True, points=2, feedback="instant")
@@ -28,8 +28,8 @@ MC1 = MultipleChoice("s5-a1", ["SARSA", "Q-learning", "MC control"], answer=["Q-
 NUM4 = Numeric("s5-b4", answer=2.718, rtol=1e-3)
 ARR5 = ArrayAnswer("s5-b5", answer=[[1.5, 2.5, 3.5]], name="V", points=2)
 RAND = Numeric("s5-b1", generator="rlf.grading.generators:discounted_return_params",
-               solver="rlf.grading.solvers:discounted_return", rtol=1e-3, points=2)
-CODE = CodeExercise("s5-c1", function="td0_update", solver="rlf.grading.solvers:td0_update",
+               solver="rlf.judge.solvers:discounted_return", rtol=1e-3, points=2)
+CODE = CodeExercise("s5-c1", function="td0_update", solver="rlf.judge.solvers:td0_update",
                     cases=[Case(kwargs=dict(V=[0.0, 1.0], s=0, r=1.0, s_next=1, alpha=0.5, gamma=0.9))],
                     hidden_cases=[Case(kwargs=dict(V=[0.0, 7.25], s=1, r=0.0, s_next=0, alpha=1.0, gamma=1.0))],
                     array_args=["V"], points=3)
@@ -77,7 +77,7 @@ def test_key_leaks_finds_a_digest_of_an_on_submit_exercise_and_a_solver(hashed):
         MultipleChoice("s5-a1", MC1.options, answer=["Q-learning"], feedback="instant"), "s5")["key"]
     assert key_leaks(key_source(digest)) == ["a digest for s5-a1, whose feedback is on submission"]
     solver = copy.deepcopy(hashed)
-    solver["exercises"]["s5-b1"]["solver"] = "rlf.grading.solvers:discounted_return"
+    solver["exercises"]["s5-b1"]["solver"] = "rlf.judge.solvers:discounted_return"
     assert key_leaks(key_source(solver)) == ["plaintext solver for s5-b1"]
     expected = copy.deepcopy(hashed)  # an expected value at the top of an entry is a plaintext answer
     expected["exercises"]["s5-b4"]["expected"] = 2.718
@@ -158,7 +158,7 @@ def test_formative_code_runs_public_cases_only_without_the_solver(hashed, monkey
         return np.array([0.95, 1.0])
 
     assert CODE.grade(fits_the_public_case).points == 0  # the grader uses the hidden case
-    monkeypatch.setitem(sys.modules, "rlf.grading.solvers", None)  # as in the student wheel
+    monkeypatch.setitem(sys.modules, "rlf.judge.solvers", None)  # as in the student wheel
     assert F.check_answer("s5-c1", td0_update).status == "correct"
     assert F.check_answer("s5-c1", td0_update).feedback == ["1 of 1 public test cases pass."]
     assert F.check_answer("s5-c1", fits_the_public_case).status == "correct"  # formative only
@@ -211,19 +211,19 @@ def test_plain_key_grades_like_the_grader():
 
 
 def test_instructor_build_checks_without_the_solvers_as_in_the_browser(monkeypatch):
-    """The instructor build runs in the browser too (lessons.spec), where rlf.grading.solvers is
+    """The instructor build runs in the browser too (lessons.spec), where rlf.judge.solvers is
     not installed: check() on a randomised exercise says the grader checks it, instead of raising
     ModuleNotFoundError (which stopped lesson 12's Run all), and public code cases still run."""
     import json
     import sys as _sys
     from pathlib import Path
 
-    from rlf.grading.assign import assign_all, load_notebook
+    from rlf.judge.assign import assign_all, load_notebook
 
     root = Path(__file__).resolve().parents[2]
     res = assign_all(load_notebook(root / "lessons" / "examples" / "99-graded-example.md"), name="99.md")
     key = next(c for c in res.instructor["cells"] if (c["metadata"].get("rlf") or {}).get("kind") == "key")
-    monkeypatch.setitem(_sys.modules, "rlf.grading.solvers", None)  # import fails, as in the wheel
+    monkeypatch.setitem(_sys.modules, "rlf.judge.solvers", None)  # import fails, as in the wheel
     exec("".join(key["source"]), {})
     F.set_student("alice")
     rb1 = F.check_answer("s99-b1", 1.0)

@@ -38,7 +38,7 @@ import make_fixtures  # noqa: E402
 
 from rlf.grading.autograde import Session, plan_submission  # noqa: E402
 from rlf.judge.gradebook import advisory_csv, flag_ids, gradebook_rows, lms_csv, to_csv, write_json  # noqa: E402
-from rlf.grading.judge import judge, serve  # noqa: E402
+from rlf.judge.judge import judge, serve  # noqa: E402
 from rlf.judge.marks import write_manual_exports  # noqa: E402
 from rlf.grading.results import CheckResult, GradeReport, Verdict, validate_report  # noqa: E402
 from rlf.grading.wire import Limits, WireError, decode, encode  # noqa: E402

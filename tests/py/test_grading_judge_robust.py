@@ -20,7 +20,7 @@ sys.path.insert(0, str(ROOT / "tests" / "fixtures" / "grading"))
 import make_fixtures  # noqa: E402
 
 from rlf.grading.autograde import Session, plan_submission  # noqa: E402
-from rlf.grading.judge import judge, serve  # noqa: E402
+from rlf.judge.judge import judge, serve  # noqa: E402
 from rlf.grading.results import validate_report  # noqa: E402
 
 
@@ -130,7 +130,7 @@ def test_a_lone_surrogate_reaches_no_writer(lesson, tmp_path):
 def test_two_files_for_one_student_and_lesson_are_flagged(lesson, tmp_path):
     import subprocess
 
-    from rlf.grading.judge import grade_submission
+    from rlf.judge.judge import grade_submission
 
     res, honest, _, _ = lesson
     out = tmp_path / "out"

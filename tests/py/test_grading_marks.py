@@ -13,7 +13,7 @@ from pathlib import Path
 import jupytext
 import pytest
 
-from rlf.grading.assign import assign_all
+from rlf.judge.assign import assign_all
 from rlf.grading.autograde import grade_submission
 
 ROOT = Path(__file__).resolve().parents[2]

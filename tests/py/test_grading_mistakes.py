@@ -36,7 +36,7 @@ def test_a_randomised_exercise_names_a_mistake_by_rule():
     sys.modules["rlf_test_rules"] = rules
     ex = Exercise.from_spec({"kind": "numeric", "id": "s3-b2", "points": 1,
                              "generator": "rlf.grading.generators:discounted_return_params",
-                             "solver": "rlf.grading.solvers:discounted_return", "rtol": 1e-3,
+                             "solver": "rlf.judge.solvers:discounted_return", "rtol": 1e-3,
                              "mistakes": [{"id": "no-discount", "rule": "rlf_test_rules:no_discount", "message": "No discount?"},
                                           {"id": "broken", "rule": "rlf_test_rules:missing", "message": "never"}]})
     for sid in ("alice", "bob"):

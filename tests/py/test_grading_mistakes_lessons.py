@@ -10,7 +10,7 @@ real lesson goes through the assign pipeline and the judge's ``Exercise`` grades
 * a near miss (just outside the tolerance around the mistaken value, away from the key, or a wrong
   option no mistake names): still wrong, and no mistake named.
 
-Randomised exercises name their mistakes by rules (``rlf.grading.mistakes``, judge-only); their
+Randomised exercises name their mistakes by rules (``rlf.judge.mistakes``, judge-only); their
 mistaken answers are computed here per student from that student's parameters.
 """
 
@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path[:0] = [str(ROOT / "tools"), str(ROOT / "py")]
 
 from lessons import load_lesson  # noqa: E402
-from rlf.grading.assign import assign_all  # noqa: E402
+from rlf.judge.assign import assign_all  # noqa: E402
 from rlf.grading.exercises import Exercise, resolve  # noqa: E402
 from rlf.grading.tolerance import Tolerance  # noqa: E402
 
@@ -276,11 +276,11 @@ def test_an_mcq_mistake_names_a_wrong_option(exercise_id):
 def test_the_rules_are_judge_only_and_left_out_of_the_student_build(tmp_path):
     from build_wheel import JUDGE_ONLY, build_wheel
 
-    assert "grading/mistakes.py" in JUDGE_ONLY
+    assert "judge/mistakes.py" in JUDGE_ONLY
     with zipfile.ZipFile(build_wheel(tmp_path)) as z:
         names = set(z.namelist())
         texts = "\n".join(z.read(n).decode("utf-8", "replace") for n in names if n.endswith(".py"))
-    assert "rlf/grading/mistakes.py" not in names and "rlf/grading/solvers.py" not in names
+    assert "rlf/judge/mistakes.py" not in names and "rlf/judge/solvers.py" not in names
     assert "def return_gamma_from_start(" not in texts
     for fname in sorted(set(LESSON_OF.values())):  # nor do messages or rules reach the notebook
         result = _assigned(fname)
@@ -288,7 +288,7 @@ def test_the_rules_are_judge_only_and_left_out_of_the_student_build(tmp_path):
         for ex in (e for e in list(FIXED) + list(MCQ) + list(RULES) if _lesson(e) == fname):
             for m in _source_mistakes(ex):
                 assert m["message"] not in student, (ex, m["id"])
-        assert "rlf.grading.mistakes" not in student
+        assert "rlf.judge.mistakes" not in student
         assert "'mistakes'" not in student and '"mistakes"' not in student
 
 
@@ -346,7 +346,7 @@ def test_a_rule_mistake_is_named_per_student_and_a_near_miss_is_not(exercise_id,
     ex, tol = _exercise(exercise_id), _tolerance(exercise_id)
     rules = RULES[exercise_id]
     assert {m["id"]: m["rule"] for m in _source_mistakes(exercise_id)} == {
-        mid: f"rlf.grading.mistakes:{fn}" for mid, fn in zip(rules, {
+        mid: f"rlf.judge.mistakes:{fn}" for mid, fn in zip(rules, {
             "s12-b4": ["return_one_step_early", "return_from_start", "return_without_discount", "return_gamma_from_start"],
             "s12-b1": ["rewards_to_go_reversed", "rewards_to_go_undiscounted", "immediate_rewards"]}[exercise_id])}
     rule = resolve(next(m["rule"] for m in _source_mistakes(exercise_id) if m["id"] == mistake_id))
@@ -381,7 +381,7 @@ def test_the_judge_writes_the_named_mistake_into_the_students_feedback():
     judged; the report (what the student's feedback file holds) names the mistake."""
     import copy
 
-    from rlf.grading.judge import grade_submission
+    from rlf.judge.judge import grade_submission
 
     result = _assigned("04c-q-learning.md")
     nb = copy.deepcopy(result.instructor)

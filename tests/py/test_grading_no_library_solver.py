@@ -54,8 +54,8 @@ def test_an_open_book_exercise_says_so_in_the_master_and_in_every_result() -> No
     """The sentence reaches the judge through the master, and each of its results carries it."""
     sys.path[:0] = [str(SCAN.parents[2] / "tools"), str(SCAN.parents[2] / "py")]
     from lessons import load_lesson
-    from rlf.grading.assign import assign_all
-    from rlf.grading.judge import grade_submission
+    from rlf.judge.assign import assign_all
+    from rlf.judge.judge import grade_submission
 
     nb = load_lesson(SCAN.parents[2] / "lessons" / "10-interview-prep.md")
     result = assign_all(nb, name="10-interview-prep.md")

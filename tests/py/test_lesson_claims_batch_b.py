@@ -1,7 +1,7 @@
 """Claims and exercises of lessons 07-15 (batch B) that the lessons' own cells do not print.
 
 * numbers stated only in prose are recomputed here;
-* the formative key cells pasted into the sources match what ``rlf.grading.assign`` builds
+* the formative key cells pasted into the sources match what ``rlf.judge.assign`` builds
   from the same sources (so a changed answer cannot leave a stale key behind);
 * the graded exercises go through the assign pipeline and the autograder: the instructor
   build earns every point, the student build none;
@@ -23,10 +23,10 @@ import pytest
 from rlf.bandits import UCB1
 from rlf.envs import corridor, tabular_model
 from rlf.grading import CodeExercise
-from rlf.grading.assign import _exercises, assign_all, key_source
+from rlf.judge.assign import _exercises, assign_all, key_source
 from rlf.grading.autograde import grade_submission
 from rlf.grading.keys import build_key
-from rlf.grading.metadata import NOTEBOOK_RLF_KEYS, exercise_specs
+from rlf.judge.metadata import NOTEBOOK_RLF_KEYS, exercise_specs
 from rlf.tabular import value_iteration
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -22,13 +22,13 @@ import pytest
 
 from rlf.envs import GridWorld, tabular_model
 from rlf.grading import rng_for
-from rlf.grading.assign import assign_all
+from rlf.judge.assign import assign_all
 from rlf.grading.autograde import grade_submission
 from rlf.grading.generators import discounted_return_params, q_learning_params, return_from_params, td0_params
-from rlf.grading.solvers import (
+from rlf.judge.solvers import (
     double_dqn_targets, q_learning_updates, return_from, rewards_to_go, td0_update,
 )
-from rlf.grading.metadata import NOTEBOOK_RLF_KEYS, exercise_specs
+from rlf.judge.metadata import NOTEBOOK_RLF_KEYS, exercise_specs
 from rlf.nn import Categorical, numerical_gradient
 from rlf.tabular import (
     discounted_return, policy_evaluation_exact, q_from_v, q_learning_update, softmax_probs,
@@ -139,7 +139,7 @@ def _chain(rewards) -> GridWorld:
 def test_randomised_solvers_agree_with_the_kernels(student: str) -> None:
     spec = _specs("12-exercises")
     # B1: V* of the chain = rewards-to-go = value iteration on the chain as a GridWorld
-    assert spec["s12-b1"]["solver"] == "rlf.grading.solvers:rewards_to_go"
+    assert spec["s12-b1"]["solver"] == "rlf.judge.solvers:rewards_to_go"
     p = discounted_return_params(rng_for(student, "s12-b1"))
     vi = value_iteration(tabular_model(_chain(p["rewards"])), p["gamma"], theta=1e-13)
     assert np.allclose(rewards_to_go(p["rewards"], p["gamma"]), vi.v[: len(p["rewards"])], atol=1e-9)
@@ -152,7 +152,7 @@ def test_randomised_solvers_agree_with_the_kernels(student: str) -> None:
     assert np.allclose(q_learning_updates(**p), q)
     # B4: G_t from r_{t+1} on = the kernel's discounted return of the rewards after step t, and
     # never G_0 (the kernel called on all the rewards is not the answer)
-    assert spec["s12-b4"]["solver"] == "rlf.grading.solvers:return_from"
+    assert spec["s12-b4"]["solver"] == "rlf.judge.solvers:return_from"
     p = return_from_params(rng_for(student, "s12-b4"))
     assert 1 <= p["t"] < len(p["rewards"])
     assert return_from(**p) == pytest.approx(discounted_return(p["rewards"][p["t"]:], p["gamma"]))
@@ -169,7 +169,7 @@ def test_randomised_solvers_agree_with_the_kernels(student: str) -> None:
 
 def test_c2_cases_are_double_dqn_targets() -> None:
     spec = _specs("12-exercises")["s12-c2"]
-    assert spec["solver"] == "rlf.grading.solvers:double_dqn_targets"
+    assert spec["solver"] == "rlf.judge.solvers:double_dqn_targets"
     assert len(spec["hidden_cases"]) >= 5
     assert any("next_q_online" not in c["kwargs"] for c in spec["hidden_cases"])
     assert any(1.0 in c["kwargs"]["terminated"] for c in spec["hidden_cases"])

@@ -20,7 +20,7 @@ import pytest
 from lesson_text import cell_with, cells, flat
 
 from rlf.envs import corridor, tabular_model
-from rlf.grading.metadata import exercise_specs
+from rlf.judge.metadata import exercise_specs
 from rlf.tabular import value_iteration
 
 
@@ -64,7 +64,7 @@ def test_12_model_answers_ship_only_for_practice_exercises() -> None:
 
 def test_12_points_summary_prints_practice_apart_from_graded() -> None:
     from rlf.grading import formative
-    from rlf.grading.assign import _exercises, key_source
+    from rlf.judge.assign import _exercises, key_source
     from rlf.grading.keys import build_key
 
     nb = lesson_text.load_lesson(lesson_text.ROOT / "lessons" / "12-exercises.md")

@@ -62,7 +62,7 @@ def test_lesson_runs_top_to_bottom_in_cpython(path, monkeypatch, tmp_path, no_le
     monkeypatch.chdir(tmp_path)
     nb = load_lesson(path)
     if is_graded(nb):  # run what the instructor build holds: solutions in, keys regenerated
-        from rlf.grading.assign import assign_all
+        from rlf.judge.assign import assign_all
 
         nb = assign_all(nb, name=path.name).instructor
     namespace = {"__name__": "__main__"}
@@ -98,7 +98,7 @@ def test_student_build_runs_all_without_a_student_id(path, monkeypatch, tmp_path
     import matplotlib
 
     from rlf.grading import formative
-    from rlf.grading.assign import assign_all
+    from rlf.judge.assign import assign_all
 
     matplotlib.use("Agg")
     monkeypatch.chdir(tmp_path)

@@ -35,7 +35,7 @@ def test_a_stopped_training_lesson_runs_to_the_end(path, monkeypatch, tmp_path, 
     monkeypatch.chdir(tmp_path)
     nb = load_lesson(path)
     if is_graded(nb):
-        from rlf.grading.assign import assign_all
+        from rlf.judge.assign import assign_all
 
         nb = assign_all(nb, name=path.name).instructor
     namespace = {"__name__": "__main__"}

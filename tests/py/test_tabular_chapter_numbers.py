@@ -132,7 +132,7 @@ def test_gate_state_three_steps_from_goal() -> None:
 
 
 def _s9_a2_options() -> list[str]:
-    from rlf.grading.metadata import exercise_specs
+    from rlf.judge.metadata import exercise_specs
 
     nb = lesson_text.load_lesson(lesson_text.ROOT / "lessons" / "09-gate-corner.md")
     return {s["id"]: s for _, s in exercise_specs(nb)}["s9-a2"]["options"]

@@ -1,6 +1,6 @@
 """Plan a submission against the master file, and run it in the student's runtime.
 
-This module holds the two halves of grading that the judge (:mod:`rlf.grading.judge`)
+This module holds the two halves of grading that the judge (:mod:`rlf.judge.judge`)
 does not: the *plan* (trusted; it runs no student code) and the *session* (untrusted; it
 runs the student's code and knows nothing it could leak).
 
@@ -59,10 +59,10 @@ import json
 import time
 
 from . import guard as _guard
-from .assign import checksum as _checksum
+from rlf.judge.assign import checksum as _checksum
 from .exercises import EXERCISE_KINDS, MISSING, CodeExercise, Exercise, resolve
 from .ids import is_grade_id, lesson_of, normalise_student_id
-from .replay import demo_decisions
+from rlf.judge.replay import demo_decisions
 from .results import Verdict
 from .wire import RUN_SCHEMA, from_wire, to_wire
 
@@ -318,7 +318,7 @@ def _plan(master: dict, submission, student_id: str, scan: bool) -> dict:
 
 
 def plan_demo_decisions(plan_cells: list[dict], master: dict) -> dict[int, str | None]:
-    """:func:`rlf.grading.replay.demo_decisions` for a plan: cells named as the student's
+    """:func:`rlf.judge.replay.demo_decisions` for a plan: cells named as the student's
     notebook numbers them (their place in the release), and the answers' variables and functions
     read after the last cell."""
     final = {x for e in master.get("exercises", {}).values() for x in (e.get("variable"), e.get("function")) if x}
@@ -333,7 +333,7 @@ def _release_label(plan_cells: list[dict], master: dict, k: int) -> str:
 
 def _leave_out_demos(plan_cells: list[dict], master: dict, verdicts: list) -> None:
     """Give the demo cells that this submission does not need the role ``demo``: the session
-    records them without running them (:mod:`rlf.grading.replay` decides, here, on the
+    records them without running them (:mod:`rlf.judge.replay` decides, here, on the
     judge's side)."""
     if not any(c.get("demo") for c in plan_cells):
         return
@@ -410,7 +410,7 @@ class Session:
 
     It holds no answer key, no expected value and no test: what it returns
     (:meth:`results_json`, schema ``rlf.run/1``) is plain data that
-    :func:`rlf.grading.judge.judge` validates and judges in a process that never runs
+    :func:`rlf.judge.judge.judge` validates and judges in a process that never runs
     student code.  Whatever student code does to this object can at most change what it
     reports as the student's own answers."""
 
@@ -595,8 +595,8 @@ def _slim(rec):
 
 # ================================================================================ helpers
 def grade_submission(master: dict, submission, student_id: str, *, skip=()):
-    """Plan, run and judge in this process; see :func:`rlf.grading.judge.grade_submission`."""
-    from .judge import grade_submission as _grade
+    """Plan, run and judge in this process; see :func:`rlf.judge.judge.grade_submission`."""
+    from rlf.judge.judge import grade_submission as _grade
 
     return _grade(master, submission, student_id, skip=skip)
 

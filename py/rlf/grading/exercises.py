@@ -1087,7 +1087,7 @@ class CodeExercise(Exercise):
         if ref is not None:
             if not isinstance(ref, str) or ":" not in ref:
                 out.append(f"rlf.driver must be 'package.module:function', got {ref!r}")
-            elif ref.startswith("rlf.grading.solvers:"):
+            elif ref.startswith("rlf.judge.solvers:"):
                 out.append("rlf.driver runs in the student's interpreter: it cannot be a solver")
         return out
 

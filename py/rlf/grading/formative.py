@@ -14,7 +14,7 @@ instructor build; see :mod:`rlf.grading.keys`).  Students then call
 These checks are advisory: they run in the student's browser, on code and data the
 student controls.  An exercise judged on submission (the default) ships no key at all, so
 ``check`` only says its answer is recorded; one with instant feedback ships a salted digest.
-The grade comes from the course grader (``rlf.grading.judge``), which re-runs the notebook and
+The grade comes from the course grader (``rlf.judge.judge``), which re-runs the notebook and
 judges what it produced, with hidden cases the student never received, outside the student's
 runtime.
 
@@ -201,7 +201,7 @@ class public_tests:
     """Run a lesson's public tests without stopping "Run all" on code not written yet.
 
     The student build wraps every public tests cell in ``with public_tests("<grade id>"):``
-    (:func:`rlf.grading.assign.guard_public_tests`). A :class:`NotImplementedError` (the
+    (:func:`rlf.judge.assign.guard_public_tests`). A :class:`NotImplementedError` (the
     placeholder of an unwritten solution) is reported and swallowed, so the rest of the lesson
     runs; a failing check (``AssertionError``) or any other error still shows as usual. This
     is feedback only: the grader does not run tests cells; it judges the student's functions on

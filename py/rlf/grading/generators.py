@@ -2,7 +2,7 @@
 
 A *generator* takes a ``numpy.random.Generator`` and returns a JSON-friendly dict of
 parameters.  Exercises refer to them as ``"rlf.grading.generators:td0_params"``.  The
-*solvers* that turn parameters into answers live in :mod:`rlf.grading.solvers`, which is
+*solvers* that turn parameters into answers live in :mod:`rlf.judge.solvers`, which is
 not shipped to students.
 
 Generators draw only through :func:`uniform`, :func:`integer` and :func:`choice`,

@@ -141,8 +141,8 @@ FORBIDDEN_IMPORTS = {
     "pyodide": "imports pyodide", "pyodide_js": "imports pyodide_js", "_pyodide": "imports _pyodide",
     "sitecustomize": "imports sitecustomize",
 }
-GRADER_MODULES = ("rlf.grading.autograde", "rlf.grading.guard", "rlf.grading.assign",
-                  "rlf.grading.metadata", "rlf.grading.keys", "rlf.grading.results",
+GRADER_MODULES = ("rlf.grading.autograde", "rlf.grading.guard", "rlf.judge.assign",
+                  "rlf.judge.metadata", "rlf.grading.keys", "rlf.grading.results",
                   "rlf.grading.exercises", "rlf.grading.tolerance", "rlf.grading.ids",
                   "rlf.grading.formative", "rlf.judge.gradebook")
 ALLOWED_GRADING_NAMES = {"check", "check_answer", "params", "set_student", "get_student",
@@ -255,8 +255,8 @@ def scan_source(source: str, modules: dict[str, str] | None = None) -> list[Find
             add("tamper", "forbidden-import", FORBIDDEN_IMPORTS[top], node)
         elif any(mod == g or mod.startswith(g + ".") for g in GRADER_MODULES):
             add("tamper", "imports-grader", f"imports grader internals ({mod})", node)
-        elif any(mod == g or mod.startswith(g + ".") for g in ("rlf.grading.solvers", "rlf.grading.generators")):
-            # the solvers moved to rlf.grading.solvers (judge-only: absent from the student
+        elif any(mod == g or mod.startswith(g + ".") for g in ("rlf.judge.solvers", "rlf.grading.generators")):
+            # the solvers moved to rlf.judge.solvers (judge-only: absent from the student
             # wheel, but importable wherever a submission is graded in the judge's process)
             add("warning", "uses-reference-solver", "imports the reference solvers", node)
         elif top in ("subprocess", "multiprocessing", "threading", "signal", "atexit", "asyncio"):

@@ -15,7 +15,7 @@ exercise says when its student learns whether an answer is right (``feedback``):
   twice the tolerance away; a brute-force search finds a number in well under a second).
   So the gradebook marks the points of ``instant`` exercises as *advisory*.
   Randomised exercises cannot be ``instant``: their check would need the solver, which
-  stays with the judge (:mod:`rlf.grading.solvers`).
+  stays with the judge (:mod:`rlf.judge.solvers`).
 * code: only public test cases ship, with their expected results computed at build time;
   hidden cases stay in the grader's master file.
 

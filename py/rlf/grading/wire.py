@@ -2,7 +2,7 @@
 
 The grader runs a submission in the student's runtime (the *untrusted* side) and judges
 what came back in a process that never runs student code (the *trusted* side, see
-:mod:`rlf.grading.judge`).  Everything that crosses is this kind of data and nothing else:
+:mod:`rlf.judge.judge`).  Everything that crosses is this kind of data and nothing else:
 ``None``, bools, ints, floats (NaN and infinities included), strings, lists, string-keyed
 dicts and numeric NumPy arrays (bool, int and float dtypes).  :func:`encode` turns a value
 into JSON text; :func:`decode` reads it back and *validates* it on the way (types, depth,

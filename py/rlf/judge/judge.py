@@ -11,14 +11,14 @@ Grading is split at a trust boundary, as in PrairieLearn's external grader:
    context, and gets back plain data (``rlf.run/1``, :mod:`rlf.grading.wire`): each answer
    variable, and what each graded function returned on each case.
 3. **Judge (trusted, here).** :func:`judge` validates that data and compares it with the
-   master's keys; the solvers (:mod:`rlf.grading.solvers`, not in the student wheel) compute
+   master's keys; the solvers (:mod:`rlf.judge.solvers`, not in the student wheel) compute
    expected values only here.  The rules the runner used to copy (tamper zeroing, the
    kernel's volatile snapshot keys, why a cell was skipped) live here once.
 
 Whatever the student's code does in step 2 can only change what is reported as the
 student's own answer: there is nothing there to read, patch or forge into a higher grade.
 
-The browser runner talks to this module through ``python -m rlf.grading.judge --serve
+The browser runner talks to this module through ``python -m rlf.judge.judge --serve
 GRADER_DIR``: one JSON request per line on stdin, one JSON answer per line on stdout::
 
     {"id": 1, "op": "plan", "lesson": "09-gate-corner", "submission": "<ipynb text>", "student": "s1"}
@@ -41,11 +41,11 @@ import math
 import sys
 from pathlib import Path
 
-from . import guard as _guard
-from .autograde import Session, plan_submission
-from .exercises import EXERCISE_KINDS, MISSING, Exercise
-from .results import SEVERITIES, CheckResult, GradeReport, Verdict, clean_data
-from .wire import RUN_SCHEMA, Limits, WireError, decode
+from rlf.grading import guard as _guard
+from rlf.grading.autograde import Session, plan_submission
+from rlf.grading.exercises import EXERCISE_KINDS, MISSING, Exercise
+from rlf.grading.results import SEVERITIES, CheckResult, GradeReport, Verdict, clean_data
+from rlf.grading.wire import RUN_SCHEMA, Limits, WireError, decode
 
 __all__ = ["judge", "needs_run", "grade_submission", "grade_isolated", "KERNEL_VOLATILE", "main"]
 
@@ -398,11 +398,11 @@ def serve(grader_dir, stdin=None, stdout=None) -> None:
 
 
 def main(argv=None) -> int:
-    """``python -m rlf.grading.judge --serve GRADER_DIR`` or
-    ``python -m rlf.grading.judge --master M.json --student ID NB.ipynb [--wheel W] [--out R.json]``"""
+    """``python -m rlf.judge.judge --serve GRADER_DIR`` or
+    ``python -m rlf.judge.judge --master M.json --student ID NB.ipynb [--wheel W] [--out R.json]``"""
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m rlf.grading.judge")
+    ap = argparse.ArgumentParser(prog="python -m rlf.judge.judge")
     ap.add_argument("--serve", metavar="GRADER_DIR")
     ap.add_argument("submission", nargs="?")
     ap.add_argument("--master")

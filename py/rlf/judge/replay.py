@@ -45,7 +45,7 @@ import ast
 import symtable
 from dataclasses import dataclass
 
-from .guard import neutralise_magics
+from rlf.grading.guard import neutralise_magics
 
 __all__ = ["DEMO_TAG", "is_demo", "cell_names", "demo_decisions"]
 

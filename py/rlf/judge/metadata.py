@@ -50,8 +50,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from .exercises import COMMON_SPEC_KEYS, EXERCISE_KINDS, SECRET_KEYS, Exercise, resolve
-from .ids import EXERCISE_ID_RE, GRADE_ID_RE, exercise_of, is_exercise_id, is_grade_id, is_lesson_id
+from rlf.grading.exercises import COMMON_SPEC_KEYS, EXERCISE_KINDS, SECRET_KEYS, Exercise, resolve
+from rlf.grading.ids import EXERCISE_ID_RE, GRADE_ID_RE, exercise_of, is_exercise_id, is_grade_id, is_lesson_id
 from .replay import DEMO_TAG
 
 NBGRADER_SCHEMA_VERSION = 3

@@ -34,7 +34,7 @@ __all__ = ["cell_names", "needed_cells", "demo_problems", "reference_problems", 
 
 def cell_names(source: str) -> tuple[set[str], set[str]] | None:
     """``(bound, free)`` names of one cell: names it binds at module level, and names it reads
-    that must come from an earlier cell (:func:`rlf.grading.replay.cell_names`). ``None`` if the
+    that must come from an earlier cell (:func:`rlf.judge.replay.cell_names`). ``None`` if the
     cell does not parse.
 
     >>> [sorted(s) for s in cell_names("import numpy as np\\ndef f(x):\\n    return np.sum(x) + k\\ny = f(q)")]
@@ -134,7 +134,7 @@ def _check(result, source_nb: dict, submission: dict, *, name: str, entry: str, 
     when the sliced run shows a flaw (``flawed(report)``: the results at fault). One Problem per
     flawed result (``describe(r)``), and per error verdict when ``verdicts``. A pass is cached
     under ``entry``."""
-    from .autograde import grade_submission
+    from rlf.grading.autograde import grade_submission
 
     seen = load_cache(cache)
     key = cache_key(result, entry, student) if cache is not None else None
@@ -164,7 +164,7 @@ def _check(result, source_nb: dict, submission: dict, *, name: str, entry: str, 
 
 def reference_problems(result, source_nb: dict, *, name: str = "<notebook>", cache: Path | None = None,
                        student: str = CHECK_STUDENT) -> list[Problem]:
-    """Grade ``result`` (an :class:`rlf.grading.assign.AssignResult`)'s instructor build against
+    """Grade ``result`` (an :class:`rlf.judge.assign.AssignResult`)'s instructor build against
     its master; one :class:`Problem` per auto-graded item short of full marks (or per error
     verdict). Empty when every reference earns its points. With ``cache``, a lesson that passed
     with the same :func:`cache_key` is not graded again."""
@@ -181,7 +181,7 @@ def demo_problems(result, source_nb: dict, *, name: str = "<notebook>", student:
     """One :class:`Problem` per cell tagged ``demo`` that grading the reference would replay all
     the same (a later cell reads what it binds or changes): the tag would only mislead. Whether
     the reference still earns full marks with the demo cells left out is the grading check's."""
-    from .autograde import plan_demo_decisions, plan_submission
+    from rlf.grading.autograde import plan_demo_decisions, plan_submission
 
     plan = plan_submission(result.master, json.dumps(result.instructor), student)
     why = {plan["cells"][k]["master_index"]: reason

@@ -4,10 +4,10 @@ A *solver* computes the expected answer of an exercise from its parameters (nume
 array exercises) or the reference result of one test case (coding exercises).  This module
 is **not** in the student wheel (``tools/build_wheel.py`` leaves it out, and a test checks
 that): it runs where the grade is judged, in the instructor's build and in
-:mod:`rlf.grading.judge`, never in the student's interpreter.  Parameter generators, which
+:mod:`rlf.judge.judge`, never in the student's interpreter.  Parameter generators, which
 students need to see their own numbers, stay in :mod:`rlf.grading.generators`.
 
-Exercises name a solver as ``"rlf.grading.solvers:td0_update"``, and only from here: a solver
+Exercises name a solver as ``"rlf.judge.solvers:td0_update"``, and only from here: a solver
 that the student wheel ships would hand the answer to anyone who reads the package.  The
 exercises themselves are written so that no single function of the wheel answers them
 (``tests/py/test_grading_no_library_solver.py`` calls every shipped function on every graded

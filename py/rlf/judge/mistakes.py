@@ -7,7 +7,7 @@ as the exercise's solver is, with the student's parameters as keywords, and retu
 the mistake gives; the judge names the mistake in the feedback when a wrong answer is within the
 exercise's tolerance of it.
 
-Like :mod:`rlf.grading.solvers` this module is **not** in the student wheel
+Like :mod:`rlf.judge.solvers` this module is **not** in the student wheel
 (``tools/build_wheel.py`` leaves it out): a rule is one line away from the solver, and the list
 of rules would tell a student which answers are known to be wrong.
 
@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rlf.grading.solvers import discounted_return, rewards_to_go
+from rlf.judge.solvers import discounted_return, rewards_to_go
 
 __all__ = ["return_without_discount", "return_one_step_early", "return_from_start",
            "return_gamma_from_start", "rewards_to_go_undiscounted", "rewards_to_go_reversed",
