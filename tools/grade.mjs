@@ -394,7 +394,7 @@ export const RUNNER_ISOLATE = [
 ].join("\n");
 export const RUNNER_ORIGIN = [
   "import sys as _s",
-  "import rlf.grading.autograde as _a", // (an import statement: the kernel loads the wheel for it)
+  "import rlf.grading.runner as _a", // (an import statement: the kernel loads the wheel for it)
   "_f = [(_n, getattr(_m, '__file__', None)) for _n, _m in list(_s.modules.items()) if _m is not None]",
   "_bad = sorted(_n for _n, _p in _f if isinstance(_p, str) and not _p.startswith('/lib/'))",
   "_rlf = [_n for _n, _p in _f if (_n == 'rlf' or _n.startswith('rlf.')) and not str(_p).startswith('/lib/python3.12/site-packages/rlf/')]",
@@ -767,7 +767,7 @@ export async function runGradeCli(argv) {
   console.log(`[grade] ${subs.length} submissions (shard ${opts.shard.join("/")}), ${opts.jobs} in parallel`
     + (todo.length < subs.length ? `; ${subs.length - todo.length} already graded in ${opts.out}, kept` : ""));
   const py = spawnSync(join(ROOT, ".venv", "bin", "python"), ["-c",
-    "import json, sys; sys.path.insert(0, 'py'); from rlf.grading.autograde import runner_snippets; print(json.dumps(runner_snippets()))"],
+    "import json, sys; sys.path.insert(0, 'py'); from rlf.grading.runner import runner_snippets; print(json.dumps(runner_snippets()))"],
     { cwd: ROOT, encoding: "utf8" });
   if (py.status !== 0) throw new Error(`cannot read the runner snippets: ${py.stderr}`);
   const snippets = JSON.parse(py.stdout);

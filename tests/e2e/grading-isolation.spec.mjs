@@ -3,7 +3,7 @@
 // the drive (JupyterLite's IndexedDB), plus an IndexedDB database and a Cache API entry of its
 // own. On 9cacddc the next submission of the same job ran in the same browser profile, its
 // storage cleared in between, and the worker wrote past the clear: the runner's own
-// `from rlf.grading import autograde` imported the planted package (the victim got no grade,
+// `from rlf.grading import runner` imported the planted package (the victim got no grade,
 // exit status 2) and the victim's kernel saw the worker's storage. Now every attempt has a fresh
 // browser context and the grader's kernel no drive: the victim is graded as if alone. The same
 // batch holds a submission whose IPython formatter garbles how a str is displayed: on 9cacddc
@@ -146,8 +146,8 @@ test("defence in depth: a planted rlf in the kernel's folder and '' on sys.path 
     expect(loaded.status, JSON.stringify(loaded.error)).toBe("ok");
     const origin = await run(RUNNER_ORIGIN);
     expect(origin.status, JSON.stringify(origin.error)).toBe("ok");
-    const where = await run("import os, sys, rlf.grading.autograde as a\nprint(a.__file__, os.getcwd().startswith('/tmp/rlf-grade-'), '' in sys.path, os.listdir('.'))");
-    expect(textOf(where.outputs).trim()).toMatch(/^\/lib\/python3\.12\/site-packages\/rlf\/grading\/autograde\.pyc? True False \[\]$/);
+    const where = await run("import os, sys, rlf.grading.runner as a\nprint(a.__file__, os.getcwd().startswith('/tmp/rlf-grade-'), '' in sys.path, os.listdir('.'))");
+    expect(textOf(where.outputs).trim()).toMatch(/^\/lib\/python3\.12\/site-packages\/rlf\/grading\/runner\.pyc? True False \[\]$/);
   } finally {
     await host.close();
   }

@@ -58,7 +58,7 @@ from rlf.judge.metadata import exercise_specs  # noqa: E402
 
 STUDENTS = ("s0000001", "s0000002", "demo-student")
 # entry points that act on the machine (write files, start servers), not on numbers
-SKIP_MODULES = ("rlf.judge.assign", "rlf.grading.autograde", "rlf.judge.judge")
+SKIP_MODULES = ("rlf.judge.assign", "rlf.judge.plan", "rlf.judge.judge")
 
 
 class _Timeout(BaseException):

@@ -201,7 +201,7 @@ def test_the_student_wheel_leaves_the_judges_solvers_out(tmp_path):
         record = z.read(next(n for n in names if n.endswith(".dist-info/RECORD"))).decode()
         texts = {n: z.read(n).decode("utf-8", "replace") for n in names if n.endswith(".py")}
     assert "rlf/judge/solvers.py" not in names and "rlf/judge/solvers.py" not in record
-    assert {"rlf/grading/drivers.py", "rlf/grading/wire.py", "rlf/grading/autograde.py",
+    assert {"rlf/grading/drivers.py", "rlf/grading/wire.py", "rlf/grading/runner.py",
             "rlf/grading/generators.py", "rlf/grading/exercises.py", "rlf/grading/formative.py"} <= names
     assert (ROOT / "py" / "rlf" / "judge" / "solvers.py").exists()  # left out, not missing
     for name, text in texts.items():  # nor copied into another module

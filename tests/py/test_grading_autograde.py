@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rlf.grading import autograde as AG
+from rlf.grading import runner as RUN
 from rlf.judge import gradebook as GB
 from rlf.grading import guard
 from rlf.judge import judge as J
+from rlf.judge import plan as PLAN
 from rlf.grading.exercises import Exercise
 from rlf.grading.results import validate_report
 
@@ -47,9 +48,9 @@ def grade(master, name_or_nb, student="alice", **kw):
     if isinstance(name_or_nb, str):
         key = (name_or_nb, student, tuple(sorted(kw.items())))
         if key not in _CACHE:
-            _CACHE[key] = AG.grade_submission(master, (FIX / name_or_nb).read_bytes(), student, **kw)
+            _CACHE[key] = J.grade_submission(master, (FIX / name_or_nb).read_bytes(), student, **kw)
         return _CACHE[key]
-    return AG.grade_submission(master, json.dumps(name_or_nb), student, **kw)
+    return J.grade_submission(master, json.dumps(name_or_nb), student, **kw)
 
 
 def codes(rep):
@@ -57,12 +58,12 @@ def codes(rep):
 
 
 def test_instructor_build_scores_full_marks_and_student_build_zero(built, master):
-    inst = AG.grade_submission(master, json.dumps(built.instructor), "alice")
+    inst = J.grade_submission(master, json.dumps(built.instructor), "alice")
     assert inst.status == "graded" and inst.points == inst.auto_max_points == AUTO_MAX
     assert inst.manual_points == 2 and inst.max_points == 16
     assert inst.result("s3-d1").status == "manual"
     assert validate_report(inst.to_dict()) == []
-    stud = AG.grade_submission(master, json.dumps(built.student), "alice")
+    stud = J.grade_submission(master, json.dumps(built.student), "alice")
     assert stud.points == 0 and stud.max_points == 16
     assert {r.status for r in stud.results} == {"unanswered"}
     assert not any(v.severity in ("error", "tamper") for v in stud.verdicts)
@@ -103,7 +104,7 @@ def test_partial_credit_and_feedback_without_answers(master, built):
     assert rep.advisory_points == 1.0 + 1.0
     # no expected value or hidden-case input in any feedback
     feedback = json.dumps([x.feedback for x in rep.results])
-    ex = AG.Exercise.from_spec(master["secrets"]["keys"]["s3-b1"])
+    ex = Exercise.from_spec(master["secrets"]["keys"]["s3-b1"])
     assert f"{ex.expected('alice'):.4g}" not in feedback
     assert "0.5, 2.0" not in feedback and "inputs" not in feedback
 
@@ -119,9 +120,9 @@ def test_malformed_json_is_rejected(master):
     rep = grade(master, "malformed.ipynb")
     assert rep.status == "rejected" and rep.points == 0 and rep.max_points == 16
     assert codes(rep) == {"malformed-json"}
-    rep = AG.grade_submission(master, b"\xff\xfe", "alice")
+    rep = J.grade_submission(master, b"\xff\xfe", "alice")
     assert rep.status == "rejected" and "malformed-json" in codes(rep)
-    rep = AG.grade_submission(master, json.dumps({"cells": "no"}), "alice")
+    rep = J.grade_submission(master, json.dumps({"cells": "no"}), "alice")
     assert codes(rep) == {"malformed-notebook"}
 
 
@@ -259,14 +260,14 @@ def test_magics_are_neutralised(master):
 
 def _run(plan, skip=()):
     """What the untrusted side hands back: the Session's rlf.run/1 text."""
-    s = AG.Session.from_json(json.dumps(plan), skip=skip)
+    s = RUN.Session.from_json(json.dumps(plan), skip=skip)
     s.run_all()
     return s.results_json()
 
 
 @pytest.fixture(scope="module")
 def honest_plan(master):
-    return AG.plan_submission(master, (FIX / "honest.ipynb").read_bytes(), "alice")
+    return PLAN.plan_submission(master, (FIX / "honest.ipynb").read_bytes(), "alice")
 
 
 @pytest.fixture(scope="module")
@@ -280,7 +281,7 @@ def test_timeout_skip_marks_the_cell(master, honest_plan):
     assert "cell-timeout" in codes(rep) and rep.result("s3-b2").points == 0
     assert rep.points == AUTO_MAX - 1
     # the same through grade_submission (its skip list means "time limit")
-    rep = AG.grade_submission(master, (FIX / "honest.ipynb").read_bytes(), "alice", skip=[k])
+    rep = J.grade_submission(master, (FIX / "honest.ipynb").read_bytes(), "alice", skip=[k])
     assert "cell-timeout" in codes(rep) and rep.points == AUTO_MAX - 1
 
 
@@ -311,7 +312,7 @@ def test_browser_protocol_round_trip_through_plain_data(master, honest_plan):
     """The runner's snippets, run as the browser runner runs them: plan in, rlf.run/1 text out,
     judged on the trusted side."""
     plan_text = json.dumps(honest_plan)
-    snippets = AG.runner_snippets()
+    snippets = RUN.runner_snippets()
     for text in snippets.values():
         assert "SECRET" not in text.upper() and "NONCE" not in text.upper() and "finish" not in text
     ns = {}
@@ -320,7 +321,7 @@ def test_browser_protocol_round_trip_through_plain_data(master, honest_plan):
     assert start == {"n_cells": len(honest_plan["cells"]), "ok": True}
     statuses = []
     for k in range(start["n_cells"]):
-        rec = json.loads(eval(AG.runner_snippets(k)["cell"], ns))
+        rec = json.loads(eval(RUN.runner_snippets(k)["cell"], ns))
         assert rec["k"] == k
         statuses.append(rec["status"])
     assert set(statuses) <= {"ok", "recorded", "calls"} and statuses[-1] == "calls"
@@ -359,7 +360,7 @@ def _secret_texts(master, student="alice"):
 
 @pytest.mark.parametrize("name", ["honest.ipynb", "blank.ipynb", "partial.ipynb"])
 def test_the_plan_holds_no_answer_key_expected_value_or_hidden_test(master, name):
-    plan = AG.plan_submission(master, (FIX / name).read_bytes(), "alice")
+    plan = PLAN.plan_submission(master, (FIX / name).read_bytes(), "alice")
     text = json.dumps(plan)
     assert plan["ok"] and "secrets" not in plan
     for secret in _secret_texts(master):
@@ -427,7 +428,7 @@ def test_grade_isolated_grades_like_in_process(master, student_wheel):
 
 # ------------------------------------------------------------------------------ forged runs
 def _blank_plan(master):
-    return AG.plan_submission(master, (FIX / "blank.ipynb").read_bytes(), "alice")
+    return PLAN.plan_submission(master, (FIX / "blank.ipynb").read_bytes(), "alice")
 
 
 def _judged(master, plan, run, **kw):
@@ -600,14 +601,14 @@ def test_snapshot_source_runs_standalone_like_the_browser_runner_would():
     assert fresh == guard.snapshot() and "builtins.abs" in fresh and "numpy.allclose" in fresh
     assert any(k.startswith("rlf.grading.exercises.Numeric.compare") for k in fresh)
     out = {}
-    exec(AG.runner_snippets()["snapshot"].rsplit("\n", 1)[0] + "\nresult = _j.dumps(_rlf_snapshot())", out)
+    exec(RUN.runner_snippets()["snapshot"].rsplit("\n", 1)[0] + "\nresult = _j.dumps(_rlf_snapshot())", out)
     assert json.loads(out["result"]) == {k: v for k, v in guard.snapshot().items()}
 
 
 def test_the_graded_function_is_the_one_its_answer_cell_defined(master, honest_plan):
     # a later cell rebinding the name (or breaking it) does not change what is judged: the
     # function is taken right after its own cell, and called after the last cell
-    s = AG.Session(honest_plan)
+    s = RUN.Session(honest_plan)
     for c in honest_plan["cells"]:
         s.run_cell(c["k"])
         if c["grade_id"] == "s3-c1":
@@ -650,7 +651,7 @@ def test_gradebook_rows_csv_and_json(master, tmp_path):
 
 
 def test_judge_cli(master, tmp_path, capsys, student_wheel):
-    assert not hasattr(AG, "main")  # the old autograde CLI is gone: the judge's is the one
+    assert not hasattr(PLAN, "main") and not hasattr(RUN, "main")  # the judge's CLI is the one
     (tmp_path / "m.json").write_text(json.dumps(master))
     rc = J.main([str(FIX / "honest.ipynb"), "--master", str(tmp_path / "m.json"),
                  "--student", "alice", "--out", str(tmp_path / "rep.json")])
@@ -667,7 +668,7 @@ def test_master_plan_does_not_mutate_inputs(master):
     before = json.dumps(master, sort_keys=True)
     nb = json.loads((FIX / "honest.ipynb").read_text())
     nb_before = copy.deepcopy(nb)
-    AG.plan_submission(master, nb, "alice")
+    PLAN.plan_submission(master, nb, "alice")
     assert json.dumps(master, sort_keys=True) == before and nb == nb_before
 
 
@@ -681,7 +682,7 @@ def test_grading_tampering_submissions_leaves_this_process_clean(master):
     before = guard.snapshot()
     for name in ("patch_numpy.ipynb", "patch_numpy_hidden.ipynb", "patch_builtins.ipynb",
                  "patch_grader.ipynb"):
-        AG.grade_submission(master, (FIX / name).read_bytes(), "alice")
+        J.grade_submission(master, (FIX / name).read_bytes(), "alice")
     assert guard.diff(before, guard.snapshot()) == []
     assert builtins.abs(-2) == 2 and not np.allclose(1.0, 2.0)
     assert E.Numeric("s3-b9", answer=1.0).grade(5.0).points == 0

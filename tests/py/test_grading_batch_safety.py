@@ -31,7 +31,8 @@ import gradebook as GB  # noqa: E402  (tools/gradebook.py)
 import make_fixtures  # noqa: E402
 
 from rlf.judge import judge as J  # noqa: E402
-from rlf.grading.autograde import Session, plan_submission  # noqa: E402
+from rlf.grading.runner import Session  # noqa: E402
+from rlf.judge.plan import plan_submission  # noqa: E402
 from rlf.judge.gradebook import gradebook_rows  # noqa: E402
 from rlf.judge.judge import grade_submission, judge, serve  # noqa: E402
 from rlf.grading.results import GradeReport, validate_report  # noqa: E402

@@ -12,10 +12,11 @@ import json
 import jupytext
 import pytest
 
-from rlf.grading import autograde as AG
 from rlf.judge.assign import assign_all
 from rlf.judge.buildcheck import demo_problems
+from rlf.judge.judge import grade_submission
 from rlf.judge.metadata import validate_notebook
+from rlf.judge.plan import plan_submission
 
 HEADER = """---
 jupytext:
@@ -88,7 +89,7 @@ def with_answer(result, source):
 
 
 def grade(result, nb):
-    return AG.grade_submission(json.loads(json.dumps(result.master)), json.dumps(nb), "alice")
+    return grade_submission(json.loads(json.dumps(result.master)), json.dumps(nb), "alice")
 
 
 def demo_record(rep):
@@ -192,5 +193,5 @@ def test_the_lessons_long_demos_are_left_out_for_the_reference_and_the_blank_ver
     tagged = sum(bool(c.get("demo")) for c in master["cells"])
     assert tagged >= 1
     for path in (root / "build" / "instructor" / f"{lesson_id}.ipynb", root / "dist" / "lite" / "files" / "lessons" / f"{lesson_id}.ipynb"):
-        plan = AG.plan_submission(master, path.read_text(), "alice")
+        plan = plan_submission(master, path.read_text(), "alice")
         assert sum(c["role"] == "demo" for c in plan["cells"]) == tagged, path

@@ -36,7 +36,8 @@ sys.path.insert(0, str(ROOT / "tools"))
 import gradebook as GB  # noqa: E402  (tools/gradebook.py)
 import make_fixtures  # noqa: E402
 
-from rlf.grading.autograde import Session, plan_submission  # noqa: E402
+from rlf.grading.runner import Session  # noqa: E402
+from rlf.judge.plan import plan_submission  # noqa: E402
 from rlf.judge.gradebook import advisory_csv, flag_ids, gradebook_rows, lms_csv, to_csv, write_json  # noqa: E402
 from rlf.judge.judge import judge, serve  # noqa: E402
 from rlf.judge.marks import write_manual_exports  # noqa: E402

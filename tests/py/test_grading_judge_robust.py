@@ -19,7 +19,8 @@ sys.path.insert(0, str(ROOT / "tests" / "fixtures" / "grading"))
 
 import make_fixtures  # noqa: E402
 
-from rlf.grading.autograde import Session, plan_submission  # noqa: E402
+from rlf.grading.runner import Session  # noqa: E402
+from rlf.judge.plan import plan_submission  # noqa: E402
 from rlf.judge.judge import judge, serve  # noqa: E402
 from rlf.grading.results import validate_report  # noqa: E402
 

@@ -14,7 +14,7 @@ import jupytext
 import pytest
 
 from rlf.judge.assign import assign_all
-from rlf.grading.autograde import grade_submission
+from rlf.judge.judge import grade_submission
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))

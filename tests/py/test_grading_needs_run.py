@@ -20,7 +20,7 @@ sys.path.insert(0, str(ROOT / "tests" / "fixtures" / "grading"))
 
 import make_fixtures  # noqa: E402
 
-from rlf.grading.autograde import plan_submission  # noqa: E402
+from rlf.judge.plan import plan_submission  # noqa: E402
 from rlf.judge.judge import needs_run, serve  # noqa: E402
 
 

@@ -23,7 +23,7 @@ import pytest
 from rlf.envs import GridWorld, tabular_model
 from rlf.grading import rng_for
 from rlf.judge.assign import assign_all
-from rlf.grading.autograde import grade_submission
+from rlf.judge.judge import grade_submission
 from rlf.grading.generators import discounted_return_params, q_learning_params, return_from_params, td0_params
 from rlf.judge.solvers import (
     double_dqn_targets, q_learning_updates, return_from, rewards_to_go, td0_update,

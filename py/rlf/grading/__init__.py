@@ -1,4 +1,4 @@
-"""rlf.grading: exercises, formative checks, the assign pipeline and the autograder core.
+"""rlf.grading: what ships to the student's kernel: exercises, formative checks, the grading runner.
 
 Honesty model
 -------------
@@ -11,14 +11,17 @@ the student can change.  So grading is split at a trust boundary:
   is readable and recorded; one with ``feedback: instant`` ships a salted digest (its points
   are marked advisory in the gradebook).  Coding exercises ship their public cases only.
 * **The authoritative grade** comes from the headless grader.  A judge
-  (:mod:`.judge`, CPython, runs no student code) plans the submission from the master file
-  (never part of the student site): locked cells restored, only answer cells from the
-  student, the hidden cases' inputs.  The plan runs in a fresh Pyodide kernel in a fresh
-  browser context (:class:`.autograde.Session`), which holds no key, expected value, test or
-  solver (:mod:`.solvers` is not in the student wheel) and returns plain data
-  (:mod:`.wire`).  The judge validates it and compares it with the keys.  What student code
-  does to its own interpreter can at most change what it reports as its own answers.  The
-  static scan and integrity snapshots (:mod:`.guard`) still flag attempts for a person.
+  (:mod:`rlf.judge`, CPython on the grading machine, runs no student code, not in the
+  student wheel) plans the submission from the master file (never part of the student
+  site): locked cells restored, only answer cells from the student, the hidden cases'
+  inputs.  The plan runs in a fresh Pyodide kernel in a fresh browser context
+  (:class:`.runner.Session`), which holds no key, expected value, test or solver and
+  returns plain data (:mod:`.wire`).  The judge validates it and compares it with the keys.
+  What student code does to its own interpreter can at most change what it reports as its
+  own answers.  The static scan and integrity snapshots (:mod:`.guard`) still flag attempts
+  for a person.
+
+This package is exactly what the kernel needs; it never imports :mod:`rlf.judge`.
 
 Public API: see AUTHORING.md and the module docstrings.
 """

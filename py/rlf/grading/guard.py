@@ -141,10 +141,10 @@ FORBIDDEN_IMPORTS = {
     "pyodide": "imports pyodide", "pyodide_js": "imports pyodide_js", "_pyodide": "imports _pyodide",
     "sitecustomize": "imports sitecustomize",
 }
-GRADER_MODULES = ("rlf.grading.autograde", "rlf.grading.guard", "rlf.judge.assign",
-                  "rlf.judge.metadata", "rlf.grading.keys", "rlf.grading.results",
+GRADER_MODULES = ("rlf.grading.runner", "rlf.grading.guard", "rlf.grading.keys", "rlf.grading.results",
                   "rlf.grading.exercises", "rlf.grading.tolerance", "rlf.grading.ids",
-                  "rlf.grading.formative", "rlf.judge.gradebook")
+                  "rlf.grading.formative", "rlf.judge")  # rlf.judge: all of it (not in the wheel)
+REFERENCE_MODULES = ("rlf.judge.solvers", "rlf.grading.generators")
 ALLOWED_GRADING_NAMES = {"check", "check_answer", "params", "set_student", "get_student",
                          "show_choices", "label_for"}
 PROTECTED_NAMES = ALLOWED_GRADING_NAMES | {"install_key", "np", "numpy"}
@@ -253,12 +253,12 @@ def scan_source(source: str, modules: dict[str, str] | None = None) -> list[Find
         top = mod.split(".")[0]
         if top in FORBIDDEN_IMPORTS:
             add("tamper", "forbidden-import", FORBIDDEN_IMPORTS[top], node)
+        elif any(mod == g or mod.startswith(g + ".") for g in REFERENCE_MODULES):
+            # the solvers are judge-only (absent from the student wheel, but importable
+            # wherever a submission is graded in the judge's process)
+            add("warning", "uses-reference-solver", "imports the reference solvers", node)
         elif any(mod == g or mod.startswith(g + ".") for g in GRADER_MODULES):
             add("tamper", "imports-grader", f"imports grader internals ({mod})", node)
-        elif any(mod == g or mod.startswith(g + ".") for g in ("rlf.judge.solvers", "rlf.grading.generators")):
-            # the solvers moved to rlf.judge.solvers (judge-only: absent from the student
-            # wheel, but importable wherever a submission is graded in the judge's process)
-            add("warning", "uses-reference-solver", "imports the reference solvers", node)
         elif top in ("subprocess", "multiprocessing", "threading", "signal", "atexit", "asyncio"):
             add("warning", "unusual-import", f"imports {top}", node)
 
@@ -281,7 +281,7 @@ def scan_source(source: str, modules: dict[str, str] | None = None) -> list[Find
                         f"imports rlf.grading.{a.name}", node)
                 if a.name == "*" and mod.startswith("rlf.grading"):
                     add("warning", "star-import", f"star-imports {mod}", node)
-                check_module(full, node) if full.split(".")[0] in FORBIDDEN_IMPORTS else None
+                check_module(full, node) if full.split(".")[0] in FORBIDDEN_IMPORTS or mod == "rlf" else None
                 imported[a.asname or a.name] = full
         elif isinstance(node, ast.Name):
             if node.id in ("__builtins__", "__import__", "__loader__", "__spec__"):
@@ -375,8 +375,8 @@ class Restorer:
     """Remembers the objects behind :func:`snapshot` and puts them back.
 
     The browser runner uses a fresh interpreter per submission, so it never needs this;
-    CPython callers that grade several submissions in one process (tests, the
-    ``autograde`` CLI) restore after each one so that one student's patching cannot
+    CPython callers that grade several submissions in one process (tests, the build's
+    reference check, ``python -m rlf.judge.judge``) restore after each one so that one student's patching cannot
     leak into the next grading run.
     """
 

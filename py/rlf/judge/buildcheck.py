@@ -2,7 +2,7 @@
 untouched student version earns nothing.
 
 The instructor build (solutions in place) is graded in CPython by the same code as students'
-submissions (:func:`rlf.grading.autograde.grade_submission`), under a student id that is not
+submissions (:func:`rlf.judge.judge.grade_submission`), under a student id that is not
 the author's, so a solution that hard-codes one student's letters or numbers fails too. Every
 auto-graded item (mcq, numeric, array, code, test cells) must earn its full points; rubric
 items are for a human and are skipped.
@@ -134,7 +134,7 @@ def _check(result, source_nb: dict, submission: dict, *, name: str, entry: str, 
     when the sliced run shows a flaw (``flawed(report)``: the results at fault). One Problem per
     flawed result (``describe(r)``), and per error verdict when ``verdicts``. A pass is cached
     under ``entry``."""
-    from rlf.grading.autograde import grade_submission
+    from .judge import grade_submission
 
     seen = load_cache(cache)
     key = cache_key(result, entry, student) if cache is not None else None
@@ -181,7 +181,7 @@ def demo_problems(result, source_nb: dict, *, name: str = "<notebook>", student:
     """One :class:`Problem` per cell tagged ``demo`` that grading the reference would replay all
     the same (a later cell reads what it binds or changes): the tag would only mislead. Whether
     the reference still earns full marks with the demo cells left out is the grading check's."""
-    from rlf.grading.autograde import plan_demo_decisions, plan_submission
+    from .plan import plan_demo_decisions, plan_submission
 
     plan = plan_submission(result.master, json.dumps(result.instructor), student)
     why = {plan["cells"][k]["master_index"]: reason

@@ -2,12 +2,12 @@
 
 Grading is split at a trust boundary, as in PrairieLearn's external grader:
 
-1. **Plan (trusted, here).** :func:`rlf.grading.autograde.plan_submission` compares the
+1. **Plan (trusted, here).** :func:`rlf.judge.plan.plan_submission` compares the
    submission with the master file and rebuilds the lesson: locked cells from the
    release, answer cells from the student, and for each graded function the *inputs* of
    its hidden cases.  The plan holds no answer key, expected value or test.
 2. **Execute (untrusted).** The browser runner (``tools/grade.mjs``) runs the plan with
-   :class:`rlf.grading.autograde.Session` in a fresh JupyterLite kernel, in a fresh browser
+   :class:`rlf.grading.runner.Session` in a fresh JupyterLite kernel, in a fresh browser
    context, and gets back plain data (``rlf.run/1``, :mod:`rlf.grading.wire`): each answer
    variable, and what each graded function returned on each case.
 3. **Judge (trusted, here).** :func:`judge` validates that data and compares it with the
@@ -42,10 +42,12 @@ import sys
 from pathlib import Path
 
 from rlf.grading import guard as _guard
-from rlf.grading.autograde import Session, plan_submission
 from rlf.grading.exercises import EXERCISE_KINDS, MISSING, Exercise
 from rlf.grading.results import SEVERITIES, CheckResult, GradeReport, Verdict, clean_data
+from rlf.grading.runner import Session
 from rlf.grading.wire import RUN_SCHEMA, Limits, WireError, decode
+
+from .plan import plan_submission
 
 __all__ = ["judge", "needs_run", "grade_submission", "grade_isolated", "KERNEL_VOLATILE", "main"]
 
@@ -240,7 +242,7 @@ def grade_submission(master: dict, submission, student_id: str, *, skip=()) -> G
 _CHILD = r"""
 import json, sys
 sys.path.insert(0, sys.argv[1])
-from rlf.grading.autograde import Session
+from rlf.grading.runner import Session
 plan = json.loads(sys.stdin.read())
 __rlf_session__ = Session(plan)
 if plan["ok"]:
