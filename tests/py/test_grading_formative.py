@@ -14,7 +14,8 @@ import pytest
 from rlf.grading import formative as F
 from rlf.judge.assign import key_source
 from rlf.grading.exercises import ArrayAnswer, CodeExercise, Case, MultipleChoice, Numeric
-from rlf.grading.keys import FormativeKey, build_key, hashed_entry
+from rlf.grading.formative import FormativeKey
+from rlf.judge.keys import build_key, hashed_entry
 from rlf.judge.metadata import key_leaks
 from rlf.judge.solvers import discounted_return, td0_update
 

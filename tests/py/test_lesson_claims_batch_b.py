@@ -25,7 +25,7 @@ from rlf.envs import corridor, tabular_model
 from rlf.grading import CodeExercise
 from rlf.judge.assign import _exercises, assign_all, key_source
 from rlf.judge.judge import grade_submission
-from rlf.grading.keys import build_key
+from rlf.judge.keys import build_key
 from rlf.judge.metadata import NOTEBOOK_RLF_KEYS, exercise_specs
 from rlf.tabular import value_iteration
 

@@ -65,7 +65,7 @@ def test_12_model_answers_ship_only_for_practice_exercises() -> None:
 def test_12_points_summary_prints_practice_apart_from_graded() -> None:
     from rlf.grading import formative
     from rlf.judge.assign import _exercises, key_source
-    from rlf.grading.keys import build_key
+    from rlf.judge.keys import build_key
 
     nb = lesson_text.load_lesson(lesson_text.ROOT / "lessons" / "12-exercises.md")
     specs = _specs("12-exercises")

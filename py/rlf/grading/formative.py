@@ -2,7 +2,7 @@
 
 The assign pipeline puts one locked *key cell* into each notebook that calls
 :func:`install_key` with the lesson's key (hashed in the student build, plain in the
-instructor build; see :mod:`rlf.grading.keys`).  Students then call
+instructor build; :mod:`rlf.judge.keys` writes it).  Students then call
 
 * ``set_student("s1234567")`` once (their id drives randomised parameters and the
   option order of multiple-choice questions),
@@ -30,13 +30,35 @@ runtime.
 
 from __future__ import annotations
 
-from .exercises import MISSING
+from .exercises import MISSING, Exercise
 from .ids import is_exercise_id, normalise_student_id
-from .keys import KEY_SCHEMA, FormativeKey
 from .results import CheckResult
 
-__all__ = ["set_student", "get_student", "install_key", "installed", "params", "show_choices",
+#: the schema of the key that :func:`install_key` reads (built by :mod:`rlf.judge.keys`)
+KEY_SCHEMA = "rlf.key/1"
+
+__all__ = ["KEY_SCHEMA", "FormativeKey", "set_student", "get_student", "install_key", "installed", "params", "show_choices",
            "label_for", "check", "check_answer", "exercise", "public_tests"]
+
+class FormativeKey:
+    """Grades an answer against one exercise's entry of the installed key (hashed or plain)."""
+
+    def __init__(self, exercise: Exercise, key: dict | None):
+        self.exercise = exercise
+        self.key = key
+
+    @classmethod
+    def from_entry(cls, entry: dict) -> "FormativeKey":
+        spec = {k: v for k, v in entry.items() if k != "key"}
+        return cls(Exercise.from_spec(spec), entry.get("key"))
+
+    @property
+    def id(self) -> str:
+        return self.exercise.id
+
+    def grade(self, answer, student_id: str) -> CheckResult:
+        return self.exercise.formative(answer, student_id, self.key)
+
 
 _STATE: dict = {"student": None, "keys": {}}
 

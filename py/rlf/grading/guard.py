@@ -141,7 +141,7 @@ FORBIDDEN_IMPORTS = {
     "pyodide": "imports pyodide", "pyodide_js": "imports pyodide_js", "_pyodide": "imports _pyodide",
     "sitecustomize": "imports sitecustomize",
 }
-GRADER_MODULES = ("rlf.grading.runner", "rlf.grading.guard", "rlf.grading.keys", "rlf.grading.results",
+GRADER_MODULES = ("rlf.grading.runner", "rlf.grading.guard", "rlf.grading.results",
                   "rlf.grading.exercises", "rlf.grading.tolerance", "rlf.grading.ids",
                   "rlf.grading.formative", "rlf.judge")  # rlf.judge: all of it (not in the wheel)
 REFERENCE_MODULES = ("rlf.judge.solvers", "rlf.grading.generators")

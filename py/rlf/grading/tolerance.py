@@ -129,7 +129,7 @@ class Tolerance:
     def bucket(self, x: float):
         """Quantise a truth ``t`` into a hashable bucket.  :meth:`candidates` of any
         value the comparison accepts for ``t`` contains ``bucket(t)``.  Used by hashed
-        (formative) numeric keys; see :mod:`rlf.grading.keys`."""
+        (formative) numeric keys; see :mod:`rlf.judge.keys`."""
         x = float(x)
         if math.isnan(x):
             return "nan"

@@ -56,7 +56,7 @@ from pathlib import Path
 
 from rlf.grading.exercises import CODE_PLACEHOLDER, EXERCISE_KINDS, SECRET_KEYS, TEXT_PLACEHOLDER, Exercise, default_variable
 from rlf.grading.ids import exercise_of
-from rlf.grading.keys import build_key
+from .keys import build_key
 from .replay import is_demo
 from .metadata import (
     GRADED_ANSWER_KINDS, NBGRADER_SCHEMA_VERSION, NOTEBOOK_SCHEMA, MetadataError, Problem,

@@ -6,7 +6,7 @@ One row per graded item (exercise answer or test cell) and student::
     report_status, feedback, errors, response
 
 ``advisory`` is ``yes`` for an exercise with instant feedback: its key shipped to the student
-as a digest (``rlf.grading.keys``), which a student can search, so its points show what the
+as a digest (``rlf.judge.keys``), which a student can search, so its points show what the
 student submitted but are not proof of the work. Exercises judged on submission (the default)
 have an empty ``advisory``.
 

@@ -208,7 +208,7 @@ def _grade_one(ex, eid, a, plan, run, cells, student) -> CheckResult:
     res = ex.judge(data, student)
     res.grade_id = a["grade_id"]
     if ex.feedback == "instant":
-        res.details["advisory"] = True  # its digest shipped to the student (rlf.grading.keys)
+        res.details["advisory"] = True  # its digest shipped to the student (rlf.judge.keys)
     if ex.open_book:
         res.details["open_book"] = ex.open_book  # shipped code answers it (AUTHORING.md)
     err = _answer_error(cells, a)

@@ -1,4 +1,4 @@
-"""Formative answer keys that ship to the browser, and what they may give away.
+"""Build the formative answer keys that ship to the browser, and decide what they may give away.
 
 The student site cannot keep a secret: everything it ships (notebook JSON, wheels,
 JavaScript) is readable, and ``check()`` is an oracle a student may query at will.  So each
@@ -41,11 +41,9 @@ Key layout (``rlf.key/1``)::
 
 from __future__ import annotations
 
-from .digest import make_salt
-from .exercises import Exercise
-from .results import CheckResult
-
-KEY_SCHEMA = "rlf.key/1"
+from rlf.grading.digest import make_salt
+from rlf.grading.exercises import Exercise
+from rlf.grading.formative import KEY_SCHEMA, FormativeKey
 
 __all__ = ["KEY_SCHEMA", "make_salt", "hashed_entry", "build_key", "FormativeKey"]
 
@@ -68,23 +66,3 @@ def build_key(exercises: list[Exercise], lesson: str, mode: str = "hashed", secr
     for ex in exercises:
         ents[ex.id] = ex.instructor_entry() if mode == "plain" else hashed_entry(ex, lesson, secret)
     return {"schema": KEY_SCHEMA, "lesson": lesson, "mode": mode, "exercises": ents}
-
-
-class FormativeKey:
-    """Grades an answer against a key entry (hashed or plain)."""
-
-    def __init__(self, exercise: Exercise, key: dict | None):
-        self.exercise = exercise
-        self.key = key
-
-    @classmethod
-    def from_entry(cls, entry: dict) -> "FormativeKey":
-        spec = {k: v for k, v in entry.items() if k != "key"}
-        return cls(Exercise.from_spec(spec), entry.get("key"))
-
-    @property
-    def id(self) -> str:
-        return self.exercise.id
-
-    def grade(self, answer, student_id: str) -> CheckResult:
-        return self.exercise.formative(answer, student_id, self.key)
