@@ -16,9 +16,16 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 EPOCH = (2020, 1, 1, 0, 0, 0)
-# Judge-side code that must never reach a student's runtime: the solvers compute the expected
-# answers (rlf.judge.judge imports them from py/ on the grading machine).
-JUDGE_ONLY = frozenset({"judge/solvers.py", "judge/mistakes.py"})
+# The judge's folder (py/rlf/judge/: the planner, the judge, the solvers that compute the
+# expected answers, the assign pipeline, the gradebook) runs only on the grading machine, from
+# py/; none of it reaches a student's runtime. It is left out whole, so a new judge-side module
+# cannot ship by being forgotten in a list. tests/py/test_grading_boundary.py checks the wheel.
+JUDGE_FOLDER = "judge"
+
+
+def ships(rel: str) -> bool:
+    """Whether a file of py/rlf (``rel``, a POSIX path relative to it) goes into the wheel."""
+    return rel.split("/", 1)[0] != JUDGE_FOLDER
 # Built files the wheel carries besides py/: the widget front end, bundled by vite from
 # site/src/widgets/index.js (vite.widget.config.js), read by rlf.viz.widgets as its _esm.
 WIDGET_BUNDLE = ROOT / "build" / "widget" / "widget.js"
@@ -45,7 +52,7 @@ def build_wheel(out_dir: Path, *, require_built: bool = False) -> Path:
     for path in sorted(src.rglob("*")):
         if path.is_dir() or "__pycache__" in path.parts or path.suffix in {".pyc", ".pyo"}:
             continue
-        if path.relative_to(src).as_posix() in JUDGE_ONLY:
+        if not ships(path.relative_to(src).as_posix()):
             continue
         files.append((f"{name}/{path.relative_to(src).as_posix()}", path.read_bytes()))
     for rel, built in sorted(BUILT_FILES.items()):

@@ -51,14 +51,12 @@ sys.path[:0] = [str(ROOT / "py"), str(ROOT / "tools")]
 import numpy as np  # noqa: E402
 
 import rlf  # noqa: E402
-from build_wheel import JUDGE_ONLY  # noqa: E402
+from build_wheel import ships  # noqa: E402
 from lessons import load_lesson  # noqa: E402
 from rlf.grading.exercises import Exercise, resolve  # noqa: E402
 from rlf.judge.metadata import exercise_specs  # noqa: E402
 
 STUDENTS = ("s0000001", "s0000002", "demo-student")
-# entry points that act on the machine (write files, start servers), not on numbers
-SKIP_MODULES = ("rlf.judge.assign", "rlf.judge.plan", "rlf.judge.judge")
 
 
 class _Timeout(BaseException):
@@ -103,7 +101,7 @@ def shipped_functions() -> dict[str, object]:
     out: dict[str, object] = {}
     for info in pkgutil.walk_packages(rlf.__path__, "rlf."):
         rel = info.name.removeprefix("rlf.").replace(".", "/")
-        if f"{rel}.py" in JUDGE_ONLY or info.name.startswith(SKIP_MODULES):
+        if not ships(f"{rel}/__init__.py" if info.ispkg else f"{rel}.py"):  # rlf.judge: not in the wheel
             continue
         try:
             mod = importlib.import_module(info.name)

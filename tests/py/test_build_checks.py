@@ -193,9 +193,9 @@ def test_a_yaml_error_in_a_cell_header_is_one_line_with_file_line_and_cell(tmp_p
 def test_the_student_wheel_leaves_the_judges_solvers_out(tmp_path):
     """The solvers compute the expected answers: they never reach a student's runtime. What the
     student's runtime needs to be graded (the session, the wire format, the drivers) does."""
-    from build_wheel import JUDGE_ONLY, build_wheel
+    from build_wheel import build_wheel, ships
 
-    assert "judge/solvers.py" in JUDGE_ONLY
+    assert not ships("judge/solvers.py")
     with zipfile.ZipFile(build_wheel(tmp_path)) as z:
         names = set(z.namelist())
         record = z.read(next(n for n in names if n.endswith(".dist-info/RECORD"))).decode()

@@ -56,8 +56,8 @@ def test_the_student_wheel_has_no_solvers(setup):
 
     _, wheel = setup
     names = zipfile.ZipFile(wheel).namelist()
-    assert "rlf/judge/solvers.py" not in names
-    assert "rlf/judge/judge.py" in names and "rlf/grading/drivers.py" in names
+    assert "rlf/judge/solvers.py" not in names and "rlf/judge/judge.py" not in names  # the judge's folder stays home
+    assert "rlf/grading/runner.py" in names and "rlf/grading/drivers.py" in names
 
 
 def test_honest_and_blank_baselines(setup):

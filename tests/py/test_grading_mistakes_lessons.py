@@ -274,9 +274,9 @@ def test_an_mcq_mistake_names_a_wrong_option(exercise_id):
 
 
 def test_the_rules_are_judge_only_and_left_out_of_the_student_build(tmp_path):
-    from build_wheel import JUDGE_ONLY, build_wheel
+    from build_wheel import build_wheel, ships
 
-    assert "judge/mistakes.py" in JUDGE_ONLY
+    assert not ships("judge/mistakes.py")
     with zipfile.ZipFile(build_wheel(tmp_path)) as z:
         names = set(z.namelist())
         texts = "\n".join(z.read(n).decode("utf-8", "replace") for n in names if n.endswith(".py"))

@@ -1087,8 +1087,9 @@ class CodeExercise(Exercise):
         if ref is not None:
             if not isinstance(ref, str) or ":" not in ref:
                 out.append(f"rlf.driver must be 'package.module:function', got {ref!r}")
-            elif ref.startswith("rlf.judge.solvers:"):
-                out.append("rlf.driver runs in the student's interpreter: it cannot be a solver")
+            elif ref.startswith("rlf.judge."):
+                out.append("rlf.driver runs in the student's interpreter: it cannot come from rlf.judge, "
+                           "which the student wheel leaves out (a solver least of all)")
         return out
 
     def student_entry(self):

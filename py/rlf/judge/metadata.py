@@ -339,6 +339,9 @@ def _check_spec(cell, name, i, *, source, resolve_refs) -> list[Problem]:
             continue
         if not isinstance(ref, str) or ":" not in ref:
             err(f"rlf.{ref_key} must be 'package.module:function', got {ref!r}")
+        elif ref_key == "generator" and ref.startswith("rlf.judge."):
+            err(f"rlf.generator {ref!r} runs in the student's interpreter too (params() draws the "
+                "parameters there): it cannot come from rlf.judge, which the student wheel leaves out")
         elif resolve_refs:
             try:
                 resolve(ref)
