@@ -108,7 +108,7 @@ def test_a_tests_cell_with_points_or_a_hidden_tests_cell_stops_the_build(tmp_pat
     assert "03-intuition.md" in msg and "(s3-b1-tests): a tests cell cannot carry points" in msg, msg
     hidden = _hidden_tests_lesson("### BEGIN HIDDEN TESTS").replace("  kind: tests\n", "  kind: hidden-tests\n")
     msg = _error(_lesson_dir(tmp_path, hidden), reference_check=False)
-    assert "(s3-b1-tests): kind hidden-tests is no longer supported" in msg, msg
+    assert re.search(r"03-intuition\.md:\d+: cell \d+ \(s3-b1-tests\): kind hidden-tests is no longer supported", msg), msg
     plain = text.replace("rlf:\n  kind: tests\n---\nassert isinstance", "---\nassert isinstance")
     assert plain != text
     msg = _error(_lesson_dir(tmp_path, plain), reference_check=False)

@@ -327,3 +327,22 @@ def test_a_public_tests_cell_that_indenting_would_change_stops_the_build(source)
     cell["source"] = "%time assert True"  # not plain Python: left as written
     out = A.assign_notebook(nb, "student", name="example_lesson.md")
     assert _cell(out, "s3-c1-tests")["source"] == "%time assert True"
+
+
+def test_one_table_says_what_each_kind_of_cell_is_and_how_it_is_treated():
+    """metadata.CELL_KINDS (a row per rlf.kind) and CELL_ROLES (a row per role) are the only
+    place cell kinds and roles are defined: the validator, the student build's locking, the
+    planner and the build's reference check read them. hidden-tests is a refused row, with no
+    role, and nothing downstream handles it."""
+    from rlf.judge import metadata as M
+
+    assert M.KINDS == tuple(k for k, x in M.CELL_KINDS.items() if x.role is not None)
+    assert {x.role for x in M.CELL_KINDS.values() if x.role} <= set(M.CELL_ROLES)
+    assert M.CELL_KINDS["hidden-tests"].role is None and "hidden-tests" not in M.KINDS
+    assert M.LOCKED_ROLES == {"tests", "key", "locked"}
+    judge = Path(M.__file__).parent
+    for name in ("assign.py", "plan.py", "buildcheck.py", "judge.py"):
+        assert '"hidden-tests"' not in (judge / name).read_text(encoding="utf-8"), name
+    with pytest.raises(ValueError, match="hidden_cases"):
+        M.cell_role({"cell_type": "code", "metadata": {"nbgrader": {"grade_id": "s3-c1-x"},
+                                                       "rlf": {"kind": "hidden-tests"}}})

@@ -16,21 +16,23 @@ Pipeline (in this order; :data:`PIPELINE`)
  4    insert_key_cell        both      needs the answer keys (before they are stripped)
                                        and must exist before locking and checksums
  5    strip_solutions        student   ``# BEGIN/END SOLUTION`` -> placeholders
- 6    strip_hidden_tests     student   drops hidden-tests cells and HIDDEN TESTS blocks (a net:
-                                       validate_metadata refuses both, since neither is graded)
- 7    strip_answer_keys      student   drops ``rlf.answer`` / ``rlf.hidden_cases``; after 5
+ 6    strip_answer_keys      student   drops ``rlf.answer`` / ``rlf.hidden_cases``; after 5
                                        (placeholders use metadata such as ``variable``)
- 7b   guard_public_tests     student   public tests cells run ``with public_tests(id):`` so
+ 6b   guard_public_tests     student   public tests cells run ``with public_tests(id):`` so
                                        an unwritten function is reported, not raised, and
                                        Run all goes on; the master keeps the plain tests
- 8    lock_cells             both      after all source edits: locked, tests and key cells
-                                       become ``editable: false, deletable: false``
- 9    clear_outputs          both      no stale outputs (and no answers in outputs)
-10    compute_checksums      both      over final sources, so they match what ships
-11    stamp                  both      notebook ``metadata.rlf`` incl. the release id,
+ 7    lock_cells             both      after all source edits: the locked roles (locked,
+                                       tests, key: ``metadata.LOCKED_ROLES``) become
+                                       ``editable: false, deletable: false``
+ 8    clear_outputs          both      no stale outputs (and no answers in outputs)
+ 9    compute_checksums      both      over final sources, so they match what ships
+10    stamp                  both      notebook ``metadata.rlf`` incl. the release id,
                                        a hash of the final student cells; last, because
                                        it hashes the result of every step before it
 ====  =====================  ========  ====================================================
+
+There is no step for hidden tests: ``hidden-tests`` cells and ``HIDDEN TESTS`` blocks stop
+the build in step 1 (:data:`rlf.judge.metadata.CELL_KINDS`), since nothing could grade them.
 
 The master file (:func:`build_master`) is computed from the instructor and student
 builds; it must go to ``--grader-dir`` and never into the student site.
@@ -59,8 +61,9 @@ from rlf.grading.ids import exercise_of
 from .keys import build_key
 from .replay import is_demo
 from .metadata import (
-    GRADED_ANSWER_KINDS, NBGRADER_SCHEMA_VERSION, NOTEBOOK_SCHEMA, MetadataError, Problem,
-    cell_info, check_notebook, exercise_specs, find_secrets, notebook_lesson, source_text,
+    GRADED_ANSWER_KINDS, HIDDEN_BLOCK_REFUSED, LOCKED_ROLES, NBGRADER_SCHEMA_VERSION, NOTEBOOK_SCHEMA,
+    MetadataError, Problem, cell_info, cell_role, check_notebook, exercise_specs, find_secrets,
+    notebook_lesson, source_text,
 )
 
 MASTER_SCHEMA = "rlf.master/1"
@@ -116,28 +119,6 @@ def _cells(nb):
 
 def _md(cell):
     return cell.setdefault("metadata", {})
-
-
-def cell_role(cell: dict) -> str:
-    """How the grader treats a cell: markdown, context, locked, key, identity, answer,
-    tests or hidden-tests."""
-    info = cell_info(cell)
-    kind = info["kind"]
-    if kind == "key":
-        return "key"
-    if kind == "identity":
-        return "identity"
-    if kind == "hidden-tests":
-        return "hidden-tests"
-    if info["solution"]:
-        return "answer"
-    if kind == "tests" or (info["grade"] and info["cell_type"] == "code"):
-        return "tests"
-    if info["cell_type"] != "code":
-        return "markdown"
-    if info["locked"]:
-        return "locked"
-    return "context"
 
 
 def _err(ctx, i, gid, msg, line=None):
@@ -237,10 +218,7 @@ def validate_metadata(nb, ctx):
         if cell_role(cell) != "tests" and hid_line is not None:
             _err(ctx, i, info["grade_id"], "HIDDEN TESTS markers outside a tests cell", hid_line + 1)
         elif hid_line is not None:
-            # A tests cell carries no points and runs where the student's code can read it; its
-            # hidden block would be stripped from the student build and graded nowhere.
-            _err(ctx, i, info["grade_id"], "a HIDDEN TESTS block is never graded (tests cells carry no "
-                 "points): put these checks in the exercise's hidden_cases, which the judge runs", hid_line + 1)
+            _err(ctx, i, info["grade_id"], HIDDEN_BLOCK_REFUSED, hid_line + 1)
         _regions(lines, BEGIN_SOLUTION, END_SOLUTION, ctx, i, info["grade_id"], "SOLUTION")
         _regions(lines, BEGIN_HIDDEN, END_HIDDEN, ctx, i, info["grade_id"], "HIDDEN TESTS")
         if info["solution"] and info["cell_type"] == "code" and sol_line is None and src.strip():
@@ -294,7 +272,7 @@ def normalise(nb, ctx):
         nbg.setdefault("solution", False)
         nbg.setdefault("grade", False)
         nbg.setdefault("locked", False)
-        if role in ("tests", "hidden-tests", "key"):
+        if role in LOCKED_ROLES:
             nbg["locked"] = True
         nbg.setdefault("points", 0)
         if not nbg["grade"]:
@@ -385,27 +363,6 @@ def strip_solutions(nb, ctx):
     return nb
 
 
-def strip_hidden_tests(nb, ctx):
-    nb = _copy(nb)
-    kept = []
-    for i, cell in enumerate(_cells(nb)):
-        if cell_role(cell) == "hidden-tests":
-            continue
-        lines = cell["source"].split("\n")
-        regions = _regions(lines, BEGIN_HIDDEN, END_HIDDEN, ctx, i, cell_info(cell)["grade_id"],
-                           "HIDDEN TESTS")
-        if regions:
-            out, pos = [], 0
-            for a, b in regions:
-                out.extend(lines[pos:a])
-                pos = b + 1
-            out.extend(lines[pos:])
-            cell["source"] = "\n".join(out).rstrip("\n")
-        kept.append(cell)
-    nb["cells"] = kept
-    return nb
-
-
 def strip_answer_keys(nb, ctx):
     nb = _copy(nb)
     for cell in _cells(nb):
@@ -460,7 +417,7 @@ def lock_cells(nb, ctx):
     for cell in _cells(nb):
         role = cell_role(cell)
         md = _md(cell)
-        if role in ("locked", "tests", "hidden-tests", "key") or (
+        if role in LOCKED_ROLES or (
             role == "markdown" and cell_info(cell)["locked"]
         ):
             md["editable"] = False
@@ -525,7 +482,6 @@ PIPELINE = [
     ("assign_cell_ids", assign_cell_ids, ("student", "instructor")),
     ("insert_key_cell", insert_key_cell, ("student", "instructor")),
     ("strip_solutions", strip_solutions, ("student",)),
-    ("strip_hidden_tests", strip_hidden_tests, ("student",)),
     ("strip_answer_keys", strip_answer_keys, ("student",)),
     ("guard_public_tests", guard_public_tests, ("student",)),
     ("lock_cells", lock_cells, ("student", "instructor")),
@@ -579,8 +535,7 @@ def build_master(instructor: dict, student: dict, *, name: str = "<notebook>") -
             "id": cell["id"], "role": role, "cell_type": cell["cell_type"],
             "grade_id": info["grade_id"], "kind": info["kind"], "exercise": info["exercise"],
             "points": float(info["points"] or 0) if info["grade"] else 0.0,
-            "solution": info["solution"], "grade": info["grade"], "locked": role in (
-                "locked", "tests", "hidden-tests", "key"),
+            "solution": info["solution"], "grade": info["grade"], "locked": role in LOCKED_ROLES,
             "release_index": j,
             "source": source_text(rc) if rc is not None else "",
             "checksum": ((rc.get("metadata") or {}).get("nbgrader") or {}).get("checksum")

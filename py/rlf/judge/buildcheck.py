@@ -23,7 +23,7 @@ import hashlib
 import json
 from pathlib import Path
 
-from .metadata import Problem, cell_info, exercise_specs, source_text
+from .metadata import CELL_ROLES, Problem, cell_info, exercise_specs, source_text
 from .replay import cell_names as _replay_names
 
 CHECK_STUDENT = "rlf-build-check"
@@ -81,7 +81,7 @@ def _sliced_master(master: dict, instructor: dict) -> dict:
     sources, roots = [], set()
     for j, k in enumerate(runnable):
         c = cells[k]
-        if c["role"] in ("tests", "hidden-tests"):
+        if CELL_ROLES[c["role"]].grader == "skip":
             sources.append("")  # the student's own checks: not graded, so not needed
             continue
         if c["role"] in ("answer", "identity"):

@@ -10,25 +10,35 @@ Every graded cell carries two namespaced blocks::
 and the notebook carries ``metadata.rlf = {"lesson": "s3", ...}``.
 
 nbgrader semantics are kept: ``solution`` = the student edits this cell, ``grade`` = the
-cell earns ``points``, ``locked`` = read-only.  rlf ``kind`` says how the cell is used:
+cell earns ``points``, ``locked`` = read-only.  rlf ``kind`` says how the cell is used, and
+its *role* (:func:`cell_role`) how the build and the grader treat it.  One table,
+:data:`CELL_KINDS` (a row per kind) with :data:`CELL_ROLES` (a row per role), is the source of
+the validator's rules, the student build's locking and what the grader runs; this is it:
 
-=============  ==========  ======  =========  ==========================================
-kind           solution    grade   cell type  meaning
-=============  ==========  ======  =========  ==========================================
-mcq            true        true    code       assigns ``variable`` (default ``ans_a1``)
-numeric        true        true    code       assigns ``variable``
-array          true        true    code       assigns ``variable``
-code           true        either  code       defines ``function``; with ``grade: true``
-                                              the points come from ``hidden_cases``
-rubric         true        true    any        free answer, graded by a human
-identity       true        false   code       ``set_student("...")``
-tests          false       false   code       the student's own assert-style checks:
-                                              ungraded (the grader does not run them)
-hidden-tests   --          --      --         no longer accepted: graded functions are
-                                              judged on ``hidden_cases`` instead
-key            false       false   code       generated formative answer key (locked)
-(none)         any nbgrader combination: plain nbgrader cell / locked context cell
-=============  ==========  ======  =========  ==========================================
+>>> print(cell_table())
+kind          solution grade cell  role      locked  the grader
+mcq           true     true  code  answer    no      judges the submission's cell
+numeric       true     true  code  answer    no      judges the submission's cell
+array         true     true  code  answer    no      judges the submission's cell
+code          true     any   code  answer    no      judges the submission's cell
+rubric        true     true  any   answer    no      judges the submission's cell
+identity      true     false code  identity  no      runs set_student(<the submission's id>)
+tests         false    false code  tests     yes     does not run it (the student's own checks)
+key           false    false code  key       yes     runs the release's cell
+(none)        false    false code  locked    yes     runs the release's cell
+(none)        false    false code  context   no      runs the release's cell (a demo: if needed)
+(none)        false    false text  markdown  no      does not run it
+hidden-tests  refused: the build stops (graded functions have hidden_cases; AUTHORING.md)
+
+``mcq``/``numeric``/``array`` assign ``variable`` (default ``ans_a1``); ``code`` defines
+``function``, and with ``grade: true`` its points come from ``hidden_cases``; ``rubric`` is a
+free answer marked by a human; ``key`` is the generated formative answer key.  A cell
+without ``rlf.kind`` is a plain nbgrader cell: an answer with ``solution: true``, a tests
+cell with ``grade: true`` (and no points: see below), else locked or context as
+``locked`` says (markdown when it is not code).  ``hidden-tests`` cells and nbgrader's
+``### BEGIN HIDDEN TESTS`` blocks are refused, naming the file and line: their test code
+would run in the student's interpreter, where the student's code can read it, and no
+points could rest on it.
 
 Ids: ``grade_id`` matches ``^s\\d{1,2}(-[a-z0-9]+)+$`` and starts with the notebook's
 lesson id; answer cells of kinds mcq/numeric/array/code/rubric use an *exercise id*
@@ -58,17 +68,73 @@ NBGRADER_SCHEMA_VERSION = 3
 RLF_CELL_SCHEMA_VERSION = 1
 NOTEBOOK_SCHEMA = "rlf.notebook/1"
 
-ANSWER_KINDS = ("mcq", "numeric", "array", "code", "rubric", "identity")
-GRADED_ANSWER_KINDS = ("mcq", "numeric", "array", "code", "rubric")
-TEST_KINDS = ("tests", "hidden-tests")
-KINDS = ANSWER_KINDS + TEST_KINDS + ("key",)
+
+
+@dataclass(frozen=True)
+class Role:
+    """A row of :data:`CELL_ROLES`: how the build and the grader treat a cell of this role."""
+    locked: bool   # read-only (editable/deletable: false) in both builds; the grader restores it
+    grader: str    # what the grader does with it: "judge" | "identity" | "release" | "skip"
+
+
+#: role -> how it is treated. "judge": the submission's cell runs and its answer is judged;
+#: "identity": set_student(<the submission's id>) runs instead; "release": the release's cell
+#: runs, whatever the submission holds; "skip": not run.
+CELL_ROLES = {
+    "answer": Role(locked=False, grader="judge"),
+    "identity": Role(locked=False, grader="identity"),
+    "tests": Role(locked=True, grader="skip"),
+    "key": Role(locked=True, grader="release"),
+    "locked": Role(locked=True, grader="release"),
+    "context": Role(locked=False, grader="release"),
+    "markdown": Role(locked=False, grader="skip"),
+}
+LOCKED_ROLES = frozenset(r for r, x in CELL_ROLES.items() if x.locked)
+RESTORED_ROLES = frozenset(r for r, x in CELL_ROLES.items() if x.grader == "release")
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A row of :data:`CELL_KINDS`: what a cell of this ``rlf.kind`` must be, and its role."""
+    solution: bool | None  # the nbgrader.solution it needs (None: either)
+    grade: bool | None
+    cell_type: str | None  # None: any
+    role: str | None       # None: the kind is refused, for the reason in ``refused``
+    refused: str = ""
+
+
+HIDDEN_TESTS_REFUSED = (
+    "kind hidden-tests is no longer supported: its test code would run in the student's interpreter, "
+    "where the student's code can read it. Give the exercise hidden_cases (rlf.kind: code) "
+    "instead; the judge compares them outside that interpreter (AUTHORING.md, 'Functions')")
+HIDDEN_BLOCK_REFUSED = (
+    "a HIDDEN TESTS block is never graded (tests cells carry no points and run where the "
+    "student's code can read them): put these checks in the exercise's hidden_cases, which "
+    "the judge runs")
+
+#: rlf.kind -> its rules and role; the one table of cell kinds (see the module docstring)
+CELL_KINDS = {
+    "mcq": Kind(True, True, "code", "answer"),
+    "numeric": Kind(True, True, "code", "answer"),
+    "array": Kind(True, True, "code", "answer"),
+    "code": Kind(True, None, "code", "answer"),
+    "rubric": Kind(True, True, None, "answer"),
+    "identity": Kind(True, False, "code", "identity"),
+    "tests": Kind(False, False, "code", "tests"),
+    "key": Kind(False, False, "code", "key"),
+    "hidden-tests": Kind(None, None, None, None, refused=HIDDEN_TESTS_REFUSED),
+}
+KINDS = tuple(k for k, x in CELL_KINDS.items() if x.role is not None)  # the kinds the build accepts
+GRADED_ANSWER_KINDS = tuple(k for k in KINDS if CELL_KINDS[k].role == "answer")
+ANSWER_KINDS = GRADED_ANSWER_KINDS + ("identity",)
+TEST_KINDS = tuple(k for k in KINDS if CELL_KINDS[k].role == "tests")
 
 NBGRADER_KEYS = {"grade_id", "points", "solution", "grade", "locked", "schema_version",
                  "cell_type", "checksum", "task"}
 # The exercise kinds' keys come from their classes (rlf.grading.exercises); the other kinds
 # of cell take only the common ones.
 RLF_KEYS = {kind: set(cls.SPEC_KEYS) for kind, cls in EXERCISE_KINDS.items()}
-RLF_KEYS.update({k: set(COMMON_SPEC_KEYS) for k in ("identity", "tests", "hidden-tests", "key")})
+RLF_KEYS.update({k: set(COMMON_SPEC_KEYS) for k in KINDS if k not in EXERCISE_KINDS})
 # Lesson headers also carry section, minutes and bloom (lessons/README.md).
 NOTEBOOK_RLF_KEYS = {"lesson", "title", "schema", "mode", "release", "source", "student",
                      "section", "minutes", "bloom", "id", "content_hash", "student_id"}
@@ -77,6 +143,7 @@ __all__ = [
     "Problem", "MetadataError", "validate_notebook", "check_notebook", "cell_info",
     "exercise_specs", "notebook_lesson", "source_text", "KINDS", "ANSWER_KINDS",
     "GRADED_ANSWER_KINDS", "TEST_KINDS", "NBGRADER_SCHEMA_VERSION", "find_secrets",
+    "CELL_KINDS", "CELL_ROLES", "LOCKED_ROLES", "RESTORED_ROLES", "cell_role", "cell_table",
 ]
 
 
@@ -140,6 +207,53 @@ def cell_info(cell: dict) -> dict:
         "has_nbgrader": bool(nbg),
         "cell_type": cell.get("cell_type"),
     }
+
+
+def cell_role(cell: dict) -> str:
+    """The cell's role (a key of :data:`CELL_ROLES`): from its ``rlf.kind`` when it has one
+    (:data:`CELL_KINDS`), else from its nbgrader flags.  Only for valid cells: a refused kind
+    stops the build before any role is asked for."""
+    info = cell_info(cell)
+    rule = CELL_KINDS.get(info["kind"]) if isinstance(info["kind"], str) else None
+    if rule is not None:
+        if rule.role is None:
+            raise ValueError(rule.refused)
+        return rule.role
+    if info["solution"]:
+        return "answer"
+    if info["grade"] and info["cell_type"] == "code":
+        return "tests"
+    if info["cell_type"] != "code":
+        return "markdown"
+    return "locked" if info["locked"] else "context"
+
+
+_GRADER_SAYS = {"judge": "judges the submission's cell", "identity": "runs set_student(<the submission's id>)",
+                "release": "runs the release's cell", "skip": "does not run it"}
+
+
+def cell_table() -> str:
+    """:data:`CELL_KINDS` and :data:`CELL_ROLES` as the text table of the module docstring."""
+    def yn(b):
+        return "any" if b is None else str(b).lower()
+
+    def row(kind, sol, grd, ctype, role, note=""):
+        r = CELL_ROLES[role]
+        says = _GRADER_SAYS[r.grader] + note
+        return (f"{kind:<14}{sol:<9}{grd:<6}{ctype:<6}{role:<10}{'yes' if r.locked else 'no':<8}{says}").rstrip()
+
+    lines = [f"{'kind':<14}{'solution':<9}{'grade':<6}{'cell':<6}{'role':<10}{'locked':<8}the grader"]
+    for kind, k in CELL_KINDS.items():
+        if k.role is not None:
+            lines.append(row(kind, yn(k.solution), yn(k.grade), k.cell_type or "any", k.role,
+                             " (the student's own checks)" if k.role == "tests" else ""))
+    lines.append(row("(none)", "false", "false", "code", "locked"))
+    lines.append(row("(none)", "false", "false", "code", "context", " (a demo: if needed)"))
+    lines.append(row("(none)", "false", "false", "text", "markdown"))
+    for kind, k in CELL_KINDS.items():
+        if k.role is None:
+            lines.append(f"{kind:<14}refused: the build stops (graded functions have hidden_cases; AUTHORING.md)")
+    return "\n".join(lines)
 
 
 def _num(x) -> bool:
@@ -258,17 +372,14 @@ def validate_notebook(nb: object, name: str = "<notebook>", *, source: bool = Tr
             err(i, gid_s, "metadata.rlf must be an object")
             continue
         kind = rlf.get("kind")
+        if isinstance(kind, str) and kind in CELL_KINDS and CELL_KINDS[kind].role is None:
+            err(i, gid_s, CELL_KINDS[kind].refused)
+            continue
         if kind not in KINDS:
             err(i, gid_s, f"rlf.kind must be one of {', '.join(KINDS)}, got {kind!r}")
             continue
         if rlf.get("schema_version", RLF_CELL_SCHEMA_VERSION) != RLF_CELL_SCHEMA_VERSION:
             err(i, gid_s, f"rlf.schema_version must be {RLF_CELL_SCHEMA_VERSION}")
-        if kind == "hidden-tests":
-            err(i, gid_s, "kind hidden-tests is no longer supported: its test code would run in the "
-                          "student's interpreter, where the student's code can read it. Give the exercise "
-                          "hidden_cases (rlf.kind: code) instead; the judge compares them outside that "
-                          "interpreter (AUTHORING.md, 'Functions')")
-            continue
         if kind == "tests" and grd:
             err(i, gid_s, "a tests cell cannot carry points: it runs in the student's interpreter, where "
                           "the student's code can read and change it. Set nbgrader.grade: false and give the "
@@ -276,14 +387,9 @@ def validate_notebook(nb: object, name: str = "<notebook>", *, source: bool = Tr
             continue
         for k in sorted(set(rlf) - RLF_KEYS[kind]):
             err(i, gid_s, f"unknown key rlf.{k} for kind {kind}")
-        want = {
-            "mcq": (True, True, "code"), "numeric": (True, True, "code"),
-            "array": (True, True, "code"), "code": (True, None, "code"),
-            "rubric": (True, True, None), "identity": (True, False, "code"),
-            "tests": (False, False, "code"), "hidden-tests": (False, True, "code"),
-            "key": (False, False, "code"),
-        }[kind]
-        if sol != want[0]:
+        rule = CELL_KINDS[kind]
+        want = (rule.solution, rule.grade, rule.cell_type)
+        if want[0] is not None and sol != want[0]:
             err(i, gid_s, f"kind {kind} needs nbgrader.solution: {str(want[0]).lower()}")
         if want[1] is not None and grd != want[1]:
             err(i, gid_s, f"kind {kind} needs nbgrader.grade: {str(want[1]).lower()}")
@@ -383,8 +489,8 @@ def find_secrets(nb: dict) -> list[str]:
         for k in SECRET_KEYS:
             if k in rlf:
                 found.append(f"{where}: rlf.{k}")
-        if info["kind"] == "hidden-tests":
-            found.append(f"{where}: hidden-tests cell")
+        if info["kind"] in CELL_KINDS and CELL_KINDS[info["kind"]].role is None:
+            found.append(f"{where}: {info['kind']} cell")
         low = src.lower()  # any spelling: a misspelt marker must not hide a leak from this check
         if re.search(r"(begin|start)[\s_-]*hidden|hidden[\s_-]*tests?[\s_-]*(begin|start)", low):
             found.append(f"{where}: hidden test block")

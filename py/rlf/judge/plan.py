@@ -31,6 +31,7 @@ from rlf.grading.wire import to_wire
 
 from .assign import MASTER_SCHEMA
 from .assign import checksum as _checksum
+from .metadata import CELL_ROLES, LOCKED_ROLES, RESTORED_ROLES
 from .replay import demo_decisions
 
 __all__ = ["plan_submission", "plan_demo_decisions", "PLAN_SCHEMA"]
@@ -182,7 +183,7 @@ def _plan(master: dict, submission, student_id: str, scan: bool) -> dict:
     # modules imported by cells the grader restores (for the static scan)
     aliases: dict[str, str] = {}
     for c in master["cells"]:
-        if c["role"] in ("context", "locked", "key") and c["cell_type"] == "code":
+        if c["role"] in RESTORED_ROLES and c["cell_type"] == "code":
             aliases.update(_guard.module_aliases(c["source"]))
 
     plan_cells, answers = [], {}
@@ -193,10 +194,10 @@ def _plan(master: dict, submission, student_id: str, scan: bool) -> dict:
         entry = {"k": len(plan_cells), "role": role, "grade_id": gid, "exercise": mc.get("exercise"),
                  "kind": mc.get("kind"), "cell_type": mc["cell_type"], "master_index": mi,
                  "submission_index": j, "origin": "master", "source": mc["source"]}
-        if role == "markdown":
+        if role == "markdown":  # nothing to run (a text answer is role "answer")
             continue
         if gid and role not in ("answer", "identity"):
-            if sc is None and role not in ("hidden-tests",):
+            if sc is None:
                 verdicts.append(_v("locked-cell-missing", "warning",
                                    f"the {role} cell {gid} was deleted or lost its metadata; restored",
                                    None, gid))
@@ -210,7 +211,7 @@ def _plan(master: dict, submission, student_id: str, scan: bool) -> dict:
                                        f"the {role} cell {gid} was edited; the original is used",
                                        j + 1, gid))
                 _meta_check(sc, mc, verdicts, j)
-        if role in ("tests", "hidden-tests"):
+        if CELL_ROLES[role].grader == "skip":
             continue  # the student's own checks: graded cases are judged outside this run
         if role == "identity":
             if sc is not None:
@@ -320,7 +321,7 @@ def _checksum_of(sc: dict, mc: dict) -> str:
     edits count here (metadata edits are reported separately)."""
     probe = {"cell_type": mc["cell_type"], "source": _src(sc), "metadata": {"nbgrader": {
         "grade_id": mc["grade_id"], "points": mc["points"], "solution": mc["solution"],
-        "grade": mc["grade"], "locked": mc["locked"] or mc["role"] in ("tests", "key", "locked")}}}
+        "grade": mc["grade"], "locked": mc["locked"] or mc["role"] in LOCKED_ROLES}}}
     return _checksum(probe)
 
 
