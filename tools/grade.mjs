@@ -23,7 +23,7 @@
 // key, expected value, test or nonce ever enters that kernel; the judge grades the returned
 // data against the master. Writes OUT/records/*.json, then (tools/gradebook.py) OUT/gradebook.csv,
 // OUT/gradebook.json, the LMS CSVs, OUT/feedback/*.txt, OUT/manual/*.csv
-// and OUT/summary.json (all in py/rlf/grading/AUTHORING.md). Exit 0 when every submission got a grade (whatever the grade), 2 when
+// and OUT/summary.json (all in py/rlf/judge/AUTHORING.md). Exit 0 when every submission got a grade (whatever the grade), 2 when
 // grading itself failed for some submission, 1 on bad arguments. Each record is written as its
 // submission finishes; a rerun into the same OUT keeps those (same file content) and grades the
 // rest (--no-resume grades everything again).

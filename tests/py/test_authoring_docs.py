@@ -1,6 +1,6 @@
 """The authoring guide tells the truth: its snippets are cells of a lesson the build accepts.
 
-py/rlf/grading/AUTHORING.md shows cells of lessons/examples/99-graded-example.md verbatim; that
+py/rlf/judge/AUTHORING.md shows cells of lessons/examples/99-graded-example.md verbatim; that
 file passes every build check (its reference solutions earn full marks against their keys) when
 copied into lessons/, and its lesson id clashes with no lesson's.
 """
@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from lessons import check_lessons, lesson_sources  # noqa: E402
 
-GUIDE = (ROOT / "py" / "rlf" / "grading" / "AUTHORING.md").read_text(encoding="utf-8")
+GUIDE = (ROOT / "py" / "rlf" / "judge" / "AUTHORING.md").read_text(encoding="utf-8")
 EXAMPLE = ROOT / "lessons" / "examples" / "99-graded-example.md"
 
 

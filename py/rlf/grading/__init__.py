@@ -23,7 +23,7 @@ the student can change.  So grading is split at a trust boundary:
 
 This package is exactly what the kernel needs; it never imports :mod:`rlf.judge`.
 
-Public API: see AUTHORING.md and the module docstrings.
+Public API: see py/rlf/judge/AUTHORING.md (the authoring guide) and the module docstrings.
 """
 
 from .exercises import (
