@@ -6,8 +6,10 @@ data: ``Exercise.from_spec(spec)`` builds one from the JSON/YAML spec that lives
 cell's ``metadata.rlf`` (see AUTHORING.md) and ``to_spec()`` gives it back.
 
 Randomised exercises name a *generator* ``gen(rng) -> dict`` and a *solver*
-``solve(**params) -> answer`` as ``"module:function"`` references (library code, so
-the same computation runs in the build, in the student's browser and in the grader).
+``solve(**params) -> answer`` as ``"module:function"`` references.  The generator is
+shipped library code (:mod:`rlf.grading.generators`), so the same parameters are drawn in
+the build, in the student's browser and in the grader; the solver
+(:mod:`rlf.judge.solvers`) runs only in the build and the judge, never in the browser.
 The answer of a randomised exercise is never typed in: it is ``solver(**params)``
 with ``params = generator(rng_for(student_id, exercise_id))``.
 
