@@ -1,11 +1,11 @@
 // Headless grading in the students' own runtime: `npm run grade -- <files or folders> [options]`
 // (GRADE_USAGE below, or `npm run grade -- --help`).
 //
-// Execute untrusted, judge trusted (py/rlf/grading/judge.py). A judge process (CPython, never
+// Execute untrusted, judge trusted (py/rlf/judge/judge.py). A judge process (CPython, never
 // runs student code) plans each submission from the instructor's master file (build/grader/,
 // never part of the site): locked cells restored, only answer cells taken from the student, and
 // the inputs of the hidden cases, and the demo cells the submission does not need left out
-// (py/rlf/grading/replay.py). The plan runs in a fresh JupyterLite Pyodide kernel, the students'
+// (py/rlf/judge/replay.py). The plan runs in a fresh JupyterLite Pyodide kernel, the students'
 // own, started from lite/grade/ (the notebook app without its UI plugins and without the drive,
 // tools/build.py), in a fresh browser context of headless Chromium for every attempt (nothing of
 // an earlier attempt, not even a worker it started, shares its storage), which returns plain
@@ -13,7 +13,7 @@
 // key, expected value, test or nonce ever enters that kernel; the judge grades the returned
 // data against the master. Writes OUT/records/*.json, then (tools/gradebook.py) OUT/gradebook.csv,
 // OUT/gradebook.json, the LMS CSVs, OUT/feedback/*.txt, OUT/manual/*.csv
-// and OUT/summary.json (all in py/rlf/grading/AUTHORING.md). Exit 0 when every submission got a grade (whatever the grade), 2 when
+// and OUT/summary.json (all in py/rlf/judge/AUTHORING.md). Exit 0 when every submission got a grade (whatever the grade), 2 when
 // grading itself failed for some submission, 1 on bad arguments. Each record is written as its
 // submission finishes; a rerun into the same OUT keeps those (same file content) and grades the
 // rest (--no-resume grades everything again).
@@ -299,11 +299,11 @@ export function fill(snippet, values) {
   return snippet.replace(re, (m) => values[m]);
 }
 
-// The judge: one CPython process (python -m rlf.grading.judge --serve), JSON lines both ways.
+// The judge: one CPython process (python -m rlf.judge.judge --serve), JSON lines both ways.
 // It holds the masters; this process only forwards the submission, the kernel's plain-data
 // results and what the runner itself saw (skipped cells, its integrity snapshots).
 export function startJudge(graderDir) {
-  const judge = jsonLinesChild(venvPython(), ["-m", "rlf.grading.judge", "--serve", graderDir], {
+  const judge = jsonLinesChild(venvPython(), ["-m", "rlf.judge.judge", "--serve", graderDir], {
     cwd: ROOT, env: { ...process.env, PYTHONPATH: join(ROOT, "py") }, name: "the judge process",
     // What the judge writes to stderr (a warning, a traceback) may quote a submission: each line
     // is passed on escaped and labelled, never as a line of the grader's own.
@@ -372,7 +372,7 @@ export const RUNNER_ISOLATE = [
 ].join("\n");
 export const RUNNER_ORIGIN = [
   "import sys as _s",
-  "import rlf.grading.autograde as _a", // (an import statement: the kernel loads the wheel for it)
+  "import rlf.grading.runner as _a", // (an import statement: the kernel loads the wheel for it)
   "_f = [(_n, getattr(_m, '__file__', None)) for _n, _m in list(_s.modules.items()) if _m is not None]",
   "_bad = sorted(_n for _n, _p in _f if isinstance(_p, str) and not _p.startswith('/lib/'))",
   "_rlf = [_n for _n, _p in _f if (_n == 'rlf' or _n.startswith('rlf.')) and not str(_p).startswith('/lib/python3.12/site-packages/rlf/')]",
@@ -746,7 +746,7 @@ export async function runGradeCli(argv, { prepare } = {}) {
   console.log(`[grade] ${subs.length} submissions (shard ${opts.shard.join("/")}), ${opts.jobs} in parallel`
     + (todo.length < subs.length ? `; ${subs.length - todo.length} already graded in ${opts.out}, kept` : ""));
   const py = spawnSync(venvPython(), ["-c",
-    "import json, sys; sys.path.insert(0, 'py'); from rlf.grading.autograde import runner_snippets; print(json.dumps(runner_snippets()))"],
+    "import json, sys; sys.path.insert(0, 'py'); from rlf.grading.runner import runner_snippets; print(json.dumps(runner_snippets()))"],
     { cwd: ROOT, encoding: "utf8" });
   if (py.status !== 0) throw new Error(`cannot read the runner snippets: ${py.stderr}`);
   const snippets = JSON.parse(py.stdout);

@@ -5,16 +5,16 @@
 
 Reads OUT_DIR/records/*.json (one per submission: the session's rlf.grade/1 report, or the
 reason grading failed, plus what the browser runner itself observed) and writes
-  OUT_DIR/gradebook.csv, gradebook.json   one row per item (see rlf.grading.gradebook)
+  OUT_DIR/gradebook.csv, gradebook.json   one row per item (see rlf.judge.gradebook)
   OUT_DIR/gradebook-canvas.csv, gradebook-moodle.csv   points per student and lesson, for an LMS:
                        the authoritative points only (--lms-points all: the advisory ones too);
                        Canvas titles are lesson ids, `s3 (4417)` where --canvas-ids FILE maps s3
-                       to Canvas assignment 4417 (rlf.grading.gradebook.parse_canvas_ids)
+                       to Canvas assignment 4417 (rlf.judge.gradebook.parse_canvas_ids)
   OUT_DIR/gradebook-moodle-items.csv   each Moodle grade item's maximum grade, to set up first
   OUT_DIR/gradebook-advisory.csv   the advisory (instant-feedback) points, apart
   OUT_DIR/feedback/<student>__<lesson>.txt   what the student is told (a plain id is its own
                        name; any other a bounded slug and hash: rlf.grading.ids.id_file_stem)
-  OUT_DIR/manual/<lesson>__<exercise>.csv    every rubric answer, to mark (rlf.grading.marks)
+  OUT_DIR/manual/<lesson>__<exercise>.csv    every rubric answer, to mark (rlf.judge.marks)
   OUT_DIR/report.html, report.json   the class report: item analysis (tools/class_report.py)
   OUT_DIR/marks.json   the instructor's marks merged so far (--marks FILE adds to it); applied
                        on every run, so marks survive re-grading into the same OUT_DIR
@@ -33,11 +33,11 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py"))
-from rlf.grading.gradebook import (CANVAS_ID_COLUMNS, LMS_POINTS, CanvasIdsError, advisory_csv,  # noqa: E402
-                                   check_canvas_ids, flag_ids, lms_csv, lms_lessons, load_canvas_ids, moodle_items_csv,
-                                   write_csv, write_json)
+from rlf.judge.gradebook import (CANVAS_ID_COLUMNS, LMS_POINTS, CanvasIdsError, advisory_csv,  # noqa: E402
+                                check_canvas_ids, flag_ids, lms_csv, lms_lessons, load_canvas_ids, moodle_items_csv,
+                                write_csv, write_json)
 from rlf.grading.ids import id_file_stem, printable  # noqa: E402
-from rlf.grading.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
+from rlf.judge.marks import MarksError, apply_marks, load_marks, merge_marks, save_marks, write_manual_exports  # noqa: E402
 from rlf.grading.results import GradeReport, Verdict, clean_data  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -66,7 +66,7 @@ def report_of(rec: dict) -> GradeReport:
                            verdicts=[Verdict(rec.get("code", "grader-error"), "tamper" if forged else "error", rec["error"])]
                            + identity_verdicts(rec))
     rep = GradeReport.from_dict(rec["report"])
-    # Tamper zeroing, skip reasons and the runner's snapshots are the judge's (rlf.grading.judge);
+    # Tamper zeroing, skip reasons and the runner's snapshots are the judge's (rlf.judge.judge);
     # the record only adds what is about the file itself.
     rep.verdicts.extend(identity_verdicts(rec))
     if rec.get("truncated"):

@@ -1,6 +1,6 @@
 // A child process spoken to in JSON lines: one request object a line on its stdin, one answer a
 // line on its stdout, matched by `id` (numbered here, echoed by the child). The grader's judge
-// (python -m rlf.grading.judge --serve, tools/grade.mjs) and the dev server's worker
+// (python -m rlf.judge.judge --serve, tools/grade.mjs) and the dev server's worker
 // (tools/dev_worker.py, tools/dev.mjs) are such children.
 import { spawn } from "node:child_process";
 

@@ -1,6 +1,6 @@
 """The authoring guide tells the truth: its snippets are cells of a lesson the build accepts.
 
-py/rlf/grading/AUTHORING.md shows cells of lessons/examples/99-graded-example.md verbatim; that
+py/rlf/judge/AUTHORING.md shows cells of lessons/examples/99-graded-example.md verbatim; that
 file passes every build check (its reference solutions earn full marks against their keys) when
 copied into lessons/, and its lesson id clashes with no lesson's. The README's steps name the
 same example; the guide's table of grading outputs names the gradebook's columns and totals,
@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from lessons import check_lessons, lesson_sources  # noqa: E402
 
-GUIDE = (ROOT / "py" / "rlf" / "grading" / "AUTHORING.md").read_text(encoding="utf-8")
+GUIDE = (ROOT / "py" / "rlf" / "judge" / "AUTHORING.md").read_text(encoding="utf-8")
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 EXAMPLE = ROOT / "lessons" / "examples" / "99-graded-example.md"
 
@@ -76,7 +76,7 @@ def _example_named(text: str, pattern: str) -> str:
 def test_the_readme_s_steps_and_the_guide_name_one_example_lesson_that_exists():
     """On d67e460 step 3 named tests/fixtures/grading/example_lesson.md, the guide
     lessons/examples/99-graded-example.md."""
-    step3 = _example_named(README, r"\n3\. Add a graded exercise as in `py/rlf/grading/AUTHORING.md`.*?`([\w./-]+\.md)` has")
+    step3 = _example_named(README, r"\n3\. Add a graded exercise as in `py/rlf/judge/AUTHORING.md`.*?`([\w./-]+\.md)` has")
     guide = _example_named(GUIDE, r"\*\*The complete example is `([\w./-]+\.md)`\*\*")
     assert "tests/fixtures/grading/example_lesson.md" != guide  # what step 3 said
     assert step3 == guide == "lessons/examples/99-graded-example.md" and (ROOT / guide).exists()
@@ -84,7 +84,7 @@ def test_the_readme_s_steps_and_the_guide_name_one_example_lesson_that_exists():
 
 
 def test_the_guide_names_the_gradebook_s_columns_and_totals():
-    from rlf.grading.gradebook import COLUMNS, totals
+    from rlf.judge.gradebook import COLUMNS, totals
     from rlf.grading.results import CheckResult, GradeReport
 
     assert ", ".join(COLUMNS) in GUIDE
@@ -111,7 +111,8 @@ def test_the_guide_names_the_records_as_tools_grade_mjs_names_them():
 
 def _emitted_codes() -> set[str]:
     """Every verdict and record code a literal in the grader's source can give."""
-    py = "\n".join(p.read_text(encoding="utf-8") for p in sorted((ROOT / "py" / "rlf" / "grading").glob("*.py")))
+    py = "\n".join(p.read_text(encoding="utf-8") for side in ("grading", "judge")
+                   for p in sorted((ROOT / "py" / "rlf" / side).glob("*.py")))
     py += (ROOT / "tools" / "gradebook.py").read_text(encoding="utf-8")
     js = (ROOT / "tools" / "grade.mjs").read_text(encoding="utf-8")
     codes = set(re.findall(r"\b(?:_v|Verdict)\(\s*\"([a-z][a-z0-9-]*)\"", py))  # _v("wrong-lesson", ...)

@@ -108,7 +108,7 @@ def test_a_tests_cell_with_points_or_a_hidden_tests_cell_stops_the_build(tmp_pat
     assert "03-intuition.md" in msg and "(s3-b1-tests): a tests cell cannot carry points" in msg, msg
     hidden = _hidden_tests_lesson("### BEGIN HIDDEN TESTS").replace("  kind: tests\n", "  kind: hidden-tests\n")
     msg = _error(_lesson_dir(tmp_path, hidden), reference_check=False)
-    assert "(s3-b1-tests): kind hidden-tests is no longer supported" in msg, msg
+    assert re.search(r"03-intuition\.md:\d+: cell \d+ \(s3-b1-tests\): kind hidden-tests is no longer supported", msg), msg
     plain = text.replace("rlf:\n  kind: tests\n---\nassert isinstance", "---\nassert isinstance")
     assert plain != text
     msg = _error(_lesson_dir(tmp_path, plain), reference_check=False)
@@ -193,17 +193,17 @@ def test_a_yaml_error_in_a_cell_header_is_one_line_with_file_line_and_cell(tmp_p
 def test_the_student_wheel_leaves_the_judges_solvers_out(tmp_path):
     """The solvers compute the expected answers: they never reach a student's runtime. What the
     student's runtime needs to be graded (the session, the wire format, the drivers) does."""
-    from build_wheel import JUDGE_ONLY, build_wheel
+    from build_wheel import build_wheel, ships
 
-    assert "grading/solvers.py" in JUDGE_ONLY
+    assert not ships("judge/solvers.py")
     with zipfile.ZipFile(build_wheel(tmp_path)) as z:
         names = set(z.namelist())
         record = z.read(next(n for n in names if n.endswith(".dist-info/RECORD"))).decode()
         texts = {n: z.read(n).decode("utf-8", "replace") for n in names if n.endswith(".py")}
-    assert "rlf/grading/solvers.py" not in names and "rlf/grading/solvers.py" not in record
-    assert {"rlf/grading/drivers.py", "rlf/grading/wire.py", "rlf/grading/autograde.py",
+    assert "rlf/judge/solvers.py" not in names and "rlf/judge/solvers.py" not in record
+    assert {"rlf/grading/drivers.py", "rlf/grading/wire.py", "rlf/grading/runner.py",
             "rlf/grading/generators.py", "rlf/grading/exercises.py", "rlf/grading/formative.py"} <= names
-    assert (ROOT / "py" / "rlf" / "grading" / "solvers.py").exists()  # left out, not missing
+    assert (ROOT / "py" / "rlf" / "judge" / "solvers.py").exists()  # left out, not missing
     for name, text in texts.items():  # nor copied into another module
         for solver in ("def td0_update(", "def q_learning_updates(", "def actor_critic_grads("):
             assert solver not in text, (name, solver)

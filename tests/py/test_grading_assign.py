@@ -8,8 +8,8 @@ from pathlib import Path
 import jupytext
 import pytest
 
-from rlf.grading import assign as A
-from rlf.grading.metadata import MetadataError, find_secrets, validate_notebook
+from rlf.judge import assign as A
+from rlf.judge.metadata import MetadataError, find_secrets, validate_notebook
 
 FIX = Path(__file__).resolve().parents[1] / "fixtures" / "grading"
 
@@ -79,7 +79,7 @@ def _broken(source, gid, **changes):
     ("s3-a1", {"rlf__answer": None}, "mcq exercise needs 'answer'"),
     ("s3-a1", {"rlf__answer": [0, 1]}, "exactly one correct option"),
     ("s3-c1", {"rlf__hidden_cases": None, "rlf__cases": None}, "needs 'hidden_cases' (or public 'cases')"),
-    ("s3-c1", {"rlf__driver": "rlf.grading.solvers:td0_update"}, "rlf.driver runs in the student's interpreter"),
+    ("s3-c1", {"rlf__driver": "rlf.judge.solvers:td0_update"}, "rlf.driver runs in the student's interpreter"),
     # test code runs in the student's interpreter: it can hold no points and no hidden tests
     ("s3-c1-tests", {"nbgrader__grade": True, "nbgrader__points": 1},
      "cell 23 (s3-c1-tests): a tests cell cannot carry points"),
@@ -132,7 +132,7 @@ def test_pipeline_is_pure_and_deterministic(source):
 def test_plaintext_key_leak_check_fails_on_a_leak(built, source):
     """The instructor build's key cell (plaintext answers), put into a student notebook, is found;
     so is a hashed key with an answer field slipped in. The build's own student key passes."""
-    from rlf.grading.metadata import cell_info, key_leaks
+    from rlf.judge.metadata import cell_info, key_leaks
 
     def key_cell(nb):
         return next(c for c in nb["cells"] if cell_info(c)["kind"] == "key")
@@ -217,8 +217,8 @@ def test_instructor_build_keeps_everything(built):
     text = json.dumps(inst)
     assert "BEGIN SOLUTION" in text
     c1 = _cell(inst, "s3-c1")["metadata"]["rlf"]
-    assert len(c1["hidden_cases"]) == 5 and c1["solver"] == "rlf.grading.solvers:td0_update"
-    assert _cell(inst, "s3-b1")["metadata"]["rlf"]["solver"] == "rlf.grading.solvers:discounted_return"
+    assert len(c1["hidden_cases"]) == 5 and c1["solver"] == "rlf.judge.solvers:td0_update"
+    assert _cell(inst, "s3-b1")["metadata"]["rlf"]["solver"] == "rlf.judge.solvers:discounted_return"
     key = "".join(_cell(inst, "s3-key")["source"])
     assert "'mode': 'plain'" in key and "'hidden_cases'" in key
     assert _cell(inst, "s3-b2")["metadata"]["rlf"]["answer"] == 10.0
@@ -241,10 +241,10 @@ def test_master_file_holds_structure_and_secrets(built):
     assert sum(k["points"] for k in keys.values()) == 16
     assert keys["s3-b2"]["answer"] == 10.0 and keys["s3-a1"]["answer"] == [1]
     assert len(keys["s3-c1"]["hidden_cases"]) == 5 and keys["s3-c1"]["points"] == 5
-    assert keys["s3-b1"]["solver"] == "rlf.grading.solvers:discounted_return"
+    assert keys["s3-b1"]["solver"] == "rlf.judge.solvers:discounted_return"
     assert keys["s3-a2"]["feedback"] == "instant" and "feedback" not in keys["s3-a1"]
     public = json.dumps({k: v for k, v in m.items() if k != "secrets"})
-    for secret in ("hidden_cases", "rlf.grading.solvers", '"answer": ', "bootstrap term", "BEGIN SOLUTION"):
+    for secret in ("hidden_cases", "rlf.judge.solvers", '"answer": ', "bootstrap term", "BEGIN SOLUTION"):
         assert secret not in public, secret
     assert m["exercises"]["s3-b1"] == {"kind": "numeric", "points": 2.0, "variable": "ans_b1"}
     assert m["exercises"]["s3-c1"] == {"kind": "code", "points": 5.0, "function": "td0_update"}
@@ -327,3 +327,22 @@ def test_a_public_tests_cell_that_indenting_would_change_stops_the_build(source)
     cell["source"] = "%time assert True"  # not plain Python: left as written
     out = A.assign_notebook(nb, "student", name="example_lesson.md")
     assert _cell(out, "s3-c1-tests")["source"] == "%time assert True"
+
+
+def test_one_table_says_what_each_kind_of_cell_is_and_how_it_is_treated():
+    """metadata.CELL_KINDS (a row per rlf.kind) and CELL_ROLES (a row per role) are the only
+    place cell kinds and roles are defined: the validator, the student build's locking, the
+    planner and the build's reference check read them. hidden-tests is a refused row, with no
+    role, and nothing downstream handles it."""
+    from rlf.judge import metadata as M
+
+    assert M.KINDS == tuple(k for k, x in M.CELL_KINDS.items() if x.role is not None)
+    assert {x.role for x in M.CELL_KINDS.values() if x.role} <= set(M.CELL_ROLES)
+    assert M.CELL_KINDS["hidden-tests"].role is None and "hidden-tests" not in M.KINDS
+    assert M.LOCKED_ROLES == {"tests", "key", "locked"}
+    judge = Path(M.__file__).parent
+    for name in ("assign.py", "plan.py", "buildcheck.py", "judge.py"):
+        assert '"hidden-tests"' not in (judge / name).read_text(encoding="utf-8"), name
+    with pytest.raises(ValueError, match="hidden_cases"):
+        M.cell_role({"cell_type": "code", "metadata": {"nbgrader": {"grade_id": "s3-c1-x"},
+                                                       "rlf": {"kind": "hidden-tests"}}})

@@ -22,13 +22,13 @@ from pathlib import Path
 import jupytext
 import pytest
 
-from rlf.grading.assign import assign_all
-from rlf.grading.autograde import grade_submission
+from rlf.judge.assign import assign_all
+from rlf.judge.judge import grade_submission
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 import gradebook as GB  # noqa: E402  (tools/gradebook.py)
-from rlf.grading.gradebook import (CanvasIdsError, gradebook_rows, lms_csv, moodle_items_csv,  # noqa: E402
+from rlf.judge.gradebook import (CanvasIdsError, gradebook_rows, lms_csv, moodle_items_csv,  # noqa: E402
                                    parse_canvas_ids, to_csv)
 from rlf.grading.results import CheckResult, GradeReport  # noqa: E402
 

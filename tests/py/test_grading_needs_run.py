@@ -20,8 +20,8 @@ sys.path.insert(0, str(ROOT / "tests" / "fixtures" / "grading"))
 
 import make_fixtures  # noqa: E402
 
-from rlf.grading.autograde import plan_submission  # noqa: E402
-from rlf.grading.judge import needs_run, serve  # noqa: E402
+from rlf.judge.plan import plan_submission  # noqa: E402
+from rlf.judge.judge import needs_run, serve  # noqa: E402
 
 
 @pytest.fixture(scope="module")

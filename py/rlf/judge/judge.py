@@ -2,23 +2,23 @@
 
 Grading is split at a trust boundary, as in PrairieLearn's external grader:
 
-1. **Plan (trusted, here).** :func:`rlf.grading.autograde.plan_submission` compares the
+1. **Plan (trusted, here).** :func:`rlf.judge.plan.plan_submission` compares the
    submission with the master file and rebuilds the lesson: locked cells from the
    release, answer cells from the student, and for each graded function the *inputs* of
    its hidden cases.  The plan holds no answer key, expected value or test.
 2. **Execute (untrusted).** The browser runner (``tools/grade.mjs``) runs the plan with
-   :class:`rlf.grading.autograde.Session` in a fresh JupyterLite kernel, in a fresh browser
+   :class:`rlf.grading.runner.Session` in a fresh JupyterLite kernel, in a fresh browser
    context, and gets back plain data (``rlf.run/1``, :mod:`rlf.grading.wire`): each answer
    variable, and what each graded function returned on each case.
 3. **Judge (trusted, here).** :func:`judge` validates that data and compares it with the
-   master's keys; the solvers (:mod:`rlf.grading.solvers`, not in the student wheel) compute
+   master's keys; the solvers (:mod:`rlf.judge.solvers`, not in the student wheel) compute
    expected values only here.  The rules the runner used to copy (tamper zeroing, the
    kernel's volatile snapshot keys, why a cell was skipped) live here once.
 
 Whatever the student's code does in step 2 can only change what is reported as the
 student's own answer: there is nothing there to read, patch or forge into a higher grade.
 
-The browser runner talks to this module through ``python -m rlf.grading.judge --serve
+The browser runner talks to this module through ``python -m rlf.judge.judge --serve
 GRADER_DIR``: one JSON request per line on stdin, one JSON answer per line on stdout::
 
     {"id": 1, "op": "plan", "lesson": "09-gate-corner", "submission": "<ipynb text>", "student": "s1"}
@@ -41,11 +41,13 @@ import math
 import sys
 from pathlib import Path
 
-from . import guard as _guard
-from .autograde import Session, plan_submission
-from .exercises import EXERCISE_KINDS, MISSING, Exercise
-from .results import SEVERITIES, CheckResult, GradeReport, Verdict, clean_data
-from .wire import RUN_SCHEMA, Limits, WireError, decode
+from rlf.grading import guard as _guard
+from rlf.grading.exercises import EXERCISE_KINDS, MISSING, Exercise
+from rlf.grading.results import SEVERITIES, CheckResult, GradeReport, Verdict, clean_data
+from rlf.grading.runner import Session
+from rlf.grading.wire import RUN_SCHEMA, Limits, WireError, decode
+
+from .plan import plan_submission
 
 __all__ = ["judge", "needs_run", "grade_submission", "grade_isolated", "KERNEL_VOLATILE", "main"]
 
@@ -206,7 +208,7 @@ def _grade_one(ex, eid, a, plan, run, cells, student) -> CheckResult:
     res = ex.judge(data, student)
     res.grade_id = a["grade_id"]
     if ex.feedback == "instant":
-        res.details["advisory"] = True  # its digest shipped to the student (rlf.grading.keys)
+        res.details["advisory"] = True  # its digest shipped to the student (rlf.judge.keys)
     if ex.open_book:
         res.details["open_book"] = ex.open_book  # shipped code answers it (AUTHORING.md)
     err = _answer_error(cells, a)
@@ -240,7 +242,7 @@ def grade_submission(master: dict, submission, student_id: str, *, skip=()) -> G
 _CHILD = r"""
 import json, sys
 sys.path.insert(0, sys.argv[1])
-from rlf.grading.autograde import Session
+from rlf.grading.runner import Session
 plan = json.loads(sys.stdin.read())
 __rlf_session__ = Session(plan)
 if plan["ok"]:
@@ -398,11 +400,11 @@ def serve(grader_dir, stdin=None, stdout=None) -> None:
 
 
 def main(argv=None) -> int:
-    """``python -m rlf.grading.judge --serve GRADER_DIR`` or
-    ``python -m rlf.grading.judge --master M.json --student ID NB.ipynb [--wheel W] [--out R.json]``"""
+    """``python -m rlf.judge.judge --serve GRADER_DIR`` or
+    ``python -m rlf.judge.judge --master M.json --student ID NB.ipynb [--wheel W] [--out R.json]``"""
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m rlf.grading.judge")
+    ap = argparse.ArgumentParser(prog="python -m rlf.judge.judge")
     ap.add_argument("--serve", metavar="GRADER_DIR")
     ap.add_argument("submission", nargs="?")
     ap.add_argument("--master")

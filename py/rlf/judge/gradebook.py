@@ -6,7 +6,7 @@ One row per graded item (exercise answer or test cell) and student::
     report_status, feedback, errors, response
 
 ``advisory`` is ``yes`` for an exercise with instant feedback: its key shipped to the student
-as a digest (``rlf.grading.keys``), which a student can search, so its points show what the
+as a digest (``rlf.judge.keys``), which a student can search, so its points show what the
 student submitted but are not proof of the work. Exercises judged on submission (the default)
 have an empty ``advisory``. ``open_book`` holds the exercise's ``open_book`` sentence (the
 shipped library can answer it: AUTHORING.md), empty for a closed-book exercise.
@@ -15,10 +15,10 @@ shipped library can answer it: AUTHORING.md), empty for a closed-book exercise.
 verdicts of severity error/tamper (the same on every row of that report), so a
 spreadsheet filter on ``errors`` finds every submission that needs a human.
 ``status`` is ``awaiting-mark`` for a rubric answer nobody has marked yet, and ``response``
-holds a rubric answer's text (see :mod:`rlf.grading.marks`). Student text is data: every text
+holds a rubric answer's text (see :mod:`rlf.judge.marks`). Student text is data: every text
 cell of a CSV has its control characters escaped (:func:`rlf.grading.ids.printable`; a rubric
 answer keeps its line breaks, inside its quoted cell) and is escaped against formula injection
-(:func:`rlf.grading.marks.csv_safe`); the JSON keeps the text and escapes the same characters.
+(:func:`rlf.judge.marks.csv_safe`); the JSON keeps the text and escapes the same characters.
 
 Student ids follow one rule (:func:`rlf.grading.ids.student_key`): :func:`flag_ids` gives an
 error verdict to an empty id or one with control characters, to two submissions of one student
@@ -61,9 +61,9 @@ import json
 import re
 from pathlib import Path
 
-from .ids import is_lesson_id, printable, student_id_problem, student_key
+from rlf.grading.ids import is_lesson_id, printable, student_id_problem, student_key
 from .marks import csv_cell
-from .results import GradeReport, Verdict, json_text
+from rlf.grading.results import GradeReport, Verdict, json_text
 
 COLUMNS = ["student", "lesson", "exercise", "grade_id", "kind", "points", "max_points", "status",
            "advisory", "open_book", "report_status", "feedback", "errors", "response"]
@@ -252,7 +252,7 @@ def parse_canvas_ids(text: str, name: str = "<canvas ids>") -> dict[str, int]:
     >>> parse_canvas_ids("lesson,canvas_id\\n03-mdp,12.5\\n", "ids.csv")
     Traceback (most recent call last):
     ...
-    rlf.grading.gradebook.CanvasIdsError: ids.csv: line 2: '03-mdp' is not a lesson id (s3, s12: the gradebook's lesson column)
+    rlf.judge.gradebook.CanvasIdsError: ids.csv: line 2: '03-mdp' is not a lesson id (s3, s12: the gradebook's lesson column)
     ids.csv: line 2: the Canvas assignment id must be a whole number > 0, got '12.5'
     """
     stripped = text.lstrip("\ufeff").strip()
@@ -433,10 +433,10 @@ def write_json(reports, path) -> Path:
 
 
 def main(argv=None) -> int:
-    """``python -m rlf.grading.gradebook REPORT.json... [--csv OUT.csv] [--json OUT.json]``"""
+    """``python -m rlf.judge.gradebook REPORT.json... [--csv OUT.csv] [--json OUT.json]``"""
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m rlf.grading.gradebook")
+    ap = argparse.ArgumentParser(prog="python -m rlf.judge.gradebook")
     ap.add_argument("reports", nargs="+")
     ap.add_argument("--csv")
     ap.add_argument("--json")
